@@ -1,0 +1,1 @@
+"""Quaternion and rotation helpers in the papers' conventions."""

@@ -1,0 +1,32 @@
+"""Drake's free-body state <-> the papers' (p, q, v, omega) -- the one place that converts.
+
+Drake orders a free body's state as positions [q_WB (w, x, y, z), p_WB] and velocities
+[w_WB, v_WB], both velocities in the world frame, angular first. The papers write
+(p, q, v, omega) with omega in the body frame.
+"""
+
+import numpy as np
+
+from drake_flight.math.quaternion import rotation
+
+STATE_SIZE = 13
+
+
+def split_free_body_state(x):
+    """(p (3,), q (4,) unit, v (3,) world, omega (3,) body) from a Drake free-body state."""
+    q = x[0:4] / np.linalg.norm(x[0:4])
+    R = rotation(q)
+    return x[4:7], q, x[10:13], R.T @ x[7:10]
+
+
+def join_free_body_state(p, q, v, omega_body):
+    """Drake free-body state (13,) from p, q, v (world) and omega (body)."""
+    q = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.concatenate([q, p, rotation(q) @ np.asarray(omega_body, float), v])
+
+
+def split_free_body_log(x):
+    """The same split for a log of states (N, 13): p, q, v, omega_body, each (N, k)."""
+    q = x[:, 0:4] / np.linalg.norm(x[:, 0:4], axis=1, keepdims=True)
+    omega_b = np.einsum("nji,nj->ni", rotation(q), x[:, 7:10])  # R^T omega_W per row
+    return x[:, 4:7], q, x[:, 10:13], omega_b

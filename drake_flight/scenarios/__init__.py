@@ -1,0 +1,1 @@
+"""Scenario files (YAML under ``diagrams/``), their typed configs, builders and runs."""

@@ -1,0 +1,279 @@
+"""Diagram of a multirotor scenario (Michieletto et al. 2020, Fig. 2 plus Sec. 7's effects).
+
+plant state -> [noise] -> [100 Hz sampling] -> [12 ms delay] -> ZeroMomentController
+  -> [ESC] -> [motor] -> [rotor noise] -> Propeller -> MultibodyPlant (discrete).
+References (p_r, d*, q_r, k_q) come from piecewise-constant ``TrajectorySource`` blocks.
+Every bracketed block is a Drake C++ block switched on in the scenario.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common import RandomDistribution
+from pydrake.geometry import HalfSpace, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, Propeller, PropellerInfo
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import (
+    Adder, DiscreteTimeDelay, LogVectorOutput, MatrixGain, Multiplexer, RandomSource,
+    TrajectorySource, ZeroOrderHold)
+from pydrake.trajectories import PiecewisePolynomial
+
+from drake_flight.math.quaternion import rpy_to_quat
+from drake_flight.models.floating_base import STATE_SIZE, join_free_body_state
+from drake_flight.models.multirotor import (
+    control_matrices, inertia_matrix, load_vehicle, rotor_arrays)
+from drake_flight.models.multirotor_sdf import vehicle_sdf
+from drake_flight.systems.rotor_drive import make_esc, make_motor, make_thrust_command
+from drake_flight.systems.zero_moment_controller import ZeroMomentController, ZeroMomentLaw
+
+
+@dataclass
+class MultirotorDiagram:
+    """A built diagram and the handles a user needs."""
+
+    diagram: object
+    plant: object
+    controller: ZeroMomentController
+    vehicle: object
+    loggers: dict = field(default_factory=dict)  # log name -> VectorLogSink
+    initial_state: np.ndarray = None  # plant state (13,)
+    initial_controller_state: tuple = None  # (q_d, f)
+    visualizer: object = None
+    held_blocks: list = field(default_factory=list)  # sampling/delay blocks to pre-fill
+    motor: object = None  # the motor block (its speed state is pre-set), or None
+    model_instance: object = None
+
+
+def _schedule(phases, duration_s, values):
+    breaks = [ph.start_s for ph in phases] + [max(duration_s, phases[-1].start_s) + 1.0]
+    data = np.column_stack(values + [values[-1]])
+    return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, data))
+
+
+def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
+                             controller_override=None):
+    """Build the diagram of a ``MultirotorScenario``.
+
+    ``initial_rpy_rad`` replaces the scenario's initial attitude (the Fig. 5 grid).
+    ``meshcat``: a ``pydrake.geometry.Meshcat`` to visualise into (optional).
+    ``controller_override``: a function (builder, controller) -> system whose output port
+    0 replaces the controller's rotor command (the benchmark's constant-command floor).
+    """
+    vehicle = load_vehicle(scenario.vehicle)
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
+    model = Parser(plant).AddModelsFromString(vehicle_sdf(vehicle), "sdf")[0]
+    body = plant.GetBodyByName("body", model)
+    rpy0 = scenario.initial_rpy_rad if initial_rpy_rad is None else initial_rpy_rad
+    p0 = np.asarray(scenario.initial_position_m, float)
+    if scenario.ground:
+        X_ground = RigidTransform([0, 0, p0[2] - vehicle.landing_gear_height_m])
+        plant.RegisterCollisionGeometry(plant.world_body(), X_ground, HalfSpace(), "ground",
+                                        CoulombFriction(0.8, 0.6))
+        plant.RegisterVisualGeometry(plant.world_body(), X_ground, HalfSpace(), "ground",
+                                     np.array([0.85, 0.85, 0.8, 1.0]))
+    plant.Finalize()
+
+    # Rotors: Drake's Propeller, thrust c_f u and moment (signed c_tau) u along z_Pi.
+    _, axes, c_f, c_tau, _ = rotor_arrays(vehicle)
+    infos = []
+    for i in range(len(vehicle.rotors)):
+        X_BP = plant.GetFrameByName(f"rotor_{i + 1}", model).GetFixedPoseInBodyFrame()
+        assert np.allclose(X_BP.rotation().matrix()[:, 2], axes[i], atol=1e-8)
+        infos.append(PropellerInfo(body.index(), X_BP, c_f[i], c_tau[i]))
+    propeller = builder.AddNamedSystem("propellers", Propeller(infos))
+    builder.Connect(propeller.get_output_port(), plant.get_applied_spatial_force_input_port())
+    builder.Connect(plant.get_body_poses_output_port(), propeller.get_body_poses_input_port())
+
+    # Controller.
+    F, M = control_matrices(vehicle)
+    c = scenario.controller
+    law = ZeroMomentLaw(F=F, M=M, mass_kg=vehicle.mass_kg, inertia=inertia_matrix(vehicle),
+                        gains=c.gains)
+    f0 = c.initial_force_fraction * vehicle.mass_kg * law.g
+    phases = scenario.phases
+    controller = builder.AddNamedSystem("controller", ZeroMomentController(
+        law=law, d_star=phases[0].zero_moment_direction, period_s=c.period_s,
+        initial_force_N=f0))
+    refs = {
+        "reference_position": [np.asarray(ph.reference_position_m, float) for ph in phases],
+        "zero_moment_direction": [np.asarray(ph.zero_moment_direction, float) for ph in phases],
+        "reference_orientation": [rpy_to_quat(ph.reference_rpy_rad) for ph in phases],
+        "orientation_gain": [np.array([ph.k_q]) for ph in phases],
+    }
+    loggers = {}
+    for name, values in refs.items():
+        src = builder.AddNamedSystem(f"{name}_schedule", _schedule(phases, scenario.duration_s,
+                                                                   values))
+        builder.Connect(src.get_output_port(), controller.GetInputPort(name))
+        loggers[name] = src.get_output_port()
+
+    # Feedback path: noise -> sampling -> delay.
+    nonideal = scenario.nonidealities
+    feedback = plant.get_state_output_port(model)
+    sample_period = (1.0 / nonideal.feedback_sampling.rate_hz
+                     if nonideal.feedback_sampling.enabled else c.period_s)
+    noise = nonideal.measurement_noise
+    if noise.enabled:
+        std = np.concatenate([np.full(4, noise.quaternion), np.full(3, noise.position_m),
+                              np.full(3, noise.angular_velocity_rad_s),
+                              np.full(3, noise.velocity_m_s)])
+        source = builder.AddNamedSystem("measurement_noise_source", RandomSource(
+            RandomDistribution.kGaussian, STATE_SIZE, sample_period))
+        gain = builder.AddNamedSystem("measurement_noise_std", MatrixGain(np.diag(std)))
+        adder = builder.AddNamedSystem("measurement_noise", Adder(2, STATE_SIZE))
+        builder.Connect(source.get_output_port(), gain.get_input_port())
+        builder.Connect(gain.get_output_port(), adder.get_input_port(1))
+        builder.Connect(feedback, adder.get_input_port(0))
+        feedback = adder.get_output_port()
+    held = []
+    if nonideal.feedback_sampling.enabled:
+        zoh = builder.AddNamedSystem("feedback_sampling", ZeroOrderHold(sample_period,
+                                                                        STATE_SIZE))
+        builder.Connect(feedback, zoh.get_input_port())
+        feedback = zoh.get_output_port()
+        held.append(zoh)
+    if nonideal.feedback_delay.enabled:
+        steps = int(round(nonideal.feedback_delay.delay_s / c.period_s))
+        delay = builder.AddNamedSystem("feedback_delay", DiscreteTimeDelay(
+            c.period_s, steps, STATE_SIZE))
+        builder.Connect(feedback, delay.get_input_port())
+        feedback = delay.get_output_port()
+        held.append(delay)
+    builder.Connect(feedback, controller.GetInputPort("measured_state"))
+
+    # Actuation path: ESC -> motor -> rotor noise -> Propeller.
+    n = len(vehicle.rotors)
+    command = controller.get_rotor_command_output_port()
+    if controller_override is not None:
+        command = controller_override(builder, controller).get_output_port(0)
+    loggers["rotor_command"] = command
+    motor = None
+    if nonideal.any_actuator():
+        esc = builder.AddSystem(make_esc(
+            n=n, min_speed=vehicle.min_rotor_speed_rad_s,
+            max_speed=vehicle.max_rotor_speed_rad_s,
+            bits=nonideal.esc_quantization.bits if nonideal.esc_quantization.enabled else 0))
+        builder.Connect(command, esc.get_input_port())
+        speed = esc.get_output_port()
+        if nonideal.motor.enabled:
+            motor = builder.AddSystem(make_motor(
+                n=n, time_constant_s=nonideal.motor.time_constant_s,
+                period_s=scenario.plant.time_step))
+            builder.Connect(speed, motor.get_input_port())
+            speed = motor.get_output_port()
+        loggers["rotor_speed"] = speed
+        std = nonideal.rotor_noise.relative_std if nonideal.rotor_noise.enabled else 0.0
+        thrust = builder.AddSystem(make_thrust_command(n=n, relative_noise_std=std))
+        if std > 0:
+            mux = builder.AddSystem(Multiplexer([n, n]))
+            w = builder.AddNamedSystem("rotor_noise_source", RandomSource(
+                RandomDistribution.kGaussian, n, scenario.plant.time_step))
+            builder.Connect(speed, mux.get_input_port(0))
+            builder.Connect(w.get_output_port(), mux.get_input_port(1))
+            builder.Connect(mux.get_output_port(), thrust.get_input_port())
+        else:
+            builder.Connect(speed, thrust.get_input_port())
+        command = thrust.get_output_port()
+    builder.Connect(command, propeller.get_command_input_port())
+
+    # Logging (Drake's LogVectorOutput) and visualisation.
+    loggers["state"] = plant.get_state_output_port(model)
+    for name in [nm for nm, _, _ in ZeroMomentController.DIAGNOSTICS] + ["controller_state"]:
+        loggers[name] = controller.GetOutputPort(name)
+    sinks = {}
+    for name, port in loggers.items():
+        sink = LogVectorOutput(port, builder, scenario.log_period_s)
+        sink.set_name(f"log_{name}")
+        sinks[name] = sink
+    visualizer = None
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat,
+            MeshcatVisualizerParams(publish_period=1.0 / scenario.replay_fps,
+                                    role=Role.kIllustration))
+    diagram = builder.Build()
+    diagram.set_name(f"multirotor_{vehicle.name}")
+
+    q0 = rpy_to_quat(rpy0)
+    x0 = join_free_body_state(p0, q0, np.zeros(3), np.zeros(3))
+    result = MultirotorDiagram(diagram=diagram, plant=plant, controller=controller,
+                               vehicle=vehicle, loggers=sinks, initial_state=x0,
+                               initial_controller_state=(q0, f0), visualizer=visualizer,
+                               held_blocks=held, motor=motor, model_instance=model)
+    return result
+
+
+def set_initial_conditions(built, root_context):
+    """Plant at rest at the initial pose; q_d(0) = q(0), f(0); sensor buffers pre-filled."""
+    plant_context = built.plant.GetMyMutableContextFromRoot(root_context)
+    built.plant.SetPositionsAndVelocities(plant_context, built.model_instance, built.initial_state)
+    q_d, f = built.initial_controller_state
+    built.controller.set_controller_state(
+        built.controller.GetMyMutableContextFromRoot(root_context), q_d=q_d, f=f)
+    for block in built.held_blocks:
+        ctx = block.GetMyMutableContextFromRoot(root_context)
+        size = ctx.get_discrete_state_vector().size()
+        ctx.SetDiscreteState(np.tile(built.initial_state, size // STATE_SIZE))
+    if built.motor is not None:
+        u0 = built.controller.law.allocation(built.controller.d_star).u_bar * f
+        built.motor.GetMyMutableContextFromRoot(root_context).SetDiscreteState(
+            np.sqrt(np.maximum(u0, 0.0)))
+
+
+def multirotor_signals(raw):
+    """Named signals of a multirotor run from the raw loggers' arrays (SI units).
+
+    Adds ``position``, ``quaternion`` (w,x,y,z), ``velocity`` (world) and
+    ``angular_velocity`` (body) from the plant state, and ``desired_quaternion`` and ``f``
+    from the controller state. Without a motor model ``rotor_speed`` is sqrt(max(u, 0)).
+    """
+    from drake_flight.models.floating_base import split_free_body_log
+
+    logs = dict(raw)
+    state = logs.pop("state")
+    logs["position"], logs["quaternion"], logs["velocity"], logs["angular_velocity"] = \
+        split_free_body_log(state)
+    xc = logs.pop("controller_state")
+    logs["desired_quaternion"], logs["f"] = xc[:, :4], xc[:, 4:5]
+    if "rotor_speed" not in logs:
+        logs["rotor_speed"] = np.sqrt(np.maximum(logs["rotor_command"], 0.0))
+    logs["reference_position"] = logs.pop("reference_position")
+    return logs
+
+
+def _divergence(built, limit_m=1e3):
+    def check(root_context):
+        x = built.plant.GetPositionsAndVelocities(
+            built.plant.GetMyContextFromRoot(root_context), built.model_instance)
+        if not np.isfinite(x).all():
+            return "the plant state is not finite"
+        if np.linalg.norm(x[4:7]) > limit_m:
+            return f"the vehicle is more than {limit_m:g} m from the origin"
+        return None
+    return check
+
+
+def simulate_multirotor(*, scenario, duration_s=None, initial_rpy_rad=None, meshcat=None,
+                        progress=False, realtime_rate=0.0):
+    """Build and simulate a ``MultirotorScenario``; returns a ``SimulationResult``.
+
+    ``result.logs`` holds ``time`` and the signals of ``multirotor_signals``; on failure
+    ``result.failure`` says when and why, and the logs run up to that time.
+    """
+    from drake_flight.scenarios.simulation import run_simulator
+
+    built = build_multirotor_diagram(scenario, initial_rpy_rad=initial_rpy_rad,
+                                     meshcat=meshcat)
+    result = run_simulator(
+        diagram=built.diagram, loggers=built.loggers,
+        set_initial_conditions=lambda ctx: set_initial_conditions(built, ctx),
+        duration_s=scenario.duration_s if duration_s is None else duration_s,
+        random_seed=scenario.random_seed, progress=progress,
+        divergence_check=_divergence(built), realtime_rate=realtime_rate,
+        visualizer=built.visualizer)
+    result.logs = multirotor_signals(result.logs)
+    result.built = built
+    return result

@@ -1,0 +1,95 @@
+"""Running a built diagram: seeding, progress, failure capture, log extraction.
+
+Shared by every scenario kind: a failure during a run (controller singularity, QP
+failure, divergence) stops it with a ``SimulationFailure`` naming the time and cause,
+and the logs recorded so far are kept.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common import RandomGenerator
+from pydrake.systems.analysis import Simulator
+
+from drake_flight.errors import SimulationFailure
+
+
+@dataclass
+class SimulationResult:
+    """Logs (``time`` (N,) and one (N, k) array per signal), timing and failure."""
+
+    logs: dict = field(default_factory=dict)
+    failure: SimulationFailure = None
+    wall_time_s: float = 0.0
+    sim_time_s: float = 0.0
+
+    @property
+    def realtime_factor(self):
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
+
+
+def extract_logs(loggers, root_context):
+    """{'time': (N,), name: (N, k)} from ``VectorLogSink``s sharing one publish period."""
+    logs = {}
+    times = None
+    for name, sink in loggers.items():
+        log = sink.FindLog(root_context)
+        if times is None or len(log.sample_times()) < len(times):
+            times = log.sample_times().copy()
+        logs[name] = log.data().T.copy()
+    n = len(times)
+    logs = {k: v[:n] for k, v in logs.items()}
+    logs["time"] = times
+    return logs
+
+
+def run_simulator(*, diagram, loggers, set_initial_conditions, duration_s, random_seed=0,
+                  progress=False, divergence_check=None, chunk_s=0.5, realtime_rate=0.0,
+                  visualizer=None):
+    """Simulate ``diagram`` for ``duration_s`` s and return a ``SimulationResult``.
+
+    ``set_initial_conditions(root_context)`` fills the initial state.
+    ``divergence_check(root_context)`` returns a cause string when the run has diverged.
+    ``visualizer``: a MeshcatVisualizer whose recording is started here (replay).
+    """
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    diagram.SetRandomContext(context, RandomGenerator(int(random_seed)))
+    set_initial_conditions(context)
+    simulator.set_target_realtime_rate(realtime_rate)
+    if visualizer is not None:
+        visualizer.StartRecording(False)
+    bar = None
+    if progress and duration_s > 3.0:
+        from tqdm import tqdm
+
+        bar = tqdm(total=duration_s, unit="sim s", bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}]")
+    result = SimulationResult()
+    start = time.perf_counter()
+    try:
+        simulator.Initialize()
+        t = 0.0
+        while t < duration_s - 1e-12:
+            t = min(t + chunk_s, duration_s)
+            simulator.AdvanceTo(t)
+            if divergence_check is not None:
+                cause = divergence_check(context)
+                if cause:
+                    raise SimulationFailure(context.get_time(), cause)
+            if bar is not None:
+                bar.update(t - bar.n)
+    except SimulationFailure as e:
+        result.failure = e
+    except Exception as e:  # noqa: BLE001 -- Drake wraps Python errors raised in callbacks
+        result.failure = SimulationFailure(context.get_time(), f"{type(e).__name__}: {e}")
+    finally:
+        result.wall_time_s = time.perf_counter() - start
+        if bar is not None:
+            bar.close()
+    result.sim_time_s = context.get_time()
+    if visualizer is not None:
+        visualizer.StopRecording()
+        visualizer.PublishRecording()
+    result.logs = extract_logs(loggers, context)
+    return result

@@ -1,0 +1,1 @@
+"""The LeafSystems of drake_flight (controllers, actuator and sensor models)."""
