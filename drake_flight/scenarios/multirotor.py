@@ -16,7 +16,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, Propeller, PropellerInfo
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
-    Adder, DiscreteTimeDelay, LogVectorOutput, MatrixGain, Multiplexer, RandomSource,
+    Adder, ConstantVectorSource, DiscreteTimeDelay, LogVectorOutput, MatrixGain, Multiplexer, RandomSource,
     TrajectorySource, ZeroOrderHold)
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -53,13 +53,14 @@ def _schedule(phases, duration_s, values):
 
 
 def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
-                             controller_override=None):
+                             constant_command=False):
     """Build the diagram of a ``MultirotorScenario``.
 
     ``initial_rpy_rad`` replaces the scenario's initial attitude (the Fig. 5 grid).
     ``meshcat``: a ``pydrake.geometry.Meshcat`` to visualise into (optional).
-    ``controller_override``: a function (builder, controller) -> system whose output port
-    0 replaces the controller's rotor command (the benchmark's constant-command floor).
+    ``constant_command``: replace the controller by a C++ ``ConstantVectorSource`` of the
+    hover command u_bar m g (the benchmark's floor: the same diagram without the
+    controller's Python).
     """
     vehicle = load_vehicle(scenario.vehicle)
     builder = DiagramBuilder()
@@ -94,9 +95,12 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
                         gains=c.gains)
     f0 = c.initial_force_fraction * vehicle.mass_kg * law.g
     phases = scenario.phases
-    controller = builder.AddNamedSystem("controller", ZeroMomentController(
+    controller = ZeroMomentController(
         law=law, d_star=phases[0].zero_moment_direction, period_s=c.period_s,
-        initial_force_N=f0))
+        initial_force_N=f0)
+    if not constant_command:
+        builder.AddNamedSystem("controller", controller)
+    controller_inputs = {}
     refs = {
         "reference_position": [np.asarray(ph.reference_position_m, float) for ph in phases],
         "zero_moment_direction": [np.asarray(ph.zero_moment_direction, float) for ph in phases],
@@ -107,7 +111,7 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
     for name, values in refs.items():
         src = builder.AddNamedSystem(f"{name}_schedule", _schedule(phases, scenario.duration_s,
                                                                    values))
-        builder.Connect(src.get_output_port(), controller.GetInputPort(name))
+        controller_inputs[name] = src.get_output_port()
         loggers[name] = src.get_output_port()
 
     # Feedback path: noise -> sampling -> delay.
@@ -142,13 +146,18 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
         builder.Connect(feedback, delay.get_input_port())
         feedback = delay.get_output_port()
         held.append(delay)
-    builder.Connect(feedback, controller.GetInputPort("measured_state"))
+    controller_inputs["measured_state"] = feedback
 
     # Actuation path: ESC -> motor -> rotor noise -> Propeller.
     n = len(vehicle.rotors)
-    command = controller.get_rotor_command_output_port()
-    if controller_override is not None:
-        command = controller_override(builder, controller).get_output_port(0)
+    if constant_command:
+        u_hover = law.allocation(controller.d_star).u_bar * vehicle.mass_kg * law.g
+        command = builder.AddNamedSystem("constant_command",
+                                         ConstantVectorSource(u_hover)).get_output_port()
+    else:
+        for name, port in controller_inputs.items():
+            builder.Connect(port, controller.GetInputPort(name))
+        command = controller.get_rotor_command_output_port()
     loggers["rotor_command"] = command
     motor = None
     if nonideal.any_actuator():
@@ -181,8 +190,9 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
 
     # Logging (Drake's LogVectorOutput) and visualisation.
     loggers["state"] = plant.get_state_output_port(model)
-    for name in [nm for nm, _, _ in ZeroMomentController.DIAGNOSTICS] + ["controller_state"]:
-        loggers[name] = controller.GetOutputPort(name)
+    if not constant_command:
+        for name in [nm for nm, _, _ in ZeroMomentController.DIAGNOSTICS] + ["controller_state"]:
+            loggers[name] = controller.GetOutputPort(name)
     sinks = {}
     for name, port in loggers.items():
         sink = LogVectorOutput(port, builder, scenario.log_period_s)
@@ -211,8 +221,9 @@ def set_initial_conditions(built, root_context):
     plant_context = built.plant.GetMyMutableContextFromRoot(root_context)
     built.plant.SetPositionsAndVelocities(plant_context, built.model_instance, built.initial_state)
     q_d, f = built.initial_controller_state
-    built.controller.set_controller_state(
-        built.controller.GetMyMutableContextFromRoot(root_context), q_d=q_d, f=f)
+    if built.diagram.HasSubsystemNamed("controller"):
+        built.controller.set_controller_state(
+            built.controller.GetMyMutableContextFromRoot(root_context), q_d=q_d, f=f)
     for block in built.held_blocks:
         ctx = block.GetMyMutableContextFromRoot(root_context)
         size = ctx.get_discrete_state_vector().size()

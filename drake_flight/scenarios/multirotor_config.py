@@ -108,9 +108,10 @@ class MultirotorScenario:
     phases: List[Phase] = field(default_factory=lambda: [Phase()])
     nonidealities: NonIdealities = field(default_factory=NonIdealities)
     plant: MultibodyPlantConfig = field(
-        default_factory=lambda: MultibodyPlantConfig(time_step=0.001))
+        default_factory=lambda: MultibodyPlantConfig(
+            time_step=0.001, discrete_contact_approximation="tamsi"))
     # Fig. 5: if not empty, one run per initial attitude [roll, pitch, yaw] (rad).
-    initial_attitude_grid_rpy_rad: List[List[float]] = field(default_factory=list)
+    initial_attitude_grid_rpy_rad: list[list[float]] = field(default_factory=list)
     log_period_s: float = 0.01
     replay_fps: float = 25.0
 

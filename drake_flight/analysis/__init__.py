@@ -1,0 +1,1 @@
+"""Logs, figures, metrics and linearisation of runs."""
