@@ -179,7 +179,7 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
         if std > 0:
             mux = builder.AddSystem(Multiplexer([n, n]))
             w = builder.AddNamedSystem("rotor_noise_source", RandomSource(
-                RandomDistribution.kGaussian, n, scenario.plant.time_step))
+                RandomDistribution.kGaussian, n, scenario.plant.time_step or 0.001))
             builder.Connect(speed, mux.get_input_port(0))
             builder.Connect(w.get_output_port(), mux.get_input_port(1))
             builder.Connect(mux.get_output_port(), thrust.get_input_port())
@@ -284,7 +284,7 @@ def simulate_multirotor(*, scenario, duration_s=None, initial_rpy_rad=None, mesh
         duration_s=scenario.duration_s if duration_s is None else duration_s,
         random_seed=scenario.random_seed, progress=progress,
         divergence_check=_divergence(built), realtime_rate=realtime_rate,
-        visualizer=built.visualizer)
+        visualizer=built.visualizer, simulator_config=scenario.simulator)
     result.logs = multirotor_signals(result.logs)
     result.built = built
     return result

@@ -10,6 +10,7 @@ from typing import List
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
 
 from drake_flight.errors import ConfigError
 from drake_flight.math.quaternion import rpy_to_quat
@@ -33,7 +34,7 @@ class Phase:
 
 @dataclass
 class ControllerConfig:
-    period_s: float = 0.002  # 500 Hz
+    period_s: float = 0.002  # 500 Hz; 0: continuous time (analysis)
     gains: ZeroMomentGains = field(default_factory=ZeroMomentGains)
     initial_force_fraction: float = 0.5  # f(0) / (m g); the paper starts at 1/2
 
@@ -110,6 +111,8 @@ class MultirotorScenario:
     plant: MultibodyPlantConfig = field(
         default_factory=lambda: MultibodyPlantConfig(
             time_step=0.001, discrete_contact_approximation="tamsi"))
+    # Integrator settings; they matter for continuous plants (plant.time_step = 0).
+    simulator: SimulatorConfig = field(default_factory=SimulatorConfig)
     # Fig. 5: if not empty, one run per initial attitude [roll, pitch, yaw] (rad).
     initial_attitude_grid_rpy_rad: list[list[float]] = field(default_factory=list)
     log_period_s: float = 0.01
@@ -130,7 +133,13 @@ def validate_multirotor(s, prefix="multirotor"):
     check_vector(s.initial_position_m, 3, f"{prefix}.initial_position_m", "coordinates (m)")
     check_vector(s.initial_rpy_rad, 3, f"{prefix}.initial_rpy_rad", "angles (rad)")
     c = s.controller
-    check_positive(c.period_s, f"{prefix}.controller.period_s", "a positive period (s)")
+    check_non_negative(c.period_s, f"{prefix}.controller.period_s",
+                       "a period (s) > 0, or 0 for a continuous-time controller")
+    if c.period_s == 0 and (s.nonidealities.feedback_delay.enabled
+                            or s.nonidealities.feedback_sampling.enabled):
+        raise ConfigError(f"{prefix}.controller.period_s",
+                          "a positive period when feedback_delay or feedback_sampling is on",
+                          c.period_s)
     for name in ("k_pp", "k_pd", "k_ap", "k_ad", "k_delta"):
         check_positive(getattr(c.gains, name), f"{prefix}.controller.gains.{name}",
                        "a positive gain")
@@ -178,8 +187,8 @@ def validate_multirotor(s, prefix="multirotor"):
                        "a positive time constant (s)")
     check_non_negative(n.rotor_noise.relative_std, f"{p}.rotor_noise.relative_std",
                        "a relative standard deviation >= 0")
-    check_positive(s.plant.time_step, f"{prefix}.plant.time_step",
-                   "a positive time step (s): the plant is discrete")
+    check_non_negative(s.plant.time_step, f"{prefix}.plant.time_step",
+                       "a time step (s) > 0, or 0 for a continuous plant")
     for i, rpy in enumerate(s.initial_attitude_grid_rpy_rad):
         check_vector(rpy, 3, f"{prefix}.initial_attitude_grid_rpy_rad[{i}]", "angles (rad)")
     check_positive(s.log_period_s, f"{prefix}.log_period_s", "a positive period (s)")

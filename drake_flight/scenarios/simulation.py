@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common import RandomGenerator
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from drake_flight.errors import SimulationFailure
 
@@ -46,18 +46,22 @@ def extract_logs(loggers, root_context):
 
 def run_simulator(*, diagram, loggers, set_initial_conditions, duration_s, random_seed=0,
                   progress=False, divergence_check=None, chunk_s=0.5, realtime_rate=0.0,
-                  visualizer=None):
+                  visualizer=None, simulator_config=None):
     """Simulate ``diagram`` for ``duration_s`` s and return a ``SimulationResult``.
 
     ``set_initial_conditions(root_context)`` fills the initial state.
     ``divergence_check(root_context)`` returns a cause string when the run has diverged.
     ``visualizer``: a MeshcatVisualizer whose recording is started here (replay).
+    ``simulator_config``: Drake ``SimulatorConfig`` (integrator, accuracy).
     """
     simulator = Simulator(diagram)
+    if simulator_config is not None:
+        ApplySimulatorConfig(simulator_config, simulator)
     context = simulator.get_mutable_context()
     diagram.SetRandomContext(context, RandomGenerator(int(random_seed)))
     set_initial_conditions(context)
-    simulator.set_target_realtime_rate(realtime_rate)
+    if realtime_rate:
+        simulator.set_target_realtime_rate(realtime_rate)
     if visualizer is not None:
         visualizer.StartRecording(False)
     bar = None

@@ -39,13 +39,19 @@ def quantisation_step(*, min_speed, max_speed, bits):
 
 
 def make_motor(*, n, time_constant_s, period_s):
-    """First-order motor G(s) = 1/(1 + tau s) per rotor, exactly discretised (ZOH).
+    """First-order motor G(s) = 1/(1 + tau s) per rotor, exactly discretised (ZOH) at
+    ``period_s`` (s), or continuous when ``period_s`` is 0.
 
     Input: speed command (n, rad/s). Output/state: rotor speed (n, rad/s).
     """
-    a = float(np.exp(-period_s / time_constant_s))
     eye = np.eye(n)
-    system = LinearSystem(A=a * eye, B=(1 - a) * eye, C=eye, D=0 * eye, time_period=period_s)
+    if period_s > 0:
+        a = float(np.exp(-period_s / time_constant_s))
+        system = LinearSystem(A=a * eye, B=(1 - a) * eye, C=eye, D=0 * eye,
+                              time_period=period_s)
+    else:
+        system = LinearSystem(A=-eye / time_constant_s, B=eye / time_constant_s, C=eye,
+                              D=0 * eye)
     system.set_name("motor")
     return system
 
