@@ -6,9 +6,12 @@ YAML, list items addressed by index) are applied to the YAML tree before typing,
 get the same checks as the file. Unknown keys are errors.
 """
 
-from dataclasses import dataclass, field
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass
 from pathlib import Path
-from typing import List, Optional
+from typing import Optional
 
 import yaml
 from pydrake.common.yaml import yaml_load_typed
@@ -90,15 +93,52 @@ def load_scenario(name_or_path, overrides=()):
     try:
         tree = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as e:
-        raise ConfigError(str(path), "valid YAML", str(e).splitlines()[0]) from e
+        raise ConfigError(str(path), "valid YAML", " ".join(str(e).split())) from e
     for text in overrides:
         keys, value = parse_override(text)
         tree = _apply_override(tree, keys, value, ".".join(keys))
     return scenario_from_tree(tree, default_name=path.stem)
 
 
+def _schema_fields(schema):
+    """{field name: type or None} of a dataclass or a Drake config struct."""
+    if dataclasses.is_dataclass(schema):
+        hints = typing.get_type_hints(schema)
+        return {f.name: hints.get(f.name) for f in dataclasses.fields(schema)}
+    if hasattr(schema, "__fields__"):
+        return {f.name: None for f in schema.__fields__}
+    return None
+
+
+def check_known_keys(tree, schema, path=""):
+    """``ConfigError`` naming the dotted path of the first key the schema does not have."""
+    origin = typing.get_origin(schema)
+    if origin in (typing.Union, types.UnionType):
+        for arg in typing.get_args(schema):
+            if arg is not type(None):
+                return check_known_keys(tree, arg, path)
+    if origin is list and isinstance(tree, list):
+        (item,) = typing.get_args(schema) or (None,)
+        for i, value in enumerate(tree):
+            check_known_keys(value, item, f"{path}[{i}]")
+        return
+    fields = _schema_fields(schema) if isinstance(schema, type) else None
+    if fields is None or not isinstance(tree, dict):
+        return
+    for key, value in tree.items():
+        where = f"{path}.{key}" if path else str(key)
+        if key not in fields:
+            raise ConfigError(where, f"one of the keys of {path or 'the top level'}: "
+                              f"{', '.join(fields)}", "an unknown key")
+        check_known_keys(value, fields[key], where)
+
+
 def scenario_from_tree(tree, default_name="scenario"):
     """Type and validate a YAML tree (dict) as a ``ScenarioFile``."""
+    if not isinstance(tree, dict):
+        raise ConfigError("<top level>", "a mapping with name, description and a paper section",
+                          type(tree).__name__)
+    check_known_keys(tree, ScenarioFile)
     try:
         scenario = yaml_load_typed(schema=ScenarioFile, data=yaml.safe_dump(tree))
     except (RuntimeError, ValueError, TypeError) as e:

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common import RandomDistribution
-from pydrake.geometry import HalfSpace, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.geometry import Box, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, Propeller, PropellerInfo
@@ -69,11 +69,12 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
     body = plant.GetBodyByName("body", model)
     rpy0 = scenario.initial_rpy_rad if initial_rpy_rad is None else initial_rpy_rad
     p0 = np.asarray(scenario.initial_position_m, float)
-    if scenario.ground:
-        X_ground = RigidTransform([0, 0, p0[2] - vehicle.landing_gear_height_m])
-        plant.RegisterCollisionGeometry(plant.world_body(), X_ground, HalfSpace(), "ground",
+    if scenario.ground:  # a 40 m x 40 m slab whose top is under the landing gear
+        X_ground = RigidTransform([0, 0, p0[2] - vehicle.landing_gear_height_m - 0.5])
+        slab = Box(40.0, 40.0, 1.0)
+        plant.RegisterCollisionGeometry(plant.world_body(), X_ground, slab, "ground",
                                         CoulombFriction(0.8, 0.6))
-        plant.RegisterVisualGeometry(plant.world_body(), X_ground, HalfSpace(), "ground",
+        plant.RegisterVisualGeometry(plant.world_body(), X_ground, slab, "ground",
                                      np.array([0.85, 0.85, 0.8, 1.0]))
     plant.Finalize()
 

@@ -110,7 +110,7 @@ class MultirotorScenario:
     nonidealities: NonIdealities = field(default_factory=NonIdealities)
     plant: MultibodyPlantConfig = field(
         default_factory=lambda: MultibodyPlantConfig(
-            time_step=0.001, discrete_contact_approximation="tamsi"))
+            time_step=0.001, discrete_contact_approximation="sap"))
     # Integrator settings; they matter for continuous plants (plant.time_step = 0).
     simulator: SimulatorConfig = field(default_factory=SimulatorConfig)
     # Fig. 5: if not empty, one run per initial attitude [roll, pitch, yaw] (rad).

@@ -1,0 +1,75 @@
+"""The ``drake-flight`` command line: list, run with --set, the files it writes, errors."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from drake_flight.cli import main
+
+REQUIRED_SIGNALS = {"position": 3, "quaternion": 4, "velocity": 3, "angular_velocity": 3,
+                    "reference_position": 3, "rotor_command": 6, "rotor_speed": 6, "f": 1,
+                    "desired_quaternion": 4}
+
+
+def test_list_names_every_builtin_with_a_description(capsys):
+    assert main(["list"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    names = {line.split()[0] for line in lines}
+    assert {"hexarotor_three_phase", "hexarotor_three_phase_ideal",
+            "hexarotor_attitude_grid"} <= names
+    assert all(len(line.split()) > 3 for line in lines)
+
+
+def test_run_with_overrides_writes_the_run_folder(tmp_path):
+    out = tmp_path / "run"
+    code = main(["run", "hexarotor_three_phase", "--out", str(out), "--duration", "3",
+                 "--set", "multirotor.controller.gains.k_pp=10",
+                 "--set", "multirotor.random_seed=7", "--quiet"])
+    assert code == 0
+    assert {"log.npz", "summary.json", "fig4.png", "replay.html"} <= {
+        p.name for p in out.iterdir()}
+    with np.load(out / "log.npz") as log:
+        t = log["time"]
+        assert t.ndim == 1 and t[-1] == pytest.approx(3.0, abs=0.011)
+        for name, k in REQUIRED_SIGNALS.items():
+            assert log[name].shape == (len(t), k), name
+        assert np.allclose(np.linalg.norm(log["quaternion"], axis=1), 1.0)
+        assert log["position"][-1, 2] > 0.5  # it took off
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok"
+    assert summary["configuration"]["multirotor"]["controller"]["gains"]["k_pp"] == 10
+    assert summary["configuration"]["multirotor"]["random_seed"] == 7
+    assert "take_off_time_s" in summary["results"]
+    html = (out / "replay.html").read_text()
+    assert "meshcat" in html.lower() and len(html) > 10_000
+    png = (out / "fig4.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("yaml_text,message", [
+    ("multirotor:\n  controler: {}\n", "multirotor.controler"),
+    ("multirotor:\n  controller: {gains: {k_pp: -2}}\n", "multirotor.controller.gains.k_pp"),
+    ("multirotor:\n  phases: [{zero_moment_direction: [0, 1]}]\n",
+     "multirotor.phases[0].zero_moment_direction"),
+    ("multirotor: [\n", "valid YAML"),
+])
+def test_bad_yaml_exits_2_with_the_field(tmp_path, yaml_text, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml_text)
+    proc = subprocess.run([sys.executable, "-m", "drake_flight.cli", "run", str(path),
+                           "--out", str(tmp_path / "out"), "--quiet"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert message in proc.stderr
+    assert not (tmp_path / "out").exists()  # rejected before simulating
+
+
+def test_help_lists_the_options():
+    proc = subprocess.run([sys.executable, "-m", "drake_flight.cli", "run", "--help"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0
+    for option in ["--out", "--duration", "--set", "--meshcat", "--quiet"]:
+        assert option in proc.stdout
