@@ -116,3 +116,20 @@ def test_fact_1_force_mismatch_decays_exponentially_in_drake_loop():
     expected = out0.f_delta[None, :] * np.exp(-law.gains.k_delta * t)[:, None]
     assert np.linalg.norm(out0.f_delta) > 1.0
     assert np.abs(f_delta - expected).max() < 1e-6 * np.linalg.norm(out0.f_delta)
+
+
+def test_controller_law_matches_the_numpy_reference(hexarotor, rng):
+    """The optimised float implementation against the plain numpy transcription."""
+    from reference_zero_moment_law import reference_evaluate
+
+    law = make_law(hexarotor)
+    for k_q in [0.0, 1.0]:
+        for _ in range(20):
+            kw = dict(q_d=rpy_to_quat(rng.normal(size=3) * 0.5), f=rng.uniform(5, 20),
+                      p=rng.normal(size=3), q=rpy_to_quat(rng.normal(size=3) * 0.5),
+                      v=rng.normal(size=3), omega=rng.normal(size=3), p_r=rng.normal(size=3),
+                      d_star=D_TILT, q_r=rpy_to_quat(rng.normal(size=3)), k_q=k_q)
+            out = law.evaluate(**kw)
+            ref = reference_evaluate(law, **kw)
+            for name, value in ref.items():
+                assert_allclose(getattr(out, name), value, rtol=1e-11, atol=1e-9, err_msg=name)

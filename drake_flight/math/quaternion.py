@@ -63,10 +63,12 @@ def axis_angle(angle, axis):
 
 def quat_exp(omega_dt):
     """Quaternion of the rotation vector ``omega_dt`` (rad): exact step of eq. (5)."""
-    angle = np.linalg.norm(omega_dt)
+    x, y, z = np.asarray(omega_dt, dtype=float).tolist()
+    angle = (x * x + y * y + z * z) ** 0.5
     if angle < 1e-12:
-        return np.concatenate([[1.0], 0.5 * np.asarray(omega_dt)])
-    return axis_angle(angle, omega_dt / angle)
+        return np.array([1.0, 0.5 * x, 0.5 * y, 0.5 * z])
+    s = np.sin(angle / 2) / angle
+    return np.array([np.cos(angle / 2), s * x, s * y, s * z])
 
 
 def quat_derivative(q, omega_body):

@@ -25,7 +25,7 @@ from drake_flight.models.floating_base import STATE_SIZE, join_free_body_state
 from drake_flight.models.multirotor import (
     control_matrices, inertia_matrix, load_vehicle, rotor_arrays)
 from drake_flight.models.multirotor_sdf import vehicle_sdf
-from drake_flight.systems.rotor_drive import make_esc, make_motor, make_thrust_command
+from drake_flight.systems.rotor_drive import EscQuantizer, make_motor, make_thrust_command
 from drake_flight.systems.zero_moment_controller import ZeroMomentController, ZeroMomentLaw
 
 
@@ -41,7 +41,7 @@ class MultirotorDiagram:
     initial_state: np.ndarray = None  # plant state (13,)
     initial_controller_state: tuple = None  # (q_d, f)
     visualizer: object = None
-    held_blocks: list = field(default_factory=list)  # sampling/delay blocks to pre-fill
+    held_blocks: list = field(default_factory=list)  # sampling/delay/ESC blocks to pre-fill
     motor: object = None  # the motor block (its speed state is pre-set), or None
     model_instance: object = None
 
@@ -162,12 +162,15 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
     loggers["rotor_command"] = command
     motor = None
     if nonideal.any_actuator():
-        esc = builder.AddSystem(make_esc(
+        esc = builder.AddNamedSystem("esc", EscQuantizer(
             n=n, min_speed=vehicle.min_rotor_speed_rad_s,
             max_speed=vehicle.max_rotor_speed_rad_s,
-            bits=nonideal.esc_quantization.bits if nonideal.esc_quantization.enabled else 0))
+            bits=nonideal.esc_quantization.bits if nonideal.esc_quantization.enabled else 0,
+            period_s=c.period_s or scenario.plant.time_step or 0.001,
+            offset_s=scenario.plant.time_step))
         builder.Connect(command, esc.get_input_port())
         speed = esc.get_output_port()
+        held.append(esc)
         if nonideal.motor.enabled:
             motor = builder.AddSystem(make_motor(
                 n=n, time_constant_s=nonideal.motor.time_constant_s,
@@ -225,13 +228,19 @@ def set_initial_conditions(built, root_context):
     if built.diagram.HasSubsystemNamed("controller"):
         built.controller.set_controller_state(
             built.controller.GetMyMutableContextFromRoot(root_context), q_d=q_d, f=f)
+    u0 = built.controller.law.allocation(built.controller.d_star).u_bar * f
     for block in built.held_blocks:
         ctx = block.GetMyMutableContextFromRoot(root_context)
+        if isinstance(block, EscQuantizer):
+            ctx.SetDiscreteState(block.speed_command(u0))
+            continue
         size = ctx.get_discrete_state_vector().size()
         ctx.SetDiscreteState(np.tile(built.initial_state, size // STATE_SIZE))
-    if built.motor is not None:
-        u0 = built.controller.law.allocation(built.controller.d_star).u_bar * f
+    if built.motor is not None and built.motor.num_discrete_state_groups():
         built.motor.GetMyMutableContextFromRoot(root_context).SetDiscreteState(
+            np.sqrt(np.maximum(u0, 0.0)))
+    elif built.motor is not None:
+        built.motor.GetMyMutableContextFromRoot(root_context).SetContinuousState(
             np.sqrt(np.maximum(u0, 0.0)))
 
 

@@ -1,36 +1,52 @@
-"""Rotor actuation non-idealities of Michieletto et al. 2020, Sec. 7, as C++ Drake blocks.
+"""Rotor actuation non-idealities of Michieletto et al. 2020, Sec. 7, as Drake blocks.
 
 The chain, each stage switchable: u (22) -> ESC (speed command, quantised) -> motor
 G(s) = 1/(1 + tau s) -> speed-dependent noise -> u = s^2 -> Drake ``Propeller``.
 Speeds s are rotor speed magnitudes in rad/s; the rotors spin one way (their sigma), so
 the thrust command u_i = sigma_i |omega_i| omega_i = s_i^2 >= 0 and a negative u from the
 controller saturates at the ESC's minimum speed.
-The stages are ``SymbolicVectorSystem`` and ``LinearSystem`` blocks: no Python runs
-during simulation.
+The motor is a C++ ``LinearSystem``, the speed-to-thrust stage a ``SymbolicVectorSystem``
+(C++); the ESC is a small numpy LeafSystem evaluated once per controller tick.
 """
 
 import numpy as np
-from pydrake.symbolic import MakeVectorVariable, floor, max as sym_max, min as sym_min, sqrt
+from pydrake.symbolic import MakeVectorVariable
+from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import LinearSystem, SymbolicVectorSystem
 
 
-def make_esc(*, n, min_speed, max_speed, bits):
-    """ESC: input u (n) in (rad/s)^2, output speed command (n) in rad/s.
+class EscQuantizer(LeafSystem):
+    """ESC: latches the rotor input u (n, (rad/s)^2) and outputs a speed command (rad/s).
 
-    s = clamp(sqrt(max(u, 0)), min_speed, max_speed), rounded to a grid of 2^bits levels
-    over [min_speed, max_speed] when ``bits`` > 0 (``bits`` = 0: no quantisation).
+    s = clamp(sqrt(max(u, 0)), min_speed, max_speed), rounded to the nearest of 2^bits
+    levels over [min_speed, max_speed] when ``bits`` > 0 (``bits`` = 0: no rounding).
+    It samples its input every ``period_s`` s at ``offset_s`` (the scenario uses the
+    controller period, offset by one plant step: a 1 ms ESC latency by default) and
+    holds the result in its state, so nothing is recomputed between samples.
+    Ports: input ``rotor_command``, output ``speed_command``.
     """
-    u = MakeVectorVariable(n, "u")
-    out = []
-    step = (max_speed - min_speed) / (2 ** bits - 1) if bits > 0 else 0.0
-    for ui in u:
-        s = sym_min(sym_max(sqrt(sym_max(ui, 0.0)), min_speed), max_speed)
-        if bits > 0:
-            s = min_speed + step * floor((s - min_speed) / step + 0.5)
-        out.append(s)
-    system = SymbolicVectorSystem(input=u, output=out)
-    system.set_name("esc")
-    return system
+
+    def __init__(self, *, n, min_speed, max_speed, bits, period_s, offset_s=0.0,
+                 initial_speed=None):
+        super().__init__()
+        self.min_speed, self.max_speed, self.bits = float(min_speed), float(max_speed), bits
+        self.step = quantisation_step(min_speed=min_speed, max_speed=max_speed,
+                                      bits=bits) if bits > 0 else 0.0
+        self._u = self.DeclareVectorInputPort("rotor_command", n)
+        s0 = np.zeros(n) if initial_speed is None else np.asarray(initial_speed, float)
+        self._s = self.DeclareDiscreteState(s0)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_s, offset_s, self._update)
+        self.DeclareStateOutputPort("speed_command", self._s)
+
+    def speed_command(self, u):
+        """The quantised speed (rad/s) for rotor inputs u."""
+        s = np.clip(np.sqrt(np.maximum(u, 0.0)), self.min_speed, self.max_speed)
+        if self.step:
+            s = self.min_speed + self.step * np.round((s - self.min_speed) / self.step)
+        return s
+
+    def _update(self, context, discrete_state):
+        discrete_state.set_value(self._s, self.speed_command(self._u.Eval(context)))
 
 
 def quantisation_step(*, min_speed, max_speed, bits):

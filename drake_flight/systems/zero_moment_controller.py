@@ -27,17 +27,13 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_flight.errors import SimulationFailure
-from drake_flight.math.quaternion import IDENTITY, quat_exp, quat_inv, quat_mul, rotation
+from drake_flight.math.quaternion import IDENTITY, quat_exp
+from drake_flight.math.vec3 import (
+    conj as _conj, cross as _cross, dot as _dot, qmul as _qmul, rotate as _rotate)
 from drake_flight.models.floating_base import STATE_SIZE, split_free_body_state
 from drake_flight.models.multirotor import zero_moment_allocation
 
 GRAVITY = 9.81  # m/s^2
-E3 = np.array([0.0, 0.0, 1.0])
-
-
-def _cross(a, b):
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
 
 
 @dataclass
@@ -73,59 +69,84 @@ class ZeroMomentLaw:
     def __init__(self, *, F, M, mass_kg, inertia, gains, gravity=GRAVITY):
         self.F, self.M = np.asarray(F, float), np.asarray(M, float)
         self.m, self.J, self.g = float(mass_kg), np.asarray(inertia, float), float(gravity)
+        self.J_list = self.J.tolist()
         self.gains = gains
         self._allocations = {}
 
     def allocation(self, d_star):
         """``ZeroMomentAllocation`` for d* (memoised: it depends on d* only)."""
-        key = tuple(np.round(d_star, 12))
-        if key not in self._allocations:
-            self._allocations[key] = zero_moment_allocation(self.F, self.M, np.asarray(key))
-        return self._allocations[key]
+        key = tuple(np.asarray(d_star, dtype=float).tolist())
+        alloc = self._allocations.get(key)
+        if alloc is None:
+            alloc = self._allocations[key] = zero_moment_allocation(self.F, self.M,
+                                                                    np.asarray(key))
+        return alloc
 
     def evaluate(self, *, q_d, f, p, q, v, omega, p_r, d_star, q_r=IDENTITY, k_q=0.0):
-        """u (22), dx_c/dt (26), (29) and diagnostics, for omega in the body frame."""
+        """u (22), dx_c/dt (26), (29) and diagnostics, for omega in the body frame.
+
+        Quaternions are (w, x, y, z) and taken as unit. Scalar float arithmetic on
+        3-vectors (numpy costs ~1 us per small op; this runs at 500 Hz in a simulation);
+        ``tests/reference_zero_moment_law.py`` holds the plain numpy transcription it is
+        tested against.
+        """
         G, m, g = self.gains, self.m, self.g
-        kpp, kpd, kD = G.k_pp, G.k_pd, G.k_delta
+        kpp, kpd, kD, f = G.k_pp, G.k_pd, G.k_delta, float(f)
         alloc = self.allocation(d_star)
-        d = alloc.d_star
-        R, R_d = rotation(q), rotation(q_d)
-        e_p, e_v = p - p_r, v
-        f_r = m * g * E3 - kpp * e_p - kpd * e_v  # (25)
-        Rd_d = R_d @ d
-        f_delta = Rd_d * f - f_r  # (27)
+        d = alloc.d_star.tolist()
+        q, q_d = q.tolist(), q_d.tolist()
+        e_p = [a - b for a, b in zip(p.tolist(), p_r.tolist())]
+        e_v = v.tolist()
+        f_r = [-kpp * a - kpd * b for a, b in zip(e_p, e_v)]  # (25)
+        f_r[2] += m * g
+        Rd_d = _rotate(q_d, d)
+        f_delta = [a * f - b for a, b in zip(Rd_d, f_r)]  # (27)
         c_p, c_v, c_f = kpd * kpp / m, kpd * kpd / m - kpp, kpd / m + kD
-        nu = c_p * e_p + c_v * e_v - c_f * f_delta  # (30)
-        a = R_d.T @ nu
-        omega_d0 = _cross(d, a) / f  # (28)
-        f_dot = float(Rd_d @ nu)  # (29)
+        nu = [c_p * a + c_v * b - c_f * c for a, b, c in zip(e_p, e_v, f_delta)]  # (30)
+        a = _rotate(_conj(q_d), nu)  # R_d^T nu
+        omega_d0 = [x / f for x in _cross(d, a)]  # (28)
+        f_dot = _dot(Rd_d, nu)  # (29)
         # Remark 3, (65)-(67): restricted orientation stabilisation.
-        q_dr = quat_mul(quat_inv(q_r), q_d)
-        omega_dp = -k_q * d * float(d @ q_dr[1:])
-        omega_d = omega_d0 + omega_dp  # (66)
+        q_dr = _qmul(_conj(q_r.tolist()), q_d)
+        c_q = -k_q * _dot(d, q_dr[1:])
+        omega_dp = [c_q * x for x in d]
+        omega_d = [x + y for x, y in zip(omega_d0, omega_dp)]  # (66)
         # (33)-(38), corrected as in the module docstring.
-        k1 = c_v / m - c_f * kpd / m  # see the module docstring
-        kappa = 2.0 * float(d @ a) / f
+        k1 = c_v / m - c_f * kpd / m
+        kappa = 2.0 * _dot(d, a) / f
         k1_paper = c_v / m  # (34)
         k2 = -(k1_paper * kpp + kappa * c_p)
         k3 = c_p - k1_paper * kpd - kappa * c_v
         k4 = k1_paper + c_f * kD + kappa * c_f
-        bracket = k1 * ((R - R_d) @ d) * f + k2 * e_p + k3 * e_v + k4 * f_delta
-        omega_dd = _cross(d, R_d.T @ bracket) / f
+        R_d_vec = _rotate(q, d)
+        bracket = [k1 * (r - rd) * f + k2 * x + k3 * y + k4 * z
+                   for r, rd, x, y, z in zip(R_d_vec, Rd_d, e_p, e_v, f_delta)]
+        omega_dd = [x / f for x in _cross(d, _rotate(_conj(q_d), bracket))]
         if k_q != 0.0:
-            eps_dot = 0.5 * (q_dr[0] * omega_d + _cross(q_dr[1:], omega_d))
-            omega_dd = omega_dd - _cross(d, _cross(omega_dp, a)) / f \
-                - k_q * d * float(d @ eps_dot)
+            w = q_dr[0]
+            eps_dot = [0.5 * (w * x + y) for x, y in zip(omega_d, _cross(q_dr[1:], omega_d))]
+            c = k_q * _dot(d, eps_dot)
+            extra = _cross(d, _cross(omega_dp, a))
+            omega_dd = [x - y / f - c * z for x, y, z in zip(omega_dd, extra, d)]
         # (31)-(32): attitude tracking.
-        q_delta = quat_mul(quat_inv(q_d), q)
-        omega_delta = omega - omega_d
-        tau_r = (-G.k_ap * q_delta[1:] - G.k_ad * omega_delta
-                 + _cross(omega, self.J @ omega) + self.J @ omega_dd)
+        q_delta = _qmul(_conj(q_d), q)
+        w_body = omega.tolist()
+        omega_delta = [x - y for x, y in zip(w_body, omega_d)]
+        J = self.J_list
+        Jw = [J[0][0] * w_body[0] + J[0][1] * w_body[1] + J[0][2] * w_body[2],
+              J[1][0] * w_body[0] + J[1][1] * w_body[1] + J[1][2] * w_body[2],
+              J[2][0] * w_body[0] + J[2][1] * w_body[1] + J[2][2] * w_body[2]]
+        gyro = _cross(w_body, Jw)
+        Jdd = [J[i][0] * omega_dd[0] + J[i][1] * omega_dd[1] + J[i][2] * omega_dd[2]
+               for i in range(3)]
+        tau_r = np.array([-G.k_ap * e - G.k_ad * wd + gy + jd for e, wd, gy, jd in
+                          zip(q_delta[1:], omega_delta, gyro, Jdd)])
         u = alloc.M_K_pinv @ tau_r + alloc.u_bar * f  # (22)
-        q_d_dot = 0.5 * quat_mul(q_d, np.concatenate([[0.0], omega_d]))  # (26)
-        return ZeroMomentOutput(u=u, q_d_dot=q_d_dot, f_dot=f_dot, omega_d=omega_d,
-                                omega_dd=omega_dd, f_delta=f_delta, q_delta=q_delta,
-                                omega_delta=omega_delta, nu=nu)
+        q_d_dot = [0.5 * x for x in _qmul(q_d, [0.0] + omega_d)]  # (26)
+        return ZeroMomentOutput(
+            u=u, q_d_dot=np.array(q_d_dot), f_dot=f_dot, omega_d=np.array(omega_d),
+            omega_dd=np.array(omega_dd), f_delta=np.array(f_delta),
+            q_delta=np.array(q_delta), omega_delta=np.array(omega_delta), nu=np.array(nu))
 
 
 class ZeroMomentController(LeafSystem):
@@ -223,17 +244,19 @@ class ZeroMomentController(LeafSystem):
             raise SimulationFailure(context.get_time(),
                                     f"controller state f = {f:.3g} N reached 0 (eq. (28) "
                                     "is singular there)")
-        return self.law.evaluate(q_d=x_c[:4] / np.linalg.norm(x_c[:4]), f=f, p=p, q=q, v=v,
-                                 omega=omega, p_r=self._p_r_in.Eval(context), d_star=d,
-                                 q_r=q_r / np.linalg.norm(q_r), k_q=k_q)
+        # q_d is normalised (continuous mode lets its norm drift); q_r is taken as unit.
+        q_d = x_c[:4] / float(x_c[:4] @ x_c[:4]) ** 0.5
+        return self.law.evaluate(q_d=q_d, f=f, p=p, q=q, v=v, omega=omega,
+                                 p_r=self._p_r_in.Eval(context), d_star=d, q_r=q_r, k_q=k_q)
 
     def _update(self, context, discrete_state):
         out = self._law(context)
-        x_c = self._controller_state(context)
+        x_c = self._controller_state(context).tolist()
         h = self.period_s
-        q_d = quat_mul(x_c[:4], quat_exp(out.omega_d * h))
-        discrete_state.set_value(self._xc, np.concatenate([q_d / np.linalg.norm(q_d),
-                                                           [x_c[4] + h * out.f_dot]]))
+        q_d = _qmul(x_c[:4], quat_exp(out.omega_d * h).tolist())  # exact step of (26)
+        n = _dot(q_d[1:], q_d[1:]) + q_d[0] * q_d[0]
+        discrete_state.set_value(self._xc, np.array([x / n ** 0.5 for x in q_d]
+                                                    + [x_c[4] + h * out.f_dot]))
         discrete_state.set_value(self._u, out.u)
         for name, _, attr in self.DIAGNOSTICS:
             discrete_state.set_value(self._diag[name], getattr(out, attr))

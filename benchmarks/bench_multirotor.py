@@ -1,0 +1,74 @@
+"""Speed of the zero-moment multirotor experiment (printed figures, never pass/fail).
+
+    .venv/bin/python benchmarks/bench_multirotor.py [--repeats 3]
+
+Prints, in one run on this machine:
+  - the controller tick (one ZeroMomentController discrete update, as the simulator
+    calls it) median and p99 in microseconds, over states sampled along the experiment;
+  - wall time and real-time factor of the 30 s three-phase experiment with every
+    non-ideality (no Meshcat);
+  - the floor: the same diagram with the controller replaced by a constant-command C++
+    source.
+"""
+
+import argparse
+import time
+
+import numpy as np
+from pydrake.common import RandomGenerator
+
+from drake_flight.scenarios.config import load_scenario
+from drake_flight.scenarios.multirotor import build_multirotor_diagram, set_initial_conditions
+from drake_flight.scenarios.simulation import run_simulator
+
+
+def simulate(scenario, constant_command=False):
+    built = build_multirotor_diagram(scenario, constant_command=constant_command)
+    result = run_simulator(diagram=built.diagram, loggers=built.loggers,
+                           set_initial_conditions=lambda c: set_initial_conditions(built, c),
+                           duration_s=scenario.duration_s, random_seed=scenario.random_seed)
+    return result
+
+
+def controller_ticks(scenario, samples=200, repeats=20):
+    """Time one discrete update of the controller at states along the experiment."""
+    from pydrake.systems.analysis import Simulator
+
+    built = build_multirotor_diagram(scenario)
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    built.diagram.SetRandomContext(context, RandomGenerator(0))
+    set_initial_conditions(built, context)
+    controller = built.controller
+    times = []
+    for t in np.linspace(0.1, scenario.duration_s, samples):
+        simulator.AdvanceTo(t)
+        ctx = controller.GetMyContextFromRoot(context)
+        values = controller.AllocateDiscreteVariables()
+        for _ in range(repeats):
+            start = time.perf_counter()
+            controller.CalcForcedDiscreteVariableUpdate(ctx, values)
+            times.append(time.perf_counter() - start)
+    return np.array(times) * 1e6
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeats", type=int, default=3, help="simulations per figure")
+    args = parser.parse_args()
+    scenario = load_scenario("hexarotor_three_phase").multirotor
+    ticks = controller_ticks(scenario)
+    print(f"controller tick: median {np.median(ticks):.1f} us, p99 "
+          f"{np.percentile(ticks, 99):.1f} us ({len(ticks)} ticks)")
+    for label, constant in [("full experiment", False), ("floor (constant C++ command)", True)]:
+        walls = []
+        for _ in range(args.repeats):
+            result = simulate(scenario, constant_command=constant)
+            walls.append(result.wall_time_s)
+        wall = min(walls)
+        print(f"{label}: {scenario.duration_s:.0f} s simulated in {wall:.3f} s wall "
+              f"(best of {args.repeats}), real-time factor {scenario.duration_s / wall:.1f}")
+
+
+if __name__ == "__main__":
+    main()
