@@ -3,12 +3,14 @@
     .venv/bin/python benchmarks/bench_multirotor.py [--repeats 3]
 
 Prints, in one run on this machine:
-  - the controller tick (one ZeroMomentController discrete update, as the simulator
-    calls it) median and p99 in microseconds, over states sampled along the experiment;
+  - the controller tick (one ZeroMomentController discrete update through Drake's
+    ``EvalUniquePeriodicDiscreteUpdate``: input evaluation, the law, the state writes)
+    median and p99 in microseconds, over states sampled along the experiment;
   - wall time and real-time factor of the 30 s three-phase experiment with every
     non-ideality (no Meshcat);
   - the floor: the same diagram with the controller replaced by a constant-command C++
-    source.
+    source (with its noisy hover command the vehicle tips over and rests on the ground,
+    so contact dominates it), and the same floor without the ground.
 """
 
 import argparse
@@ -43,12 +45,14 @@ def controller_ticks(scenario, samples=200, repeats=20):
     times = []
     for t in np.linspace(0.1, scenario.duration_s, samples):
         simulator.AdvanceTo(t)
-        ctx = controller.GetMyContextFromRoot(context)
-        values = controller.AllocateDiscreteVariables()
-        for _ in range(repeats):
+        sub = controller.GetMyContextFromRoot(context)
+        for i in range(repeats):
+            # Drake caches the update per context; a new time makes it compute again.
+            context.SetTime(t + 1e-9 * (i + 1))
             start = time.perf_counter()
-            controller.CalcForcedDiscreteVariableUpdate(ctx, values)
+            controller.EvalUniquePeriodicDiscreteUpdate(sub)
             times.append(time.perf_counter() - start)
+        context.SetTime(t)
     return np.array(times) * 1e6
 
 
@@ -60,10 +64,14 @@ def main():
     ticks = controller_ticks(scenario)
     print(f"controller tick: median {np.median(ticks):.1f} us, p99 "
           f"{np.percentile(ticks, 99):.1f} us ({len(ticks)} ticks)")
-    for label, constant in [("full experiment", False), ("floor (constant C++ command)", True)]:
+    no_ground = load_scenario("hexarotor_three_phase", ["multirotor.ground=false"]).multirotor
+    for label, s, constant in [
+            ("full experiment", scenario, False),
+            ("floor (same diagram, constant C++ command)", scenario, True),
+            ("floor without the ground (the vehicle never touches it)", no_ground, True)]:
         walls = []
         for _ in range(args.repeats):
-            result = simulate(scenario, constant_command=constant)
+            result = simulate(s, constant_command=constant)
             walls.append(result.wall_time_s)
         wall = min(walls)
         print(f"{label}: {scenario.duration_s:.0f} s simulated in {wall:.3f} s wall "
