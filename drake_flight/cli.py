@@ -3,6 +3,8 @@
     drake-flight list
     drake-flight run SCENARIO [--out DIR] [--duration S] [--set KEY=VALUE ...]
                      [--meshcat] [--quiet]
+    drake-flight sweep SCENARIO --grid KEY=V1,V2,... [--grid ...] [--seeds N]
+                     [--workers K] [--scheduler ADDRESS] [--set KEY=VALUE ...] --out DIR
 
 SCENARIO is a built-in name (see ``list``) or a path to a YAML file. Bad input exits
 with status 2 and a message naming the field; a run that fails exits with status 1
@@ -36,6 +38,25 @@ def _parser():
     r.add_argument("--meshcat", action="store_true",
                    help="also serve the run live in Meshcat (prints the URL; real time)")
     r.add_argument("--quiet", action="store_true", help="no progress bar or messages")
+    w = sub.add_parser("sweep", help="run a grid of scenario variants in parallel (Dask)",
+                       description="Run the Cartesian product of --grid values (x --seeds) "
+                       "in parallel; writes DIR/results.csv, DIR/runs/<run>/ and summary "
+                       "plots. Re-running the same command skips completed runs.")
+    w.add_argument("scenario", metavar="SCENARIO",
+                   help="built-in scenario name or path to a scenario YAML file")
+    w.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
+                   help="a swept field and its values (comma-separated, or a YAML list); "
+                   "repeatable: the grid is their Cartesian product")
+    w.add_argument("--seeds", type=int, default=1, metavar="N",
+                   help="random seeds 0..N-1 per grid point (default 1)")
+    w.add_argument("--workers", type=int, default=2, metavar="K",
+                   help="local worker processes (default 2; ignored with --scheduler)")
+    w.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    w.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY=VALUE", help="override a field for every run")
+    w.add_argument("--out", type=Path, required=True, help="output folder")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
 
@@ -52,6 +73,8 @@ def main(argv=None):
             print(f"{name:32s} {description}")
         return 0
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
+    if args.command == "sweep":
+        return _sweep(args, say)
     try:
         scenario = load_scenario(args.scenario, args.overrides)
         if args.duration is not None and not args.duration > 0:
@@ -78,6 +101,33 @@ def main(argv=None):
               file=sys.stderr)
         return 1
     say(f"wrote {', '.join(sorted(p.name for p in Path(out).iterdir()))} in {out}")
+    return 0
+
+
+def _sweep(args, say):
+    from drake_flight.scenarios.sweep import parse_grid, sweep
+
+    try:
+        grid = parse_grid(args.grid)
+        if args.seeds < 1:
+            raise ConfigError("--seeds", "a positive integer", args.seeds)
+        if args.workers < 1:
+            raise ConfigError("--workers", "a positive integer", args.workers)
+        from drake_flight.scenarios.config import load_scenario, resolve_scenario_path
+
+        resolve_scenario_path(args.scenario)
+        load_scenario(args.scenario, args.overrides)
+    except ConfigError as e:
+        print(f"drake-flight: invalid sweep: {e}", file=sys.stderr)
+        return 2
+    rows = sweep(scenario=args.scenario, grid=grid, out_dir=args.out, seeds=args.seeds,
+                 workers=args.workers, scheduler=args.scheduler, overrides=args.overrides,
+                 progress=not args.quiet)
+    counts = {}
+    for row in rows:
+        counts[row["status"]] = counts.get(row["status"], 0) + 1
+    say(f"{len(rows)} runs: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+        + f"; results in {args.out / 'results.csv'}")
     return 0
 
 

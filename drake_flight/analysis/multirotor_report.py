@@ -24,8 +24,8 @@ def multirotor_metrics(logs, scenario, vehicle):
     t = logs["time"]
     e_p = np.linalg.norm(logs["position"] - logs["reference_position"], axis=1)
     speed_cmd = np.sqrt(np.maximum(logs["rotor_command"], 0.0))
-    phases = scenario.phases
-    ends = [ph.start_s for ph in phases[1:]] + [t[-1]]
+    phases = [ph for ph in scenario.phases if ph.start_s < t[-1]]  # those that ran
+    ends = [min(ph.start_s, t[-1]) for ph in scenario.phases[1:len(phases)]] + [t[-1]]
     out = {"phases": []}
     for ph, end in zip(phases, ends):
         tail = max(ph.start_s, end - 1.0)

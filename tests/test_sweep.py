@@ -1,0 +1,109 @@
+"""``drake-flight sweep``: grid x seeds on Dask, failures as rows, resumable, remote scheduler."""
+
+import csv
+import json
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+from drake_flight.cli import main
+from drake_flight.scenarios.sweep import flatten_metrics, parse_grid, sweep_points
+
+BASE = ["--set", "multirotor.duration_s=2.0"]
+
+
+def read_rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_grid_parsing_and_points():
+    grid = parse_grid(["multirotor.controller.gains.k_delta=0.5,1.3",
+                       "multirotor.initial_rpy_rad=[[0, 0, 0], [0.5, 0, 0]]"])
+    assert grid["multirotor.controller.gains.k_delta"] == [0.5, 1.3]
+    assert grid["multirotor.initial_rpy_rad"] == [[0, 0, 0], [0.5, 0, 0]]
+    points = sweep_points(grid, seeds=3)
+    assert len(points) == 2 * 2 * 3
+    assert len({p["run_id"] for p in points}) == len(points)
+    assert flatten_metrics({"a": 1.0, "phases": [{"b": 2}], "c": {"d": 3}}) == {
+        "a": 1.0, "phase0_b": 2, "c_d": 3}
+
+
+def test_local_sweep_with_failures_and_resume(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    args = ["sweep", "hexarotor_three_phase_ideal", *BASE,
+            "--grid", "multirotor.controller.gains.k_ad=2.5,500,-1",
+            "--seeds", "2", "--workers", "2", "--out", str(out), "--quiet"]
+    assert main(args) == 0
+    rows = read_rows(out / "results.csv")
+    assert len(rows) == 6
+    status = {(r["multirotor.controller.gains.k_ad"], r["seed"]): r["status"] for r in rows}
+    assert status[("2.5", "0")] == status[("2.5", "1")] == "ok"
+    assert status[("500", "0")] == "failed"  # the discrete plant solver gives up
+    assert status[("-1", "0")] == "invalid"  # rejected before simulating
+    failed = next(r for r in rows if r["status"] == "failed")
+    assert failed["message"].startswith("t = ")
+    invalid = next(r for r in rows if r["status"] == "invalid")
+    assert "k_ad" in invalid["message"]
+    ok = next(r for r in rows if r["status"] == "ok")
+    assert float(ok["final_position_error_m"]) >= 0 and float(ok["wall_time_s"]) > 0
+    run_dir = out / "runs" / ok["run_id"]
+    assert {"log.npz", "summary.json", "replay.html", "row.json"} <= {
+        p.name for p in run_dir.iterdir()}
+    assert (out / "sweep_multirotor.controller.gains.k_ad.png").exists()
+    # Resume: the completed rows are reused, not recomputed.
+    stamps = {r["run_id"]: (out / "runs" / r["run_id"] / "row.json").stat().st_mtime_ns
+              for r in rows}
+    assert main(args) == 0
+    for run_id, stamp in stamps.items():
+        assert (out / "runs" / run_id / "row.json").stat().st_mtime_ns == stamp
+    assert read_rows(out / "results.csv") == rows
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def dask_scheduler(tmp_path):
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    procs = [subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+         "--port", str(port), "--dashboard-address", ":0"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    time.sleep(2.0)
+    procs.append(subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+         "--nworkers", "2", "--dashboard-address", ":0", "--local-directory", str(tmp_path)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    from dask.distributed import Client
+
+    with Client(address, timeout=30) as client:
+        client.wait_for_workers(2, timeout=60)
+    yield address
+    for p in reversed(procs):
+        p.terminate()
+        p.wait(timeout=30)
+
+
+def test_sweep_on_an_existing_scheduler(tmp_path, dask_scheduler):
+    out = tmp_path / "remote"
+    assert main(["sweep", "hexarotor_three_phase_ideal", *BASE, "--grid",
+                 "multirotor.controller.gains.k_delta=1.0,2.0", "--scheduler", dask_scheduler,
+                 "--out", str(out), "--quiet"]) == 0
+    rows = read_rows(out / "results.csv")
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    summary = json.loads((out / "runs" / rows[1]["run_id"] / "summary.json").read_text())
+    assert summary["configuration"]["multirotor"]["controller"]["gains"]["k_delta"] == 2.0
+
+
+def test_bad_grid_is_rejected(tmp_path, capsys):
+    assert main(["sweep", "hexarotor_three_phase_ideal", "--grid", "no_equals",
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "--grid" in capsys.readouterr().err
