@@ -190,13 +190,14 @@ def plot_sweep(rows, keys, out, metrics=None):
     ok = [r for r in rows if r.get("status") == "ok"]
     if not ok:
         return
-    if metrics is None:  # numeric metrics that vary across the runs, at most six
+    if metrics is None:  # numeric metrics, those that vary across the runs first; six
         def numeric(k):
             return [r.get(k) for r in ok if isinstance(r.get(k), (int, float))
                     and not isinstance(r.get(k), bool) and np.isfinite(r.get(k))]
-        metrics = [k for k in ok[0] if k not in set(keys) | {"seed", "wall_time_s"}
-                   and not k.endswith(("_start_s", "_end_s")) and len(set(numeric(k))) > 1]
-        metrics = metrics[:6]
+        candidates = [k for k in ok[0] if k not in set(keys) | {"seed", "wall_time_s"}
+                      and not k.endswith(("_start_s", "_end_s")) and numeric(k)]
+        varying = [k for k in candidates if len(set(numeric(k))) > 1]
+        metrics = (varying or candidates)[:6]
     if not metrics:
         return
     for key in keys:
