@@ -63,11 +63,8 @@ def _phase_lines(ax, scenario):
         ax.axvline(ph.start_s, color="0.6", lw=0.8, ls=":")
 
 
-def plot_fig4(logs, scenario, vehicle, path, title="zero-moment-direction control"):
-    """The eight panels of Fig. 4; written to ``path`` (PNG)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+def plot_fig4(logs, scenario, vehicle, path=None, title="zero-moment-direction control"):
+    """The eight panels of Fig. 4; written to ``path`` (PNG) if given, else returned."""
     import matplotlib.pyplot as plt
 
     t = logs["time"]
@@ -117,18 +114,24 @@ def plot_fig4(logs, scenario, vehicle, path, title="zero-moment-direction contro
         ax.grid(alpha=0.3)
     fig.suptitle(f"{title} (as Fig. 4 of Michieletto et al. 2020)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    return _save_or_return(fig, path, dpi=110)
+
+
+def _save_or_return(fig, path, dpi):
+    if path is None:
+        return fig
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
+    return None
 
 
-def plot_fig5(runs, scenario, vehicle, path):
+def plot_fig5(runs, scenario, vehicle, path=None):
     """Fig. 5: RPY of q_Delta, e_p, f and rotor speeds for each initial attitude.
 
-    ``runs``: list of (label, logs).
+    ``runs``: list of (label, logs). Written to ``path`` (PNG) if given, else returned.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(4, 3, figsize=(13, 11), sharex=True)
@@ -162,8 +165,8 @@ def plot_fig5(runs, scenario, vehicle, path):
     axes[2, 0].axhline(vehicle.mass_kg * GRAVITY, color="k", ls="--", lw=1)
     for j in range(3):
         axes[3, j].set_xlabel("time [s]")
-    axes[0, 0].legend(fontsize=7, title=r"($\phi_0$, $\theta_0$) [deg]", title_fontsize=7)
+    axes[3, 0].legend(fontsize=7, title=r"($\phi_0$, $\theta_0$) [deg]", title_fontsize=7,
+                      loc="upper right")
     fig.suptitle("Fig. 5 of Michieletto et al. 2020: phase 2 from nine initial attitudes")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    return _save_or_return(fig, path, dpi=100)

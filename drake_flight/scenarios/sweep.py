@@ -182,9 +182,6 @@ def write_results(path, rows):
 
 def plot_sweep(rows, keys, out, metrics=None):
     """One PNG per swept key: each numeric metric against it (ok runs, mean over seeds)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     ok = [r for r in rows if r.get("status") == "ok"]
