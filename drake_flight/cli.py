@@ -65,11 +65,10 @@ def main(argv=None):
     from drake_flight.scenarios.config import builtin_scenarios, load_scenario
 
     if args.command == "list":
+        import yaml
+
         for name, path in builtin_scenarios().items():
-            try:
-                description = load_scenario(path).description
-            except ConfigError as e:
-                description = f"(invalid: {e})"
+            description = (yaml.safe_load(path.read_text()) or {}).get("description", "")
             print(f"{name:32s} {description}")
         return 0
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))

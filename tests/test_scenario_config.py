@@ -11,13 +11,20 @@ from drake_flight.models.multirotor_sdf import tilted_hexarotor, vehicle_sdf
 from drake_flight.scenarios.config import builtin_scenarios, load_scenario
 
 
+NEEDS_MODEL_FILE = {"ironcub_mk1_hover_translate"}  # the URDF is not shipped
+
+
 def test_builtin_scenarios_load_and_have_descriptions():
     names = builtin_scenarios()
     assert {"hexarotor_three_phase", "hexarotor_three_phase_ideal",
-            "hexarotor_attitude_grid"} <= set(names)
-    for name in names:
+            "hexarotor_attitude_grid", "flying_humanoid_sim1", "flying_humanoid_sim2"} <= set(
+        names)
+    for name in set(names) - NEEDS_MODEL_FILE:
         scenario = load_scenario(name)
         assert scenario.description and scenario.name == name
+    for name in NEEDS_MODEL_FILE:
+        with pytest.raises(ConfigError, match="model_file: expected an existing URDF"):
+            load_scenario(name)
 
 
 def test_shipped_model_files_match_their_generator():

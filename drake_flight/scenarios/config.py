@@ -17,6 +17,8 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_flight.errors import ConfigError
+from drake_flight.scenarios.flying_humanoid_config import (
+    FlyingHumanoidScenario, validate_flying_humanoid)
 from drake_flight.scenarios.multirotor_config import MultirotorScenario, validate_multirotor
 
 #: Folder of the built-in scenarios (``<project>/diagrams``).
@@ -29,13 +31,17 @@ class ScenarioFile:
 
     name: str = ""
     description: str = ""
-    multirotor: Optional[MultirotorScenario] = None
+    multirotor: Optional[MultirotorScenario] = None  # Michieletto et al. 2020
+    flying_humanoid: Optional[FlyingHumanoidScenario] = None  # Pucci et al. 2017
+
+    SECTIONS = ("multirotor", "flying_humanoid")
 
     def section(self):
         """The one paper section that is set (``ConfigError`` if none or several)."""
-        sections = {k: getattr(self, k) for k in ("multirotor",) if getattr(self, k)}
+        sections = {k: getattr(self, k) for k in self.SECTIONS if getattr(self, k)}
         if len(sections) != 1:
-            raise ConfigError("<top level>", "exactly one of: multirotor", sorted(sections))
+            raise ConfigError("<top level>", f"exactly one of: {', '.join(self.SECTIONS)}",
+                              sorted(sections))
         return next(iter(sections.items()))
 
 
@@ -147,6 +153,6 @@ def scenario_from_tree(tree, default_name="scenario"):
     if not scenario.name:
         scenario.name = default_name
     kind, section = scenario.section()
-    if kind == "multirotor":
-        validate_multirotor(section)
+    {"multirotor": validate_multirotor, "flying_humanoid": validate_flying_humanoid}[kind](
+        section)
     return scenario

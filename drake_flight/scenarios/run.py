@@ -33,14 +33,14 @@ def run(*, scenario, out_dir, duration_s=None, meshcat=None, progress=True, log=
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     kind, section = scenario.section()
-    if kind != "multirotor":  # pragma: no cover - one kind today
-        raise NotImplementedError(kind)
     live = meshcat is not None
     meshcat = meshcat if live else _new_meshcat()
     summary = {"scenario": scenario.name, "description": scenario.description,
                "configuration": yaml.safe_load(yaml_dump_typed(scenario))}
     start = time.perf_counter()
-    if section.initial_attitude_grid_rpy_rad:
+    if kind == "flying_humanoid":
+        summary.update(_run_flying_humanoid(section, out, duration_s, meshcat, progress, live))
+    elif section.initial_attitude_grid_rpy_rad:
         summary.update(_run_grid(section, out, duration_s, meshcat, progress, log))
     else:
         result = simulate_multirotor(scenario=section, duration_s=duration_s, meshcat=meshcat,
@@ -61,6 +61,23 @@ def _status(result):
             "failure": None if result.failure is None else {
                 "time_s": result.failure.time, "cause": result.failure.cause},
             "simulated_s": result.sim_time_s, "realtime_factor": result.realtime_factor}
+
+
+def _run_flying_humanoid(section, out, duration_s, meshcat, progress, live):
+    from drake_flight.analysis.flying_humanoid_report import (
+        flying_humanoid_metrics, plot_flying_humanoid)
+    from drake_flight.scenarios.flying_humanoid import simulate_flying_humanoid
+
+    result = simulate_flying_humanoid(scenario=section, duration_s=duration_s,
+                                      meshcat=meshcat, progress=progress,
+                                      realtime_rate=1.0 if live else 0.0)
+    built = result.built
+    save_log(out / "log.npz", result.logs)
+    R_d = built.orientation_reference
+    plot_flying_humanoid(result.logs, built.robot, built.model.mass, R_d, out,
+                         orientation=section.controller.integral_form != "18")
+    return {"results": flying_humanoid_metrics(result.logs, section, built.robot,
+                                               built.model.mass, R_d), **_status(result)}
 
 
 def grid_label(rpy):

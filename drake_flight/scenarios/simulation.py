@@ -86,7 +86,10 @@ def run_simulator(*, diagram, loggers, set_initial_conditions, duration_s, rando
     except SimulationFailure as e:
         result.failure = e
     except Exception as e:  # noqa: BLE001 -- Drake wraps Python errors raised in callbacks
-        result.failure = SimulationFailure(context.get_time(), f"{type(e).__name__}: {e}")
+        message = " ".join(str(e).split())
+        if len(message) > 400:
+            message = message[:400] + " ..."
+        result.failure = SimulationFailure(context.get_time(), f"{type(e).__name__}: {message}")
     finally:
         result.wall_time_s = time.perf_counter() - start
         if bar is not None:

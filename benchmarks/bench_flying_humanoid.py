@@ -1,0 +1,95 @@
+"""Speed of the flying humanoid (Pucci et al. 2017), printed figures, never pass/fail.
+
+    .venv/bin/python benchmarks/bench_flying_humanoid.py [--duration 20]
+
+Prints, in one run: the controller tick (model quantities + QP (23), one
+MomentumFlightController update through Drake) and the torque-loop tick, median and p99
+in us; OSQP iterations and solve time; the real-time factor of simulation 1 at 1 kHz;
+and the floor: the same plant, jets and logging driven by constant C++ thrusts and zero
+torques (no Python in the loop).
+"""
+
+import argparse
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from drake_flight.scenarios.config import load_scenario
+from drake_flight.scenarios.flying_humanoid import (
+    build_flying_humanoid_diagram, simulate_flying_humanoid)
+
+
+def ticks(built, scenario, samples=100, repeats=5):
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    built.plant.SetPositionsAndVelocities(
+        built.plant.GetMyMutableContextFromRoot(context), built.model_instance,
+        built.initial_state)
+    out = {"controller": [], "torque loop": []}
+    for t in np.linspace(0.05, scenario.duration_s, samples):
+        simulator.AdvanceTo(t)
+        for name, system in (("controller", built.controller),
+                             ("torque loop", built.torque_loop)):
+            sub = system.GetMyContextFromRoot(context)
+            for i in range(repeats):
+                context.SetTime(t + 1e-9 * (i + 1))
+                start = time.perf_counter()
+                system.EvalUniquePeriodicDiscreteUpdate(sub)
+                out[name].append(time.perf_counter() - start)
+            context.SetTime(t)
+    return {k: np.array(v) * 1e6 for k, v in out.items()}
+
+
+def floor(scenario):
+    """Plant + jets + loggers with constant thrust and zero torque (C++ only)."""
+    from pydrake.multibody.plant import AddMultibodyPlant, Propeller, PropellerInfo
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+    from drake_flight.models.humanoid import add_robot, load_robot, thruster_frame_pose
+
+    robot, path = load_robot(scenario.robot)
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(scenario.plant, builder)
+    model = add_robot(plant, robot, path)
+    plant.Finalize()
+    infos = [PropellerInfo(*(lambda b, X: (b.index(), X))(*thruster_frame_pose(
+        plant, model, t)), 1.0, 0.0) for t in robot.thrusters]
+    jets = builder.AddSystem(Propeller(infos))
+    thrust = builder.AddSystem(ConstantVectorSource(np.full(len(infos), 80.0)))
+    zero = builder.AddSystem(ConstantVectorSource(np.zeros(plant.num_velocities())))
+    builder.Connect(thrust.get_output_port(), jets.get_command_input_port())
+    builder.Connect(plant.get_body_poses_output_port(), jets.get_body_poses_input_port())
+    builder.Connect(jets.get_output_port(), plant.get_applied_spatial_force_input_port())
+    builder.Connect(zero.get_output_port(), plant.get_applied_generalized_force_input_port())
+    for _ in range(10):
+        LogVectorOutput(plant.get_state_output_port(), builder, scenario.log_period_s)
+    simulator = Simulator(builder.Build())
+    start = time.perf_counter()
+    simulator.AdvanceTo(scenario.duration_s)
+    return time.perf_counter() - start
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--duration", type=float, default=20.0)
+    args = parser.parse_args()
+    scenario = load_scenario("flying_humanoid_sim1",
+                             [f"flying_humanoid.duration_s={args.duration}"]).flying_humanoid
+    built = build_flying_humanoid_diagram(scenario)
+    for name, us in ticks(built, scenario).items():
+        print(f"{name} tick: median {np.median(us):.0f} us, p99 {np.percentile(us, 99):.0f} us")
+    result = simulate_flying_humanoid(scenario=scenario)
+    logs = result.logs
+    print(f"OSQP: median {np.median(logs['qp_iterations'][1:]):.0f} iterations, solve "
+          f"{np.median(logs['qp_solve_time'][1:]) * 1e6:.0f} us median")
+    print(f"simulation 1: {scenario.duration_s:.0f} s simulated in {result.wall_time_s:.2f} s "
+          f"wall, real-time factor {result.realtime_factor:.2f}")
+    wall = floor(scenario)
+    print(f"floor (constant C++ thrusts, zero torques): {wall:.2f} s wall, real-time factor "
+          f"{scenario.duration_s / wall:.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Model quantities computed from a MultibodyPlant (momentum matrices, thrust maps)."""

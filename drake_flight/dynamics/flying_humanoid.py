@@ -1,0 +1,112 @@
+"""Model quantities of a jet-powered humanoid (Pucci et al. 2017, eqs. (1)-(13), (24)).
+
+Conventions: Drake's generalized velocity v = [w_B (world), v_B (world), s_dot] for the
+floating base (angular first) is used as is for nu; the paper's base-velocity order
+(linear first) never matters because v_B only enters through products with J_h^b and
+Lambda_b computed here in Drake's order. Momenta follow the paper: h = (linear, angular)
+about the centre of mass, world frame.
+
+``FlyingHumanoidModel.compute(state, T)`` returns, for one state of the plant:
+
+- ``J_h`` (6 x nv): centroidal momentum matrix, h = J_h v (13). Drake has no direct call:
+  the base rows of M v are the spatial momentum about the base origin in world
+  (the generalized force conjugate to [w_B, v_B] is the spatial force there), shifted to
+  the centre of mass.
+- ``A`` (6 x k): the thrust map of (8), A T = net jet wrench about the CoM.
+- ``Lambda`` (6 x nv): (12), d(A)/dt T = Lambda v.
+- ``M``, ``b`` = C v + G, ``f`` = sum J_i^T i_i T_i: the terms of (3) and (24).
+- ``locked_inertia`` (3 x 3): the robot's rotational inertia about its CoM (20)-(21).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
+
+from drake_flight.math.quaternion import skew
+from drake_flight.models.humanoid import thruster_frame_pose
+
+
+@dataclass
+class HumanoidQuantities:
+    mass: float
+    com: np.ndarray
+    J_h: np.ndarray
+    A: np.ndarray
+    Lambda: np.ndarray
+    M: np.ndarray
+    b: np.ndarray
+    f: np.ndarray
+    locked_inertia: np.ndarray
+    R_B: np.ndarray  # base orientation
+    thrust_axes: np.ndarray  # (k, 3) world
+    thrust_points: np.ndarray  # (k, 3) world
+
+
+class FlyingHumanoidModel:
+    """Evaluates ``HumanoidQuantities`` on its own plant context (a scratch copy that each
+    call overwrites entirely: nothing is carried from one call to the next)."""
+
+    def __init__(self, plant, model, robot):
+        self.plant, self.model, self.robot = plant, model, robot
+        self.context = plant.CreateDefaultContext()
+        self.nq, self.nv = plant.num_positions(), plant.num_velocities()
+        base = plant.GetBodyByName(robot.base_link, model)
+        self.base = base
+        if not base.is_floating_base_body():
+            raise ValueError(f"{robot.base_link} is not the floating base of the model")
+        self.base_v = base.floating_velocities_start_in_v()
+        assert self.base_v == 0, "the floating base's velocities must come first"
+        self.joint_v = np.array([plant.GetJointByName(j, model).velocity_start()
+                                 for j in robot.joint_names()])
+        self.joint_q = np.array([plant.GetJointByName(j, model).position_start()
+                                 for j in robot.joint_names()])
+        self.jets = [thruster_frame_pose(plant, model, t) for t in robot.thrusters]
+        self.jet_frames = [plant.GetFrameByName(t.frame, model) for t in robot.thrusters]
+        self.axes_in_frame = [np.asarray(t.axis, float) for t in robot.thrusters]
+        self.mass = plant.CalcTotalMass(self.context, [model])
+        self.bodies = plant.GetBodyIndices(model)
+        self.world = plant.world_frame()
+        self.zero_vdot = np.zeros(self.nv)
+        self.no_forces = MultibodyForces(plant)
+
+    def set_state(self, x):
+        self.plant.SetPositionsAndVelocities(self.context, x)
+
+    def compute(self, x, T):
+        """All quantities at plant state ``x`` (nq + nv) with jet thrusts ``T`` (k, N)."""
+        plant, ctx, W = self.plant, self.context, self.world
+        plant.SetPositionsAndVelocities(ctx, x)
+        com = plant.CalcCenterOfMassPositionInWorld(ctx, [self.model])
+        M = plant.CalcMassMatrix(ctx)
+        b = plant.CalcInverseDynamics(ctx, self.zero_vdot, self.no_forces)  # C v + G
+        X_WB = plant.EvalBodyPoseInWorld(ctx, self.base)
+        # Centroidal momentum matrix, rows (linear, angular) about the CoM.
+        base_rows = M[self.base_v:self.base_v + 6]  # [angular about Bo; linear]
+        r = X_WB.translation() - com
+        J_h = np.vstack([base_rows[3:6], base_rows[0:3] + skew(r) @ base_rows[3:6]])
+        k = len(self.jets)
+        A = np.zeros((6, k))
+        Lambda = np.zeros((6, self.nv))
+        f = np.zeros(self.nv)
+        J_c = J_h[0:3] / self.mass  # m c_dot = h^l
+        axes, points = np.zeros((k, 3)), np.zeros((k, 3))
+        for i, frame in enumerate(self.jet_frames):
+            X_WF = frame.CalcPoseInWorld(ctx)
+            axis = X_WF.rotation().matrix() @ self.axes_in_frame[i]
+            o = X_WF.translation()
+            ri = o - com
+            A[:3, i], A[3:, i] = axis, skew(ri) @ axis
+            J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame,
+                                                  np.zeros(3), W, W)  # [w; v_o]
+            S_w = skew(axis) @ J[0:3]  # S(i) J_w
+            Lambda[0:3] -= T[i] * S_w
+            Lambda[3:6] -= T[i] * (skew(axis) @ (J[3:6] - J_c) + skew(ri) @ S_w)
+            f += (T[i] * axis) @ J[3:6]
+            axes[i], points[i] = axis, o
+        # Locked inertia: angular momentum of the rigid motion (omega, v_Bo = omega x r).
+        locked = J_h[3:6, 0:3] - J_h[3:6, 3:6] @ skew(r)
+        return HumanoidQuantities(
+            mass=self.mass, com=com, J_h=J_h, A=A, Lambda=Lambda, M=M, b=b, f=f,
+            locked_inertia=0.5 * (locked + locked.T),
+            R_B=X_WB.rotation().matrix(), thrust_axes=axes, thrust_points=points)

@@ -1,0 +1,266 @@
+"""Flying humanoid (Pucci et al. 2017): model quantities, Theorem 1, simulations, validation.
+
+Model identities are checked on the shipped icub_flyer and, where ../shared exists, on
+the real iRonCub-Mk1 URDF: J_h v equals Drake's spatial momentum about the CoM; A(q) T
+equals the net wrench of Drake's Propeller forces about the CoM; d(A T)/dt along a
+motion equals A u1 + Lambda v (11c) by central differences.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from pydrake.multibody.plant import MultibodyPlant, Propeller, PropellerInfo
+
+from drake_flight.dynamics.flying_humanoid import FlyingHumanoidModel
+from drake_flight.errors import ConfigError
+from drake_flight.math.quaternion import skew
+from drake_flight.models.humanoid import add_robot, load_robot, thruster_frame_pose
+from drake_flight.models import MODELS_DIR
+from drake_flight.models.humanoid_sdf import humanoid_sdf, robot_yaml
+from drake_flight.scenarios.config import load_scenario
+
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "models" / "icub"
+IRONCUB = SHARED / "iRonCub-Mk1.urdf"
+needs_shared = pytest.mark.skipif(not IRONCUB.exists(), reason="../shared/models/icub is "
+                                  "not here (a user's clone): the iRonCub-Mk1 URDF is needed")
+
+
+def make_model(name="icub_flyer", model_file=None):
+    robot, path = load_robot(name, model_file)
+    plant = MultibodyPlant(0.0)
+    instance = add_robot(plant, robot, path)
+    plant.Finalize()
+    return plant, instance, robot, FlyingHumanoidModel(plant, instance, robot)
+
+
+def random_state(plant, rng, scale=0.4):
+    x = np.concatenate([rng.normal(size=4), rng.normal(size=plant.num_positions() - 4) * scale,
+                        rng.normal(size=plant.num_velocities()) * scale])
+    x[:4] /= np.linalg.norm(x[:4])
+    return x
+
+
+MODELS = [("icub_flyer", None)] + ([("ironcub_mk1", str(IRONCUB))] if IRONCUB.exists() else [])
+
+
+def test_shipped_humanoid_matches_its_generator():
+    assert (MODELS_DIR / "icub_flyer.sdf").read_text() == humanoid_sdf()
+    assert (MODELS_DIR / "icub_flyer.yaml").read_text() == robot_yaml()
+    plant, _, robot, model = make_model()
+    assert len(robot.joint_names()) == 25
+    assert [len(g.joints) for g in robot.joint_groups] == [3, 5, 5, 6, 6]
+    assert 28 < model.mass < 36  # about 30 kg with four 1.05 kg jets
+
+
+@pytest.mark.parametrize("name,model_file", MODELS)
+def test_centroidal_momentum_matrix_against_drake(name, model_file, rng):
+    plant, instance, robot, model = make_model(name, model_file)
+    for _ in range(5):
+        x = random_state(plant, rng)
+        q = model.compute(x, np.zeros(len(robot.thrusters)))
+        h = plant.CalcSpatialMomentumInWorldAboutPoint(model.context, [instance], q.com)
+        v = x[plant.num_positions():]
+        assert_allclose(q.J_h @ v, np.concatenate([h.translational(), h.rotational()]),
+                        atol=1e-10)
+        inertia = plant.CalcSpatialInertia(model.context, plant.world_frame(),
+                                           plant.GetBodyIndices(instance)).Shift(q.com)
+        assert_allclose(q.locked_inertia,
+                        inertia.CalcRotationalInertia().CopyToFullMatrix3(), atol=1e-10)
+
+
+@pytest.mark.parametrize("name,model_file", MODELS)
+def test_thrust_map_against_propeller_forces(name, model_file, rng):
+    plant, instance, robot, model = make_model(name, model_file)
+    infos = []
+    for t in robot.thrusters:
+        body, X_BP = thruster_frame_pose(plant, instance, t)
+        infos.append(PropellerInfo(body.index(), X_BP, 1.0, 0.0))
+    jets = Propeller(infos)
+    ctx = jets.CreateDefaultContext()
+    for _ in range(3):
+        x = random_state(plant, rng)
+        T = rng.uniform(10, 100, len(robot.thrusters))
+        q = model.compute(x, T)
+        jets.get_command_input_port().FixValue(ctx, T)
+        jets.get_body_poses_input_port().FixValue(
+            ctx, plant.get_body_poses_output_port().Eval(model.context))
+        wrench = np.zeros(6)
+        for f in jets.get_spatial_forces_output_port().Eval(ctx):
+            body = plant.get_body(f.body_index)
+            X_WB = plant.EvalBodyPoseInWorld(model.context, body)
+            p = X_WB @ f.p_BoBq_B
+            force = f.F_Bq_W.translational()
+            wrench[:3] += force
+            wrench[3:] += f.F_Bq_W.rotational() + np.cross(p - q.com, force)
+        assert_allclose(q.A @ T, wrench, atol=1e-9)
+
+
+@pytest.mark.parametrize("name,model_file", MODELS)
+def test_thrust_map_rate_eq_11c(name, model_file, rng):
+    """d(A(q(t)) T(t))/dt = A u1 + Lambda v, by central differences along q_dot = N(q) v."""
+    plant, instance, robot, model = make_model(name, model_file)
+    k = len(robot.thrusters)
+    for _ in range(3):
+        x = random_state(plant, rng)
+        T, u1 = rng.uniform(10, 100, k), rng.normal(size=k) * 20
+        nq = plant.num_positions()
+        v = x[nq:]
+        ctx = plant.CreateDefaultContext()
+        plant.SetPositionsAndVelocities(ctx, x)
+        qdot = plant.MapVelocityToQDot(ctx, v)
+        h = 1e-6
+
+        def AT(sign):
+            xs = x.copy()
+            xs[:nq] += sign * h * qdot
+            xs[:4] /= np.linalg.norm(xs[:4])
+            return model.compute(xs, T + sign * h * u1).A @ (T + sign * h * u1)
+
+        fd = (AT(1) - AT(-1)) / (2 * h)
+        q = model.compute(x, T)
+        assert_allclose(q.A @ u1 + q.Lambda @ v, fd, atol=1e-5 * max(1, np.abs(fd).max()))
+
+
+def test_theorem_1_lyapunov_derivative(rng):
+    """With (15) solved exactly, V of (29) has V_dot = -h~'K_D h~ - xi~'K_O xi~ <= 0.
+
+    Pointwise check: V_dot from central differences of (I, h~, xi~) along the motion that
+    Assumption 1 prescribes (s_dot = u2, T_dot = u1, base velocity as given, momentum
+    rate A T - m g e3 from the Newton-Euler equations).
+    """
+    from drake_flight.systems.flying_humanoid import GRAVITY, FlightGains, \
+        MomentumFlightController
+
+    plant, instance, robot, model = make_model()
+    nq, jv = plant.num_positions(), model.joint_v
+    ctrl = MomentumFlightController(
+        model=model, gains=FlightGains(), period_s=1e-3, integral_form="18",
+        posture_reference=np.zeros(25), min_thrust_N=[0] * 4, max_thrust_N=[100] * 4,
+        solver="exact")
+    K_P, K_D, K_O = ctrl.K_P, ctrl.K_D, ctrl.K_O
+    ref = lambda t: np.concatenate([[0.1 * t, 0, 0.2 + 0.5 * t], [0.1, 0, 0.5], np.zeros(6)])
+    for _ in range(4):
+        x = random_state(plant, rng, 0.2)
+        T = rng.uniform(60, 95, 4)
+        integral = rng.normal(size=6) * 0.1
+        terms = ctrl.terms(x, T, ref(0.0), np.array([1.0, 0, 0, 0]), integral)
+        u1, u2, _, _ = ctrl.solve(0.0, terms, T, None)
+        x_star = x.copy()
+        x_star[nq:][jv] = u2  # Assumption 1: s_dot = u2
+        terms = ctrl.terms(x_star, T, ref(0.0), np.array([1.0, 0, 0, 0]), integral)
+        assert_allclose(terms["delta"] + terms["A"] @ u1 + terms["B"] @ u2, 0, atol=1e-8)
+
+        def lyapunov_parts(dt):
+            xs = x_star.copy()
+            ctx = plant.CreateDefaultContext()
+            plant.SetPositionsAndVelocities(ctx, x_star)
+            xs[:nq] += dt * plant.MapVelocityToQDot(ctx, x_star[nq:])
+            xs[:4] /= np.linalg.norm(xs[:4])
+            # Momentum evolves by Newton-Euler: h(dt) = h + dt (A T - m g e3); realise it
+            # by moving the base linear/angular velocity so that J_h v matches.
+            q0 = model.compute(x_star, T)
+            h_new = q0.J_h @ x_star[nq:] + dt * (q0.A @ T - q0.mass * GRAVITY * np.r_[0, 0, 1,
+                                                                                        0, 0, 0])
+            qs = model.compute(xs, T + dt * u1)
+            v = xs[nq:]
+            v[0:6] = np.linalg.solve(qs.J_h[:, 0:6], h_new - qs.J_h[:, 6:] @ v[6:])
+            xs[nq:] = v
+            t = ctrl.terms(xs, T + dt * u1, ref(dt), np.array([1.0, 0, 0, 0]),
+                                      integral + dt * terms["h_tilde"])
+            return t["I"], t["h_tilde"], t["xi"]
+
+        def V(parts):
+            I, h, xi = parts
+            return 0.5 * I @ K_P @ I + 0.5 * h @ h + 0.5 * xi @ K_O @ xi
+
+        dt = 1e-6
+        V_dot = (V(lyapunov_parts(dt)) - V(lyapunov_parts(-dt))) / (2 * dt)
+        h_t, xi = terms["h_tilde"], terms["xi"]
+        expected = -h_t @ K_D @ h_t - xi @ K_O @ xi
+        assert expected < 0
+        assert V_dot == pytest.approx(expected, rel=1e-3, abs=1e-6)
+
+
+@pytest.mark.parametrize("override,field", [
+    ("flying_humanoid.controller.gains.k_p=[5, 5, 5, 50, -1, 50]",
+     "flying_humanoid.controller.gains.k_p"),
+    ("flying_humanoid.controller.integral_form='19'", "flying_humanoid.controller.integral_form"),
+    ("flying_humanoid.reference.switch_times_s=[]", "flying_humanoid.reference.switch_times_s"),
+    ("flying_humanoid.initial_joint_positions_rad={no_such_joint: 1}",
+     "flying_humanoid.initial_joint_positions_rad"),
+])
+def test_bad_flight_settings_are_rejected(override, field):
+    with pytest.raises(ConfigError) as err:
+        load_scenario("flying_humanoid_sim1", [override])
+    assert err.value.field == field
+
+
+def robot_variant(tmp_path, edit):
+    text = (MODELS_DIR / "icub_flyer.yaml").read_text().replace(
+        "model_file: icub_flyer.sdf", f"model_file: {MODELS_DIR / 'icub_flyer.sdf'}")
+    path = tmp_path / "robot.yaml"
+    path.write_text(edit(text))
+    return path
+
+
+def test_missing_thruster_frame_and_bad_limits_are_rejected(tmp_path):
+    from drake_flight.scenarios.flying_humanoid import build_flying_humanoid_diagram
+
+    bad_frame = robot_variant(tmp_path, lambda t: t.replace("l_hand_jet", "l_hand_jat", 1))
+    scenario = load_scenario("flying_humanoid_sim1", [f"flying_humanoid.robot={bad_frame}"])
+    with pytest.raises(ConfigError, match=r"thrusters\[0\].frame.*l_hand_jat"):
+        build_flying_humanoid_diagram(scenario.flying_humanoid)
+    bad_limits = robot_variant(tmp_path, lambda t: t.replace("min_thrust_N: 0.0",
+                                                             "min_thrust_N: 150.0", 1))
+    with pytest.raises(ConfigError, match=r"thrusters\[0\].*min_thrust_N < max_thrust_N"):
+        load_scenario("flying_humanoid_sim1", [f"flying_humanoid.robot={bad_limits}"])
+    weak = robot_variant(tmp_path, lambda t: t.replace("max_thrust_N: 100.0",
+                                                       "max_thrust_N: 50.0"))
+    scenario = load_scenario("flying_humanoid_sim1", [f"flying_humanoid.robot={weak}"])
+    with pytest.raises(ConfigError, match="total max thrust above the weight"):
+        build_flying_humanoid_diagram(scenario.flying_humanoid)
+
+
+@needs_shared
+def test_ironcub_mk1_loads_with_its_real_jets():
+    plant, instance, robot, model = make_model("ironcub_mk1", str(IRONCUB))
+    assert plant.num_velocities() == 6 + 23  # neck locked
+    assert 43 < model.mass < 44
+
+
+@pytest.mark.slow
+def test_simulation_1_converges():
+    from drake_flight.scenarios.flying_humanoid import simulate_flying_humanoid
+
+    scenario = load_scenario("flying_humanoid_sim1").flying_humanoid
+    result = simulate_flying_humanoid(scenario=scenario)
+    assert result.failure is None
+    logs, t = result.logs, result.logs["time"]
+    e_c = np.linalg.norm(logs["com_position"] - logs["com_reference"], axis=1)
+    # Within 6 s of the start and of the 10 s switch the CoM error is below 5 cm.
+    assert e_c[(t > 6) & (t < 10)].max() < 0.05
+    assert e_c[t > 16].max() < 0.05
+    assert e_c[-1] < 0.01
+    assert logs["thrust"].min() >= 0 and logs["thrust"].max() <= 100 + 1e-9
+    e_s = np.linalg.norm(logs["joint_velocity_reference"] - logs["joint_velocity"], axis=1)
+    assert e_s[-1] < 1e-3
+    assert np.linalg.norm(logs["momentum_error"][-1, 3:]) < 1e-2
+
+
+@pytest.mark.slow
+def test_simulation_2_errors_stay_bounded():
+    """Helix, I of (21), R_d 60 deg away, 10 % model error: bounded (not zero) errors."""
+    from drake_flight.analysis.flying_humanoid_report import orientation_error_angle
+    from drake_flight.scenarios.flying_humanoid import simulate_flying_humanoid
+
+    scenario = load_scenario("flying_humanoid_sim2").flying_humanoid
+    result = simulate_flying_humanoid(scenario=scenario)
+    assert result.failure is None
+    logs, t = result.logs, result.logs["time"]
+    e_c = np.linalg.norm(logs["com_position"] - logs["com_reference"], axis=1)
+    angle = np.rad2deg(orientation_error_angle(logs, result.built.orientation_reference))
+    assert e_c[t > 5].max() < 1.2  # measured: ~0.98 m, mostly along z (see README)
+    assert angle[t > 5].max() < 25.0  # from 60 deg; measured ~13-20 deg
+    assert angle[0] == pytest.approx(60.0, abs=0.5)
