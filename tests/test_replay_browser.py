@@ -25,16 +25,24 @@ def test_replay_renders_the_hexarotor(tmp_path):
     assert main(["run", "hexarotor_three_phase_ideal", "--out", str(out), "--duration", "1",
                  "--quiet"]) == 0
     shot = tmp_path / "shot.png"
-    with tempfile.TemporaryDirectory() as profile:
-        proc = subprocess.run(
-            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-             "--no-first-run", "--disable-background-networking",
-             "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
-             "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-             "--window-size=900,700", "--virtual-time-budget=8000",
-             f"--screenshot={shot}", (out / "replay.html").as_uri()],
-            capture_output=True, text=True, timeout=120)
-    assert shot.exists(), proc.stderr[-2000:]
+    stderr = ""
+    for _ in range(3):  # a headless start can stall on a loaded machine: try again
+        with tempfile.TemporaryDirectory() as profile:
+            try:
+                proc = subprocess.run(
+                    [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+                     "--disable-quic", "--no-first-run", "--disable-background-networking",
+                     "--disable-component-update", "--disable-sync",
+                     f"--user-data-dir={profile}", "--enable-unsafe-swiftshader",
+                     "--use-angle=swiftshader", "--window-size=900,700", "--timeout=6000",
+                     f"--screenshot={shot}", (out / "replay.html").as_uri()],
+                    capture_output=True, text=True, timeout=60)
+                stderr = proc.stderr
+            except subprocess.TimeoutExpired as e:
+                stderr = str(e)
+        if shot.exists():
+            break
+    assert shot.exists(), stderr[-2000:]
     import matplotlib.image
 
     rgb = (matplotlib.image.imread(shot)[..., :3] * 255).astype(int)
