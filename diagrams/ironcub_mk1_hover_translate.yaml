@@ -5,7 +5,7 @@ description: "iRonCub-Mk1 (needs --set flying_humanoid.robot_model_file=...): cl
 flying_humanoid:
   duration_s: 8.0
   robot: ironcub_mk1
-  initial_joint_positions_rad: {}
+  initial_posture: hover  # nearest posture where the jets balance the weight
   controller:
     gains: {posture: [1.0]}
   reference:

@@ -264,3 +264,25 @@ def test_simulation_2_errors_stay_bounded():
     assert e_c[t > 5].max() < 1.2  # measured: ~0.98 m, mostly along z (see README)
     assert angle[t > 5].max() < 25.0  # from 60 deg; measured ~13-20 deg
     assert angle[0] == pytest.approx(60.0, abs=0.5)
+
+
+@needs_shared
+@pytest.mark.slow
+def test_ironcub_mk1_hovers_and_translates():
+    """The real iRonCub-Mk1 (jets 100/100/220/220 N along -z) from its hover posture:
+    climbs 0.5 m/s for 3 s, then flies 0.5 m/s along x."""
+    from drake_flight.scenarios.flying_humanoid import simulate_flying_humanoid
+
+    scenario = load_scenario("ironcub_mk1_hover_translate", [
+        f"flying_humanoid.robot_model_file={IRONCUB}"]).flying_humanoid
+    result = simulate_flying_humanoid(scenario=scenario)
+    assert result.failure is None
+    logs, t = result.logs, result.logs["time"]
+    e_c = np.linalg.norm(logs["com_position"] - logs["com_reference"], axis=1)
+    travelled = logs["com_position"][-1] - logs["com_position"][0]
+    assert travelled[0] > 2.0 and travelled[2] > 1.2  # it climbed and translated
+    assert e_c[t > 7.0].max() < 0.05  # within 4 s of the 3 s switch (measured 3.7 s)
+    assert e_c[-1] < 0.02
+    limits = np.array([[th.min_thrust_N, th.max_thrust_N] for th in result.built.robot.thrusters])
+    assert np.all(logs["thrust"] >= limits[:, 0] - 1e-9)
+    assert np.all(logs["thrust"] <= limits[:, 1] + 1e-9)

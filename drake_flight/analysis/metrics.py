@@ -10,7 +10,7 @@ def settling_time(time, error, threshold, start=0.0, end=None):
     ``end`` (excluded, unless it is the last sample), measured from ``start`` (s);
     ``nan`` if it never settles."""
     end = time[-1] if end is None else end
-    mask = (time >= start) & ((time < end) | (time == time[-1]))
+    mask = (time >= start) & ((time < end) | ((time == end) & (end == time[-1])))
     t, e = time[mask], error[mask]
     if len(t) == 0 or e[-1] >= threshold:
         return float("nan")
@@ -20,7 +20,7 @@ def settling_time(time, error, threshold, start=0.0, end=None):
 
 def window_mean(time, values, start, end):
     """Mean of ``values`` over start <= t < end (t <= end at the last sample)."""
-    mask = (time >= start) & ((time < end) | (time == time[-1]))
+    mask = (time >= start) & ((time < end) | ((time == end) & (end == time[-1])))
     return float(np.mean(values[mask])) if mask.any() else float("nan")
 
 

@@ -110,3 +110,48 @@ class FlyingHumanoidModel:
             mass=self.mass, com=com, J_h=J_h, A=A, Lambda=Lambda, M=M, b=b, f=f,
             locked_inertia=0.5 * (locked + locked.T),
             R_B=X_WB.rotation().matrix(), thrust_axes=axes, thrust_points=points)
+
+
+def joint_limits(plant, robot, margin=0.0):
+    """(lower, upper) position limits (rad) of the controlled joints, ``margin`` inside."""
+    lo = np.concatenate([plant.GetJointByName(j).position_lower_limits()
+                         for j in robot.joint_names()])
+    hi = np.concatenate([plant.GetJointByName(j).position_upper_limits()
+                         for j in robot.joint_names()])
+    return lo + margin, hi - margin
+
+
+def hover_posture(model, x0, *, gravity=9.81, margin_rad=0.05, posture_weight=0.3,
+                  thrust_weight=0.02):
+    """Joint angles near those of ``x0`` and thrusts within limits that balance the weight.
+
+    Solves min |A(q) T - m g e3|^2 + w_s^2 |s - s0|^2 + w_T^2 |T - 0.6 T_max|^2 over the
+    controlled joints s (inside their limits by ``margin_rad``) and T (within the jet
+    limits) with scipy's bounded least squares. Returns (x, T, residual norm).
+    """
+    from scipy.optimize import least_squares
+
+    robot = model.robot
+    lo, hi = joint_limits(model.plant, robot, margin_rad)
+    T_lo = np.array([t.min_thrust_N for t in robot.thrusters])
+    T_hi = np.array([t.max_thrust_N for t in robot.thrusters])
+    s0 = np.clip(x0[model.joint_q], lo, hi)
+    n = len(s0)
+    weight = np.array([0, 0, model.mass * gravity, 0, 0, 0])
+
+    def state(s):
+        x = x0.copy()
+        x[model.joint_q] = s
+        return x
+
+    def residual(z):
+        s, T = z[:n], z[n:]
+        return np.concatenate([model.compute(state(s), T).A @ T - weight,
+                               posture_weight * (s - s0),
+                               thrust_weight * (T - 0.6 * T_hi)])
+
+    z0 = np.concatenate([s0, np.clip(0.6 * T_hi, T_lo, T_hi)])
+    solution = least_squares(residual, z0, bounds=(np.concatenate([lo, T_lo]),
+                                                   np.concatenate([hi, T_hi])))
+    s, T = solution.x[:n], solution.x[n:]
+    return state(s), T, float(np.linalg.norm(residual(solution.x)[:6]))

@@ -17,7 +17,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, MatrixGain
 from scipy.optimize import lsq_linear
 
-from drake_flight.dynamics.flying_humanoid import FlyingHumanoidModel
+from drake_flight.dynamics.flying_humanoid import FlyingHumanoidModel, hover_posture, joint_limits
 from drake_flight.errors import ConfigError
 from drake_flight.models.humanoid import add_robot, load_robot, thruster_frame_pose
 from drake_flight.systems.flying_humanoid import (
@@ -81,7 +81,11 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None):
         raise ConfigError("flying_humanoid.robot.thrusters",
                           f"total max thrust above the weight {q0.mass * GRAVITY:.1f} N",
                           sum(t.max_thrust_N for t in robot.thrusters))
-    T0 = hover_thrust(q0, robot)
+    if scenario.initial_posture == "hover":
+        x0, T0, _ = hover_posture(sim_model, x0, gravity=GRAVITY)
+        q0 = sim_model.compute(x0, T0)
+    else:
+        T0 = hover_thrust(q0, robot)
     c = scenario.controller
     lo = [t.min_thrust_N for t in robot.thrusters]
     hi = [t.max_thrust_N for t in robot.thrusters]
@@ -93,7 +97,7 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None):
         model=controller_model(), gains=gains, period_s=c.period_s,
         integral_form=c.integral_form, model_error_factor=c.model_error_factor,
         posture_reference=x0[sim_model.joint_q], min_thrust_N=lo, max_thrust_N=hi,
-        solver=c.solver))
+        joint_limits=joint_limits(plant, robot), solver=c.solver))
     loop = builder.AddNamedSystem("torque_loop", JointVelocityTorqueLoop(
         model=controller_model(), period_s=scenario.torque_loop.period_s,
         k_i=scenario.torque_loop.k_i, model_error_factor=c.model_error_factor))

@@ -46,6 +46,9 @@ class FlyingHumanoidScenario:
     robot: str = "icub_flyer"  # shipped robot name or path to a robot YAML
     robot_model_file: str = ""  # replaces the robot YAML's model_file if set
     initial_joint_positions_rad: dict[str, float] = field(default_factory=dict)
+    # "given": start at initial_joint_positions_rad; "hover": the nearest posture whose
+    # jets can balance the weight within their limits (dynamics.hover_posture)
+    initial_posture: str = "given"
     controller: FlightControllerConfig = field(default_factory=FlightControllerConfig)
     torque_loop: TorqueLoopConfig = field(default_factory=TorqueLoopConfig)
     reference: ComReferenceConfig = field(default_factory=ComReferenceConfig)
@@ -93,6 +96,8 @@ def validate_flying_humanoid(s, prefix="flying_humanoid"):
             raise ConfigError(f"{prefix}.initial_joint_positions_rad",
                               f"names of controlled joints ({', '.join(robot.joint_names())})",
                               name)
+    if s.initial_posture not in ("given", "hover"):
+        raise ConfigError(f"{prefix}.initial_posture", "'given' or 'hover'", s.initial_posture)
     r = s.reference
     if r.kind == "velocity_steps":
         for i, v in enumerate(r.velocities_m_s):

@@ -68,7 +68,8 @@ def sweep_points(grid, seeds=1, section="multirotor"):
 
 
 def flatten_metrics(results, prefix=""):
-    """Scalars of a summary's ``results`` as flat {name: value} (phases -> phase<i>_...)."""
+    """Scalars of a summary's ``results`` as flat {name: value}; a list of dicts such as
+    ``phases`` or ``segments`` becomes phase<i>_..., segment<i>_..."""
     flat = {}
     for key, value in (results or {}).items():
         name = f"{prefix}{key}"
@@ -76,9 +77,10 @@ def flatten_metrics(results, prefix=""):
             flat[name] = value
         elif isinstance(value, dict):
             flat.update(flatten_metrics(value, f"{name}_"))
-        elif key == "phases" and isinstance(value, list):
-            for i, phase in enumerate(value):
-                flat.update(flatten_metrics(phase, f"{prefix}phase{i}_"))
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            singular = key[:-1] if key.endswith("s") else key
+            for i, item in enumerate(value):
+                flat.update(flatten_metrics(item, f"{prefix}{singular}{i}_"))
     return flat
 
 

@@ -91,8 +91,12 @@ class MomentumFlightController(LeafSystem):
 
     ``model``: a ``FlyingHumanoidModel`` of the controller's own plant;
     ``model_error_factor`` scales its mass, M, C v + G and J_h (1.1 in Sec. IV-C);
-    ``integral_form``: "18", "20" or "21"; ``posture_reference``: s_r (n, rad).
+    ``integral_form``: "18", "20" or "21"; ``posture_reference``: s_r (n, rad);
+    ``joint_limits``: (lower, upper) joint positions (rad): u2 is bounded so that the
+    joints would reach them no sooner than ``JOINT_LIMIT_HORIZON_S`` (an addition to (23c)).
     """
+
+    JOINT_LIMIT_HORIZON_S = 0.2
 
     OUTPUTS = (("momentum", 6), ("momentum_reference", 6), ("momentum_error", 6), ("xi", 6),
                ("integral_term", 6), ("qp_status", 1), ("qp_solve_time", 1),
@@ -100,7 +104,7 @@ class MomentumFlightController(LeafSystem):
 
     def __init__(self, *, model, gains, period_s=0.001, integral_form="18",
                  model_error_factor=1.0, posture_reference, min_thrust_N, max_thrust_N,
-                 solver="qp"):
+                 joint_limits=None, solver="qp"):
         super().__init__()
         if integral_form not in ("18", "20", "21"):
             raise ValueError("integral_form must be '18', '20' or '21'")
@@ -109,6 +113,9 @@ class MomentumFlightController(LeafSystem):
         self.k, self.n = len(model.jets), len(model.joint_v)
         self.nq = model.nq
         self.s_r = np.asarray(posture_reference, float)
+        self.s_lo, self.s_hi = (np.full(len(self.s_r), -np.inf), np.full(len(self.s_r), np.inf)) \
+            if joint_limits is None else (np.asarray(joint_limits[0], float),
+                                          np.asarray(joint_limits[1], float))
         self.T_lo, self.T_hi = np.asarray(min_thrust_N, float), np.asarray(max_thrust_N, float)
         g = gains
         self.K_P, self.K_D, self.K_O = (np.diag(g.k_p), np.diag(g.k_d_diag()),
@@ -143,7 +150,7 @@ class MomentumFlightController(LeafSystem):
         self.osqp = OsqpSolver()
         self.options = SolverOptions()
         for name, value in (("polishing", 0), ("warm_starting", 1), ("verbose", 0),
-                            ("eps_abs", 1e-6), ("eps_rel", 1e-6), ("max_iter", 4000)):
+                            ("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 20000)):
             self.options.SetOption(self.osqp.id(), name, value)
 
     def terms(self, x, T, ref, q_Rd, integral):
@@ -179,7 +186,7 @@ class MomentumFlightController(LeafSystem):
         return dict(delta=delta, A=A, B=B, p=p, h=h, h_d=h_d, h_tilde=h_tilde, xi=xi, I=I,
                     quantities=mq)
 
-    def solve(self, t, terms, T, warm_start):
+    def solve(self, t, terms, T, warm_start, s=None):
         """(u1, u2, iterations, solve time): the QP (23), or (15) exactly (0 iterations)."""
         g, k, n = self.gains, self.k, self.n
         G = np.hstack([terms["A"], terms["B"]])
@@ -195,10 +202,15 @@ class MomentumFlightController(LeafSystem):
         c = 2 * (g.lambda_m * G.T @ terms["delta"]
                  - np.concatenate([np.zeros(k), g.lambda_p * terms["p"]]))
         self.cost.evaluator().UpdateCoefficients(H, c, 0.0, True)  # convex by construction
-        lo = np.concatenate([np.maximum(-g.max_thrust_rate_N_s, (self.T_lo - T) / self.h),
-                             np.full(n, -g.max_joint_velocity_rad_s)])
-        hi = np.concatenate([np.minimum(g.max_thrust_rate_N_s, (self.T_hi - T) / self.h),
-                             np.full(n, g.max_joint_velocity_rad_s)])
+        v_max = np.full(n, g.max_joint_velocity_rad_s)
+        if s is not None:  # keep clear of the joint limits
+            horizon = self.JOINT_LIMIT_HORIZON_S
+            v_lo = np.maximum(-v_max, np.minimum((self.s_lo - s) / horizon, 0.0))
+            v_hi = np.minimum(v_max, np.maximum((self.s_hi - s) / horizon, 0.0))
+        else:
+            v_lo, v_hi = -v_max, v_max
+        lo = np.concatenate([np.maximum(-g.max_thrust_rate_N_s, (self.T_lo - T) / self.h), v_lo])
+        hi = np.concatenate([np.minimum(g.max_thrust_rate_N_s, (self.T_hi - T) / self.h), v_hi])
         self.bounds.evaluator().set_bounds(lo, np.maximum(hi, lo))
         result = self.osqp.Solve(self.prog, warm_start, self.options)
         elapsed = time.perf_counter() - start
@@ -214,7 +226,8 @@ class MomentumFlightController(LeafSystem):
         terms = self.terms(x, T, self._ref.Eval(context), self._R_d.Eval(context), integral)
         warm = np.concatenate([context.get_discrete_state(self._u1).get_value(),
                                context.get_discrete_state(self._u2).get_value()])
-        u1, u2, iterations, solve_time = self.solve(context.get_time(), terms, T, warm)
+        u1, u2, iterations, solve_time = self.solve(context.get_time(), terms, T, warm,
+                                                    x[self.model.joint_q])
         state.set_value(self._integral, integral + self.h * terms["h_tilde"])
         state.set_value(self._u1, u1)
         state.set_value(self._u2, u2)
