@@ -73,43 +73,52 @@ class FlyingHumanoidModel:
     def set_state(self, x):
         self.plant.SetPositionsAndVelocities(self.context, x)
 
-    def compute(self, x, T):
-        """All quantities at plant state ``x`` (nq + nv) with jet thrusts ``T`` (k, N)."""
+    def compute(self, x, T, *, momentum=True, dynamics=True):
+        """Quantities at plant state ``x`` (nq + nv) with jet thrusts ``T`` (k, N).
+
+        ``momentum``: J_h, A, Lambda, locked inertia (the momentum controller's needs);
+        ``dynamics``: b and f (the torque loop's); skipped fields are None.
+        """
         plant, ctx, W = self.plant, self.context, self.world
         plant.SetPositionsAndVelocities(ctx, x)
         com = plant.CalcCenterOfMassPositionInWorld(ctx, [self.model])
         M = plant.CalcMassMatrix(ctx)
-        b = plant.CalcInverseDynamics(ctx, self.zero_vdot, self.no_forces)  # C v + G
+        b = plant.CalcInverseDynamics(ctx, self.zero_vdot, self.no_forces) if dynamics \
+            else None  # C v + G
         X_WB = plant.EvalBodyPoseInWorld(ctx, self.base)
-        # Centroidal momentum matrix, rows (linear, angular) about the CoM.
-        base_rows = M[self.base_v:self.base_v + 6]  # [angular about Bo; linear]
-        r = X_WB.translation() - com
-        J_h = np.vstack([base_rows[3:6], base_rows[0:3] + skew(r) @ base_rows[3:6]])
         k = len(self.jets)
-        A = np.zeros((6, k))
-        Lambda = np.zeros((6, self.nv))
-        f = np.zeros(self.nv)
-        J_c = J_h[0:3] / self.mass  # m c_dot = h^l
+        J_h = A = Lambda = locked = None
+        if momentum:
+            # Centroidal momentum matrix, rows (linear, angular) about the CoM.
+            base_rows = M[self.base_v:self.base_v + 6]  # [angular about Bo; linear]
+            r = X_WB.translation() - com
+            J_h = np.vstack([base_rows[3:6], base_rows[0:3] + skew(r) @ base_rows[3:6]])
+            J_c = J_h[0:3] / self.mass  # m c_dot = h^l
+            A, Lambda = np.zeros((6, k)), np.zeros((6, self.nv))
+            # Locked inertia: angular momentum of the rigid motion (omega, v_Bo = omega x r).
+            locked = J_h[3:6, 0:3] - J_h[3:6, 3:6] @ skew(r)
+            locked = 0.5 * (locked + locked.T)
+        f = np.zeros(self.nv) if dynamics else None
         axes, points = np.zeros((k, 3)), np.zeros((k, 3))
         for i, frame in enumerate(self.jet_frames):
             X_WF = frame.CalcPoseInWorld(ctx)
             axis = X_WF.rotation().matrix() @ self.axes_in_frame[i]
             o = X_WF.translation()
-            ri = o - com
-            A[:3, i], A[3:, i] = axis, skew(ri) @ axis
+            axes[i], points[i] = axis, o
             J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame,
                                                   np.zeros(3), W, W)  # [w; v_o]
-            S_w = skew(axis) @ J[0:3]  # S(i) J_w
-            Lambda[0:3] -= T[i] * S_w
-            Lambda[3:6] -= T[i] * (skew(axis) @ (J[3:6] - J_c) + skew(ri) @ S_w)
-            f += (T[i] * axis) @ J[3:6]
-            axes[i], points[i] = axis, o
-        # Locked inertia: angular momentum of the rigid motion (omega, v_Bo = omega x r).
-        locked = J_h[3:6, 0:3] - J_h[3:6, 3:6] @ skew(r)
+            if dynamics:
+                f += (T[i] * axis) @ J[3:6]
+            if momentum:
+                ri, S_i = o - com, skew(axis)
+                A[:3, i], A[3:, i] = axis, skew(ri) @ axis
+                S_w = S_i @ J[0:3]  # S(i) J_w
+                Lambda[0:3] -= T[i] * S_w
+                Lambda[3:6] -= T[i] * (S_i @ (J[3:6] - J_c) + skew(ri) @ S_w)
         return HumanoidQuantities(
             mass=self.mass, com=com, J_h=J_h, A=A, Lambda=Lambda, M=M, b=b, f=f,
-            locked_inertia=0.5 * (locked + locked.T),
-            R_B=X_WB.rotation().matrix(), thrust_axes=axes, thrust_points=points)
+            locked_inertia=locked, R_B=X_WB.rotation().matrix(), thrust_axes=axes,
+            thrust_points=points)
 
 
 def joint_limits(plant, robot, margin=0.0):

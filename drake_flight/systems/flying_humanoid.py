@@ -155,7 +155,7 @@ class MomentumFlightController(LeafSystem):
 
     def terms(self, x, T, ref, q_Rd, integral):
         """(15)'s delta, A, B, the posture task p and the diagnostics, at one state."""
-        mq = self.model.compute(x, T)
+        mq = self.model.compute(x, T, dynamics=False)
         f = self.factor
         m, J_h = f * mq.mass, f * mq.J_h
         v = x[self.nq:]
@@ -262,7 +262,7 @@ class JointVelocityTorqueLoop(LeafSystem):
         self.DeclareStateOutputPort("joint_torque", self._tau)
 
     def torque(self, x, T, u2, integral):
-        mq = self.model.compute(x, T)
+        mq = self.model.compute(x, T, momentum=False)
         M, b = self.factor * mq.M, self.factor * mq.b
         base, jv = slice(0, 6), self.model.joint_v
         I_bb, F_bs, H_ss = M[base, base], M[base][:, jv], M[np.ix_(jv, jv)]
