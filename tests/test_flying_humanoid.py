@@ -15,7 +15,6 @@ from pydrake.multibody.plant import MultibodyPlant, Propeller, PropellerInfo
 
 from drake_flight.dynamics.flying_humanoid import FlyingHumanoidModel
 from drake_flight.errors import ConfigError
-from drake_flight.math.quaternion import skew
 from drake_flight.models.humanoid import add_robot, load_robot, thruster_frame_pose
 from drake_flight.models import MODELS_DIR
 from drake_flight.models.humanoid_sdf import humanoid_sdf, robot_yaml

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_flight.analysis.linearization import continuous_jacobian, split_spectrum
+from drake_flight.analysis.linearization import split_spectrum
 from drake_flight.analysis.multirotor_stability import hover_linearization
 from drake_flight.scenarios.config import load_scenario
 

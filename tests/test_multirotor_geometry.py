@@ -6,7 +6,6 @@ from numpy.testing import assert_allclose
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant, Propeller, PropellerInfo
 from pydrake.multibody.tree import SpatialInertia
-from pydrake.systems.framework import DiagramBuilder
 
 from drake_flight.errors import ConfigError
 from drake_flight.math.quaternion import axis_angle, quat_mul, rotation

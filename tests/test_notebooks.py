@@ -5,7 +5,6 @@
 Committed notebooks must have their outputs cleared.
 """
 
-import os
 from pathlib import Path
 
 import nbformat

@@ -34,6 +34,15 @@ def quat_inv(q):
     return np.array([q[0], -q[1], -q[2], -q[3]])
 
 
+def frame_with_z_axis(axis):
+    """A rotation matrix whose third column is the unit vector ``axis`` (any x, y)."""
+    z = np.asarray(axis, dtype=float)
+    helper = np.array([1.0, 0, 0]) if abs(z[0]) < 0.9 else np.array([0, 1.0, 0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
 def rotation(q):
     """R(q) of eq. (1); q (4,) gives (3, 3), a stack (N, 4) gives (N, 3, 3).
 

@@ -12,12 +12,12 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 
 from drake_flight.errors import ConfigError
+from drake_flight.math.quaternion import frame_with_z_axis
 from drake_flight.models import MODELS_DIR
 from drake_flight.scenarios.validation import check_unit_vector
 
@@ -125,9 +125,5 @@ def add_robot(plant, config, model_path, prefix="robot"):
 def thruster_frame_pose(plant, model, thruster):
     """X_BP: pose in its body of a frame whose +z is the thrust direction (for Propeller)."""
     frame = plant.GetFrameByName(thruster.frame, model)
-    axis = np.asarray(thruster.axis, float)
-    helper = np.array([1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.array([0, 1.0, 0])
-    x = np.cross(helper, axis)
-    x /= np.linalg.norm(x)
-    R_FP = RotationMatrix(np.column_stack([x, np.cross(axis, x), axis]))
+    R_FP = RotationMatrix(frame_with_z_axis(thruster.axis))
     return frame.body(), frame.GetFixedPoseInBodyFrame() @ RigidTransform(R_FP)

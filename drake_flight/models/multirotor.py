@@ -21,7 +21,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from drake_flight.errors import ConfigError
-from drake_flight.math.quaternion import axis_angle, quat_mul, rotation
+from drake_flight.math.quaternion import axis_angle, frame_with_z_axis, quat_mul, rotation
 from drake_flight.models import MODELS_DIR
 
 SPINS = {"CCW": 1.0, "CW": -1.0}
@@ -67,7 +67,7 @@ def load_vehicle(name_or_path):
     if not path.suffix:
         path = MODELS_DIR / f"{name_or_path}.yaml"
     if not path.exists():
-        raise ConfigError("vehicle", f"a shipped model name or a YAML file", str(name_or_path))
+        raise ConfigError("vehicle", "a shipped model name or a YAML file", str(name_or_path))
     vehicle = yaml_load_typed(schema=VehicleConfig, filename=str(path))
     validate_vehicle(vehicle)
     return vehicle
@@ -98,11 +98,7 @@ def rotor_frame_rotation(rotor):
         q = quat_mul(axis_angle(gamma, [0, 0, 1]),
                      quat_mul(axis_angle(beta, [0, 1, 0]), axis_angle(alpha, [1, 0, 0])))
         return rotation(q)
-    z = np.asarray(rotor.axis, dtype=float)
-    helper = np.array([1.0, 0, 0]) if abs(z[0]) < 0.9 else np.array([0, 1.0, 0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
+    return frame_with_z_axis(rotor.axis)
 
 
 def rotor_arrays(vehicle):

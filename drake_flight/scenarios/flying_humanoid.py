@@ -10,16 +10,16 @@ The controller and the torque loop evaluate their own copy of the robot model (s
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, Propeller, PropellerInfo
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, MatrixGain
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 from scipy.optimize import lsq_linear
 
 from drake_flight.dynamics.flying_humanoid import FlyingHumanoidModel, hover_posture, joint_limits
 from drake_flight.errors import ConfigError
 from drake_flight.models.humanoid import add_robot, load_robot, thruster_frame_pose
+from drake_flight.scenarios.simulation import add_logs_and_replay
 from drake_flight.systems.flying_humanoid import (
     GRAVITY, ComReference, JointVelocityTorqueLoop, MomentumFlightController,
     ThrustRateIntegrator)
@@ -142,16 +142,9 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None):
              "joint_torque": loop.GetOutputPort("joint_torque")}
     for name, _ in MomentumFlightController.OUTPUTS:
         ports[name] = controller.GetOutputPort(name)
-    loggers = {}
-    for name, port in ports.items():
-        loggers[name] = LogVectorOutput(port, builder, scenario.log_period_s)
-        loggers[name].set_name(f"log_{name}")
-    visualizer = None
-    if meshcat is not None:
-        visualizer = MeshcatVisualizer.AddToBuilder(
-            builder, scene_graph, meshcat,
-            MeshcatVisualizerParams(publish_period=1.0 / scenario.replay_fps,
-                                    role=Role.kIllustration))
+    loggers, visualizer = add_logs_and_replay(
+        builder, ports, scene_graph, log_period_s=scenario.log_period_s, meshcat=meshcat,
+        replay_fps=scenario.replay_fps)
     diagram = builder.Build()
     diagram.set_name("flying_humanoid")
     return FlyingHumanoidDiagram(
@@ -163,11 +156,11 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None):
 
 def flying_humanoid_signals(raw, built):
     """Named signals: adds ``com_position``, ``base_quaternion``, ``base_position``,
-    ``joint_position``, ``joint_velocity``, ``orientation_error_rad`` from the logged state."""
+    ``joint_position`` and ``joint_velocity`` from the logged state."""
     logs = dict(raw)
     x = logs.pop("state")
     m = built.model
-    com, quat, angle = [], [], []
+    com = []
     plant, ctx = built.plant, m.context
     for xi in x:
         plant.SetPositionsAndVelocities(ctx, xi)

@@ -10,13 +10,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common import RandomDistribution
-from pydrake.geometry import Box, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.geometry import Box
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, Propeller, PropellerInfo
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
-    Adder, ConstantVectorSource, DiscreteTimeDelay, LogVectorOutput, MatrixGain, Multiplexer, RandomSource,
+    Adder, ConstantVectorSource, DiscreteTimeDelay, MatrixGain, Multiplexer, RandomSource,
     TrajectorySource, ZeroOrderHold)
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -25,6 +25,7 @@ from drake_flight.models.floating_base import STATE_SIZE, join_free_body_state
 from drake_flight.models.multirotor import (
     control_matrices, inertia_matrix, load_vehicle, rotor_arrays)
 from drake_flight.models.multirotor_sdf import vehicle_sdf
+from drake_flight.scenarios.simulation import add_logs_and_replay
 from drake_flight.systems.rotor_drive import EscQuantizer, make_motor, make_thrust_command
 from drake_flight.systems.zero_moment_controller import ZeroMomentController, ZeroMomentLaw
 
@@ -197,17 +198,9 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
     if not constant_command:
         for name in [nm for nm, _, _ in ZeroMomentController.DIAGNOSTICS] + ["controller_state"]:
             loggers[name] = controller.GetOutputPort(name)
-    sinks = {}
-    for name, port in loggers.items():
-        sink = LogVectorOutput(port, builder, scenario.log_period_s)
-        sink.set_name(f"log_{name}")
-        sinks[name] = sink
-    visualizer = None
-    if meshcat is not None:
-        visualizer = MeshcatVisualizer.AddToBuilder(
-            builder, scene_graph, meshcat,
-            MeshcatVisualizerParams(publish_period=1.0 / scenario.replay_fps,
-                                    role=Role.kIllustration))
+    sinks, visualizer = add_logs_and_replay(
+        builder, loggers, scene_graph, log_period_s=scenario.log_period_s, meshcat=meshcat,
+        replay_fps=scenario.replay_fps)
     diagram = builder.Build()
     diagram.set_name(f"multirotor_{vehicle.name}")
 

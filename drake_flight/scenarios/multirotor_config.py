@@ -15,7 +15,7 @@ from pydrake.systems.analysis import SimulatorConfig
 from drake_flight.errors import ConfigError
 from drake_flight.math.quaternion import rpy_to_quat
 from drake_flight.models.multirotor import (
-    VehicleConfig, control_matrices, load_vehicle, zero_moment_allocation)
+    control_matrices, load_vehicle, zero_moment_allocation)
 from drake_flight.scenarios.validation import (
     check_non_negative, check_positive, check_unit_vector, check_vector)
 from drake_flight.systems.zero_moment_controller import ZeroMomentGains

@@ -8,7 +8,6 @@ and the logs recorded so far are kept.
 import time
 from dataclasses import dataclass, field
 
-import numpy as np
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
@@ -27,6 +26,24 @@ class SimulationResult:
     @property
     def realtime_factor(self):
         return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
+
+
+def add_logs_and_replay(builder, ports, scene_graph, *, log_period_s, meshcat, replay_fps):
+    """A named ``LogVectorOutput`` per port ({name: port}) and, with a ``meshcat``, a
+    ``MeshcatVisualizer`` of the illustration geometry; returns (loggers, visualizer)."""
+    from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
+    from pydrake.systems.primitives import LogVectorOutput
+
+    loggers = {}
+    for name, port in ports.items():
+        loggers[name] = LogVectorOutput(port, builder, log_period_s)
+        loggers[name].set_name(f"log_{name}")
+    visualizer = None
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat,
+            MeshcatVisualizerParams(publish_period=1.0 / replay_fps, role=Role.kIllustration))
+    return loggers, visualizer
 
 
 def extract_logs(loggers, root_context):
