@@ -8,10 +8,8 @@ about the centre of mass, world frame.
 
 ``FlyingHumanoidModel.compute(state, T)`` returns, for one state of the plant:
 
-- ``J_h`` (6 x nv): centroidal momentum matrix, h = J_h v (13). Drake has no direct call:
-  the base rows of M v are the spatial momentum about the base origin in world
-  (the generalized force conjugate to [w_B, v_B] is the spatial force there), shifted to
-  the centre of mass.
+- ``J_h`` (6 x nv): centroidal momentum matrix, h = J_h v (13)
+  (``dynamics.centroidal.centroidal_momentum_matrix``).
 - ``A`` (6 x k): the thrust map of (8), A T = net jet wrench about the CoM.
 - ``Lambda`` (6 x nv): (12), d(A)/dt T = Lambda v.
 - ``M``, ``b`` = C v + G, ``f`` = sum J_i^T i_i T_i: the terms of (3) and (24).
@@ -23,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
+from drake_flight.dynamics.centroidal import bias_and_gravity, centroidal_momentum_matrix
 from drake_flight.math.quaternion import skew
 from drake_flight.models.humanoid import thruster_frame_pose
 
@@ -67,8 +66,7 @@ class FlyingHumanoidModel:
         self.mass = plant.CalcTotalMass(self.context, [model])
         self.bodies = plant.GetBodyIndices(model)
         self.world = plant.world_frame()
-        self.zero_vdot = np.zeros(self.nv)
-        self.no_forces = MultibodyForces(plant)
+        self.forces = MultibodyForces(plant)
 
     def set_state(self, x):
         self.plant.SetPositionsAndVelocities(self.context, x)
@@ -83,16 +81,13 @@ class FlyingHumanoidModel:
         plant.SetPositionsAndVelocities(ctx, x)
         com = plant.CalcCenterOfMassPositionInWorld(ctx, [self.model])
         M = plant.CalcMassMatrix(ctx)
-        b = plant.CalcInverseDynamics(ctx, self.zero_vdot, self.no_forces) if dynamics \
-            else None  # C v + G
+        b = bias_and_gravity(plant, ctx, self.forces) if dynamics else None  # C v + G
         X_WB = plant.EvalBodyPoseInWorld(ctx, self.base)
         k = len(self.jets)
         J_h = A = Lambda = locked = None
         if momentum:
-            # Centroidal momentum matrix, rows (linear, angular) about the CoM.
-            base_rows = M[self.base_v:self.base_v + 6]  # [angular about Bo; linear]
+            J_h = centroidal_momentum_matrix(M, X_WB.translation(), com)
             r = X_WB.translation() - com
-            J_h = np.vstack([base_rows[3:6], base_rows[0:3] + skew(r) @ base_rows[3:6]])
             J_c = J_h[0:3] / self.mass  # m c_dot = h^l
             A, Lambda = np.zeros((6, k)), np.zeros((6, self.nv))
             # Locked inertia: angular momentum of the rigid motion (omega, v_Bo = omega x r).

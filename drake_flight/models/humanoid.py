@@ -31,6 +31,17 @@ class ThrusterConfig:
 
 
 @dataclass
+class FootConfig:
+    """A foot: its sole frame (origin at the sole centre, z up out of the ground) and the
+    rectangular sole (m) that bounds the centre of pressure."""
+
+    name: str = ""
+    frame: str = ""
+    length_m: float = 0.15  # along the sole frame's x
+    width_m: float = 0.07  # along its y
+
+
+@dataclass
 class JointGroup:
     name: str = ""
     joints: list[str] = field(default_factory=list)
@@ -41,6 +52,7 @@ class RobotConfig:
     model_file: str = ""
     base_link: str = "root_link"
     thrusters: list[ThrusterConfig] = field(default_factory=list)
+    feet: list[FootConfig] = field(default_factory=list)
     joint_groups: list[JointGroup] = field(default_factory=list)
 
     def joint_names(self):
@@ -68,8 +80,6 @@ def load_robot(name_or_path, model_file=None, prefix="robot"):
         model = (path.parent if not model_file else Path.cwd()) / model
     if not model.is_file():
         raise ConfigError(f"{prefix}.model_file", "an existing URDF or SDF file", str(model))
-    if len(config.thrusters) < 1:
-        raise ConfigError(f"{prefix}.thrusters", "at least one thruster")
     for i, t in enumerate(config.thrusters):
         check_unit_vector(t.axis, f"{prefix}.thrusters[{i}].axis")
         if not 0 <= t.min_thrust_N < t.max_thrust_N:
@@ -107,10 +117,11 @@ def add_robot(plant, config, model_path, prefix="robot"):
                                            "urdf")[0]
     else:
         model = parser.AddModels(str(model_path))[0]
-    for i, t in enumerate(config.thrusters):
-        if not plant.HasFrameNamed(t.frame, model):
-            raise ConfigError(f"{prefix}.thrusters[{i}].frame",
-                              f"a frame of {Path(model_path).name}", t.frame)
+    for kind, items in (("thrusters", config.thrusters), ("feet", config.feet)):
+        for i, item in enumerate(items):
+            if not plant.HasFrameNamed(item.frame, model):
+                raise ConfigError(f"{prefix}.{kind}[{i}].frame",
+                                  f"a frame of {Path(model_path).name}", item.frame)
     for group in config.joint_groups:
         for j in group.joints:
             if not plant.HasJointNamed(j, model):

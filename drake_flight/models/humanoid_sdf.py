@@ -1,12 +1,14 @@
-"""Generator of the shipped iCub-scale flying humanoid (``models/sdf/icub_flyer.sdf``).
+"""Generator of the shipped iCub-scale humanoids (``models/sdf/icub_flyer.sdf``, ``icub_balancer.sdf``).
 
 25 revolute joints partitioned as Pucci et al. 2017, Sec. IV: torso 3, each arm 5, each
 leg 6; four JetCat P100-RX engines (1.05 kg, up to 100 N) at the hands and feet, their
 thrust along the +z axis of the ``*_jet`` frames (up, at the zero posture: arms hanging,
 legs straight). Link masses and sizes follow the public iCub model in magnitude
 (about 30 kg with the jets, 1.05 m tall); inertias are those of the solid primitives
-in ``LINKS``. Run ``python -m drake_flight.models.humanoid_sdf`` to regenerate the SDF and
-its robot description ``models/sdf/icub_flyer.yaml``.
+in ``LINKS``. The balancer of Nava et al. 2016 is the same body with 23 joints (arms of 4:
+no wrist) and no jets. Both have ``l_sole``/``r_sole`` frames under the feet (z up) and
+foot collision boxes (0.15 x 0.07 m soles). Run ``python -m drake_flight.models.humanoid_sdf``
+to regenerate the SDFs and their robot descriptions (``models/sdf/<name>.yaml``).
 """
 
 import numpy as np
@@ -69,10 +71,17 @@ def _side(chain, side):
     return out
 
 
-def joints():
-    """All revolute joints in the paper's order: torso, left arm, right arm, left leg,
-    right leg (25)."""
-    return TORSO + _side(ARM, "l") + _side(ARM, "r") + _side(LEG, "l") + _side(LEG, "r")
+SOLE_OFFSET_M = -0.05  # sole frame below the ankle (bottom of the foot box)
+FOOT_SIZE_M = LINKS["foot"][2]
+VARIANTS = {"icub_flyer": {"arm_joints": 5, "jets": True},  # Pucci et al. 2017
+            "icub_balancer": {"arm_joints": 4, "jets": False}}  # Nava et al. 2016
+
+
+def joints(arm_joints=5):
+    """All revolute joints in the papers' order: torso, left arm, right arm, left leg,
+    right leg (25 with 5-joint arms, 23 with 4-joint arms)."""
+    arm = ARM[:arm_joints]  # 4: no wrist, the hand is fixed to the forearm
+    return TORSO + _side(arm, "l") + _side(arm, "r") + _side(LEG, "l") + _side(LEG, "r")
 
 
 def _inertia(mass, shape, size):
@@ -115,11 +124,12 @@ def _link(name, kind, pose_world, color):
 
 
 def humanoid_sdf(name="icub_flyer"):
-    """SDF text of the flying humanoid (all link frames parallel to the world at zero)."""
+    """SDF text of a variant (all link frames parallel to the world at zero)."""
+    variant = VARIANTS[name]
     world_pose = {"root_link": np.zeros(3)}
     parts = [_link("root_link", "root_link", world_pose["root_link"], "0.8 0.8 0.85 1")[0]]
     joint_xml = []
-    for joint, parent, child, origin, axis in joints():
+    for joint, parent, child, origin, axis in joints(variant["arm_joints"]):
         world_pose[child] = world_pose[parent] + np.asarray(origin, float)
         kind = child.split("_", 1)[1] if child[:2] in ("l_", "r_") else child
         parts.append(_link(child, kind, world_pose[child], "0.8 0.8 0.85 1")[0])
@@ -130,35 +140,66 @@ def humanoid_sdf(name="icub_flyer"):
         <limit><lower>-3.14</lower><upper>3.14</upper><effort>200</effort></limit>
       </axis>
     </joint>""")
+    if variant["arm_joints"] == 4:
+        for side in "lr":
+            hand, forearm = f"{side}_hand", f"{side}_forearm"
+            world_pose[hand] = world_pose[forearm] + np.array([0, 0, -0.14])
+            parts.append(_link(hand, "hand", world_pose[hand], "0.8 0.8 0.85 1")[0])
+            joint_xml.append(f"""
+    <joint name="{side}_wrist_fixed" type="fixed"><parent>{forearm}</parent><child>{hand}</child></joint>""")
     world_pose["head"] = world_pose["chest"] + np.array([0, 0, 0.34])
     parts.append(_link("head", "head", world_pose["head"], "0.9 0.8 0.7 1")[0])
     joint_xml.append("""
     <joint name="neck_fixed" type="fixed"><parent>chest</parent><child>head</child></joint>""")
-    for jet, parent, origin in JETS:
+    for jet, parent, origin in JETS if variant["jets"] else []:
         world_pose[jet] = world_pose[parent] + np.asarray(origin, float)
         parts.append(_link(jet, "jet", world_pose[jet], "0.3 0.3 0.3 1")[0])
         joint_xml.append(f"""
     <joint name="{jet}_mount" type="fixed"><parent>{parent}</parent><child>{jet}</child></joint>""")
+    feet = []
+    for side in "lr":  # sole frames and foot collision boxes
+        x, y, z = FOOT_SIZE_M
+        feet.append(f"""
+    <frame name="{side}_sole" attached_to="{side}_foot">
+      <pose>0 0 {SOLE_OFFSET_M} 0 0 0</pose>
+    </frame>""")
+        parts = [part.replace(f'<visual name="{side}_foot_visual">', f"""<collision name="{side}_foot_collision">
+        <pose>0 0 {SOLE_OFFSET_M + z / 2} 0 0 0</pose>
+        <geometry><box><size>{x} {y} {z}</size></box></geometry>
+      </collision>
+      <visual name="{side}_foot_visual">""") for part in parts]
+    n = len(joints(variant["arm_joints"]))
+    what = "jets at hands and feet (thrust along +z of the *_jet frames)" if variant["jets"] \
+        else "no jets"
     return f"""<?xml version="1.0"?>
-<!-- Generated by drake_flight.models.humanoid_sdf: iCub-scale flying humanoid, 25 joints,
-     jets at hands and feet (thrust along +z of the *_jet frames). -->
+<!-- Generated by drake_flight.models.humanoid_sdf: iCub-scale humanoid, {n} joints,
+     {what}. -->
 <sdf version="1.9">
-  <model name="{name}">{"".join(parts)}{"".join(joint_xml)}
+  <model name="{name}">{"".join(parts)}{"".join(joint_xml)}{"".join(feet)}
   </model>
 </sdf>
 """
 
 
 def robot_yaml(name="icub_flyer"):
-    """The robot description (thrusters, joint groups, initial posture) of the SDF."""
-    names = [j[0] for j in joints()]
-    groups = {"torso": names[0:3], "left_arm": names[3:8], "right_arm": names[8:13],
-              "left_leg": names[13:19], "right_leg": names[19:25]}
+    """The robot description (thrusters, feet, joint groups) of a variant's SDF."""
+    variant = VARIANTS[name]
+    a = variant["arm_joints"]
+    names = [j[0] for j in joints(a)]
+    groups = {"torso": names[0:3], "left_arm": names[3:3 + a],
+              "right_arm": names[3 + a:3 + 2 * a], "left_leg": names[3 + 2 * a:9 + 2 * a],
+              "right_leg": names[9 + 2 * a:15 + 2 * a]}
     lines = [f"# Robot description of {name}.sdf (generated by drake_flight.models.humanoid_sdf).",
-             f"model_file: {name}.sdf", "base_link: root_link", "thrusters:"]
-    for jet, _, _ in JETS:
-        lines.append(f"  - {{frame: {jet}, axis: [0.0, 0.0, 1.0], max_thrust_N: "
-                     f"{JET_MAX_THRUST_N}, min_thrust_N: 0.0}}")
+             f"model_file: {name}.sdf", "base_link: root_link"]
+    if variant["jets"]:
+        lines.append("thrusters:")
+        for jet, _, _ in JETS:
+            lines.append(f"  - {{frame: {jet}, axis: [0.0, 0.0, 1.0], max_thrust_N: "
+                         f"{JET_MAX_THRUST_N}, min_thrust_N: 0.0}}")
+    lines.append("feet:")
+    for side, label in (("l", "left"), ("r", "right")):
+        lines.append(f"  - {{name: {label}, frame: {side}_sole, length_m: {FOOT_SIZE_M[0]}, "
+                     f"width_m: {FOOT_SIZE_M[1]}}}")
     lines.append("joint_groups:")
     for group, members in groups.items():
         lines.append(f"  - {{name: {group}, joints: [{', '.join(members)}]}}")
@@ -166,9 +207,10 @@ def robot_yaml(name="icub_flyer"):
 
 
 def main():
-    (MODELS_DIR / "icub_flyer.sdf").write_text(humanoid_sdf())
-    (MODELS_DIR / "icub_flyer.yaml").write_text(robot_yaml())
-    print(f"wrote {MODELS_DIR / 'icub_flyer.sdf'} and .yaml")
+    for name in VARIANTS:
+        (MODELS_DIR / f"{name}.sdf").write_text(humanoid_sdf(name))
+        (MODELS_DIR / f"{name}.yaml").write_text(robot_yaml(name))
+        print(f"wrote {MODELS_DIR / name}.sdf and .yaml")
 
 
 if __name__ == "__main__":

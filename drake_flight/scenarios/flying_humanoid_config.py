@@ -65,6 +65,8 @@ def validate_flying_humanoid(s, prefix="flying_humanoid"):
 
     check_positive(s.duration_s, f"{prefix}.duration_s", "a positive duration (s)")
     robot, _ = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
+    if not robot.thrusters:
+        raise ConfigError(f"{prefix}.robot.thrusters", "at least one thruster (a flying robot)")
     c = s.controller
     check_positive(c.period_s, f"{prefix}.controller.period_s", "a positive period (s)")
     check_positive(s.torque_loop.period_s, f"{prefix}.torque_loop.period_s",

@@ -6,6 +6,9 @@ thrusters:
   - {frame: r_hand_jet, axis: [0.0, 0.0, 1.0], max_thrust_N: 100.0, min_thrust_N: 0.0}
   - {frame: l_foot_jet, axis: [0.0, 0.0, 1.0], max_thrust_N: 100.0, min_thrust_N: 0.0}
   - {frame: r_foot_jet, axis: [0.0, 0.0, 1.0], max_thrust_N: 100.0, min_thrust_N: 0.0}
+feet:
+  - {name: left, frame: l_sole, length_m: 0.15, width_m: 0.07}
+  - {name: right, frame: r_sole, length_m: 0.15, width_m: 0.07}
 joint_groups:
   - {name: torso, joints: [torso_pitch, torso_roll, torso_yaw]}
   - {name: left_arm, joints: [l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow, l_wrist_prosup]}

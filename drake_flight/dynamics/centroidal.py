@@ -1,0 +1,93 @@
+"""Centroidal quantities of a floating-base MultibodyPlant, and Lemma 1 of Nava et al. 2016.
+
+Drake's generalized velocity of a floating base is v = [w_B, v_B, q_dot_j] (world frame,
+angular first); the papers write nu = (v_B, w_B, q_dot_j). ``PaperCoordinates`` holds the
+permutation between the two; everything called "paper" below uses nu's order and wrenches
+as (force, torque).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_flight.math.quaternion import skew
+
+
+def centroidal_momentum_matrix(M, p_base, com):
+    """J_h (6 x nv, rows: linear, angular about the CoM, world) with h = J_h v (Drake v).
+
+    The base rows of M v are the spatial momentum about the base origin (the generalized
+    force conjugate to [w_B, v_B] is the spatial force there); shifting it to the CoM
+    gives h (tested against Drake's CalcSpatialMomentumInWorldAboutPoint).
+    """
+    base_rows = M[0:6]  # [angular about Bo; linear]
+    r = np.asarray(p_base) - np.asarray(com)
+    return np.vstack([base_rows[3:6], base_rows[0:3] + skew(r) @ base_rows[3:6]])
+
+
+def bias_and_gravity(plant, context, forces):
+    """C(q, v) v + G(q) (Drake v order) in one inverse-dynamics call with v_dot = 0,
+    plus the model's other force elements (joint damping D v for URDFs that declare it).
+
+    ``forces`` (a ``MultibodyForces`` scratch) is refilled with the force elements --
+    gravity among them: ``CalcInverseDynamics`` alone leaves gravity out.
+    """
+    forces.SetZero()
+    plant.CalcForceElementsContribution(context, forces)
+    return plant.CalcInverseDynamics(context, np.zeros(plant.num_velocities()), forces)
+
+
+def drake_to_paper(nv, joint_v=None):
+    """P with nu_paper = P v_drake: the base's linear block first, then its angular block,
+    then the joint velocities in the order of ``joint_v`` (their Drake indices; default
+    Drake's own order)."""
+    joint_v = np.arange(6, nv) if joint_v is None else np.asarray(joint_v)
+    P = np.zeros((nv, nv))
+    P[0:3, 3:6] = P[3:6, 0:3] = np.eye(3)
+    P[np.arange(6, nv), joint_v] = 1.0
+    return P
+
+
+def spatial_jacobian_to_paper(J_drake, P):
+    """A Drake spatial Jacobian (rows [w; v], columns Drake v) in the paper's order
+    (rows [v; w], columns nu)."""
+    return np.vstack([J_drake[3:6], J_drake[0:3]]) @ P.T
+
+
+@dataclass
+class BlockDiagonalization:
+    """Lemma 1: v_bar = T nu = (c_dot, omega_c, q_dot_j); M_bar = T^-T M T^-1 (6a)."""
+
+    T: np.ndarray
+    T_inv: np.ndarray
+    M_bar: np.ndarray
+
+    @property
+    def M_b(self):
+        return self.M_bar[0:6, 0:6]
+
+    @property
+    def M_j(self):
+        return self.M_bar[6:, 6:]
+
+    def jacobian(self, J):
+        """J_bar = J T^-1 (6d) for a paper-order Jacobian J."""
+        return J @ self.T_inv
+
+    def generalized_forces(self, F):
+        """T^-T F: generalized forces in the new coordinates (e.g. h_bar without the
+        velocity term of (6b))."""
+        return self.T_inv.T @ F
+
+
+def block_diagonalize(M, p_base, com):
+    """Lemma 1 (4)-(6) for the paper-order mass matrix M (nu = (v_B, w_B, q_dot_j))."""
+    nv = len(M)
+    X = np.eye(6)
+    X[0:3, 3:6] = -skew(np.asarray(com) - np.asarray(p_base))  # (4b)
+    T = np.eye(nv)
+    T[0:6, 0:6] = X
+    T[0:6, 6:] = X @ np.linalg.solve(M[0:6, 0:6], M[0:6, 6:])  # (4a)
+    T_inv = np.linalg.inv(T)
+    M_bar = T_inv.T @ M @ T_inv
+    return BlockDiagonalization(T=T, T_inv=T_inv, M_bar=M_bar)

@@ -1,0 +1,129 @@
+"""Groundwork for Nava et al. 2016: the 23-joint balancer model and Lemma 1.
+
+Lemma 1 (T(q) of (4), M_bar (6a), J_bar (6d), h_bar) is checked against the plant on the
+shipped icub_balancer and, where ../shared exists, on iCubGenova04 with the joints
+outside the paper's 23 locked: block diagonality, M_b = blkdiag(m 1, I) with I Drake's
+composite inertia about the CoM, v_bar = (CoM velocity, average angular velocity), the
+closed form of J_bar_b, and the transformed equations of motion (5).
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import MultibodyForces
+
+from drake_flight.dynamics.balancing import BalancingModel
+from drake_flight.dynamics.centroidal import bias_and_gravity
+from drake_flight.math.quaternion import skew
+from drake_flight.models import MODELS_DIR
+from drake_flight.models.humanoid import add_robot, load_robot
+from drake_flight.models.humanoid_sdf import humanoid_sdf, robot_yaml
+
+GENOVA = Path(__file__).resolve().parents[2] / "shared" / "models" / "icub" / \
+    "iCubGenova04.urdf"
+MODELS = [("icub_balancer", None)] + ([("icub_genova04", str(GENOVA))]
+                                      if GENOVA.exists() else [])
+
+
+def make(name, model_file):
+    robot, path = load_robot(name, model_file)
+    plant = MultibodyPlant(0.0)
+    instance = add_robot(plant, robot, path)
+    plant.Finalize()
+    return plant, instance, robot, BalancingModel(plant, instance, robot)
+
+
+def random_state(plant, rng, scale=0.3):
+    x = np.concatenate([rng.normal(size=4), rng.normal(size=plant.num_positions() - 4) * scale,
+                        rng.normal(size=plant.num_velocities()) * scale])
+    x[:4] /= np.linalg.norm(x[:4])
+    return x
+
+
+def test_shipped_balancer_matches_its_generator():
+    assert (MODELS_DIR / "icub_balancer.sdf").read_text() == humanoid_sdf("icub_balancer")
+    assert (MODELS_DIR / "icub_balancer.yaml").read_text() == robot_yaml("icub_balancer")
+    plant, _, robot, model = make("icub_balancer", None)
+    assert [len(g.joints) for g in robot.joint_groups] == [3, 4, 4, 6, 6]
+    assert plant.num_velocities() == 6 + 23
+    assert [f.frame for f in robot.feet] == ["l_sole", "r_sole"]
+
+
+@pytest.mark.parametrize("name,model_file", MODELS)
+def test_bias_and_gravity(name, model_file, rng):
+    plant, _, _, _ = make(name, model_file)
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(ctx, random_state(plant, rng))
+    v = plant.GetVelocities(ctx)
+    damping = np.zeros(plant.num_velocities())
+    for i in plant.GetJointIndices():
+        joint = plant.get_joint(i)
+        if joint.num_velocities() == 1:
+            damping[joint.velocity_start()] = joint.default_damping() * v[joint.velocity_start()]
+    expected = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx) + damping
+    assert_allclose(bias_and_gravity(plant, ctx, MultibodyForces(plant)), expected, atol=1e-9)
+
+
+@pytest.mark.parametrize("name,model_file", MODELS)
+def test_lemma_1_against_the_plant(name, model_file, rng):
+    plant, instance, robot, model = make(name, model_file)
+    for _ in range(3):
+        x = random_state(plant, rng)
+        q = model.compute(x, ["left", "right"])
+        L = q.lemma1
+        scale = np.abs(L.M_bar).max()
+        assert np.abs(L.M_bar[0:6, 6:]).max() < 1e-10 * scale  # (6a) block diagonal
+        ctx = model.context
+        inertia = plant.CalcSpatialInertia(ctx, plant.world_frame(),
+                                           plant.GetBodyIndices(instance)).Shift(q.com)
+        M_b = np.zeros((6, 6))
+        M_b[0:3, 0:3] = q.mass * np.eye(3)
+        M_b[3:6, 3:6] = inertia.CalcRotationalInertia().CopyToFullMatrix3()
+        assert_allclose(L.M_b, M_b, atol=1e-9 * scale)
+        v_bar = L.T @ q.nu
+        assert_allclose(v_bar[0:3], plant.CalcCenterOfMassTranslationalVelocityInWorld(
+            ctx, [instance]), atol=1e-10)
+        h = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, [instance], q.com)
+        assert_allclose(M_b[3:6, 3:6] @ v_bar[3:6], h.rotational(), atol=1e-10)  # omega_c
+        assert_allclose(v_bar[6:], q.q_j_dot)
+        J_bar = L.jacobian(q.J)
+        for k, p_C in enumerate(q.sole_positions):  # J_bar_b closed form of Lemma 1
+            expected = np.eye(6)
+            expected[0:3, 3:6] = -skew(p_C - q.com)
+            assert_allclose(J_bar[6 * k:6 * k + 6, 0:6], expected, atol=1e-9)
+
+
+@pytest.mark.parametrize("name,model_file", MODELS)
+def test_transformed_equations_of_motion(name, model_file, rng):
+    """(5): M_bar v_bar_dot + h_bar = B tau + J_bar^T f for the nu_dot of (1)."""
+    plant, _, robot, model = make(name, model_file)
+    x = random_state(plant, rng)
+    q = model.compute(x, ["left"])
+    n = len(robot.joint_names())
+    tau, f = rng.normal(size=n) * 5, rng.normal(size=6) * 20
+    B = np.zeros((q.M.shape[0], n))
+    B[6:] = np.eye(n)
+    nu_dot = np.linalg.solve(q.M, B @ tau + q.J.T @ f - q.h)  # (1), paper order
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(ctx, x)
+    q_dot = plant.MapVelocityToQDot(ctx, x[plant.num_positions():])
+    eps = 1e-6
+
+    def T_at(sign):
+        xs = x.copy()
+        xs[:plant.num_positions()] += sign * eps * q_dot
+        xs[:4] /= np.linalg.norm(xs[:4])
+        return model.compute(xs, []).lemma1.T
+
+    T_dot = (T_at(1) - T_at(-1)) / (2 * eps)
+    v_bar_dot = q.lemma1.T @ nu_dot + T_dot @ q.nu
+    lhs = q.lemma1.M_bar @ v_bar_dot + q.h_bar
+    rhs = B @ tau + q.lemma1.jacobian(q.J).T @ f
+    assert_allclose(lhs, rhs, atol=1e-5 * np.abs(rhs).max())
+    # Gravity enters the base rows as m g e3 only (6c).
+    q_static = model.compute(np.concatenate([x[:plant.num_positions()],
+                                             np.zeros(plant.num_velocities())]), [])
+    assert_allclose(q_static.h_bar[0:6], [0, 0, q.mass * 9.81, 0, 0, 0], atol=1e-8)
