@@ -127,3 +127,61 @@ def test_transformed_equations_of_motion(name, model_file, rng):
     q_static = model.compute(np.concatenate([x[:plant.num_positions()],
                                              np.zeros(plant.num_velocities())]), [])
     assert_allclose(q_static.h_bar[0:6], [0, 0, q.mass * 9.81, 0, 0, 0], atol=1e-8)
+
+
+def balancer(variant, feet=("left",)):
+    from drake_flight.scenarios.balancing import build_balancing_diagram
+    from drake_flight.scenarios.config import load_scenario
+
+    scenario = load_scenario(f"balancing_one_foot_{variant}").balancing
+    return scenario, build_balancing_diagram(scenario)
+
+
+@pytest.mark.parametrize("variant", ["classical", "stable"])
+def test_one_foot_torques_realise_the_commanded_wrench(variant, rng):
+    """(13)-(15): with the torques, nu_dot of (1) keeps the sole still (9) and the
+    momentum rate J_h nu_dot (at rest) equals H_dot* (10)-(11)."""
+    scenario, built = balancer(variant)
+    c, m = built.controller, built.model
+    x = built.initial_state.copy()
+    x[m.joint_q] += rng.normal(size=c.n) * 0.05  # away from q_j^d, at rest
+    ref = np.concatenate([m.compute(built.initial_state, []).com + [0, 0.02, 0],
+                          [0, 0.1, 0], [0, -0.2, 0]])
+    tau, f, H_tilde, H_star, q = c.control(x, ref, np.zeros(3))
+    B = np.zeros((q.M.shape[0], c.n))
+    B[6:] = np.eye(c.n)
+    nu_dot = np.linalg.solve(q.M, B @ tau + q.J.T @ f - q.h)
+    assert_allclose(q.J @ nu_dot + q.J_dot_nu, 0, atol=1e-8)  # (9)
+    from drake_flight.dynamics.centroidal import centroidal_momentum_matrix
+
+    plant = m.plant
+    plant.SetPositionsAndVelocities(m.context, x)
+    J_h = centroidal_momentum_matrix(
+        m.P.T @ q.M @ m.P, plant.EvalBodyPoseInWorld(m.context, m.base).translation(), q.com)
+    assert_allclose(J_h @ (m.P.T @ nu_dot), H_star, atol=1e-7 * max(1, np.abs(H_star).max()))
+    assert np.abs(H_star).max() > 1.0  # a non-trivial command
+
+
+def test_one_foot_linearisation_classical_vs_lemma_2():
+    """Lemma 2 / (30): the closed-loop Jacobian by central differences equals the paper's
+    [[0, 1], [A_1, A_2]]; the classical law (K_i^omega = 0, (12)) leaves three zero
+    eigenvalues (the zero dynamics are not asymptotically stable), the stable law has
+    every eigenvalue in the open left half-plane."""
+    from drake_flight.analysis.balancing_stability import (
+        FixedFootClosedLoop, closed_loop_jacobian, paper_jacobian)
+
+    results = {}
+    for variant in ("classical", "stable"):
+        scenario, built = balancer(variant)
+        robot, path = load_robot(scenario.robot)
+        loop = FixedFootClosedLoop(built.controller, robot, path, "left")
+        x0 = built.initial_state
+        A = closed_loop_jacobian(loop, x0[built.model.joint_q],
+                                 built.model.compute(x0, []).com)
+        A_paper = paper_jacobian(built.controller, x0)
+        assert np.abs(A - A_paper).max() < 1e-6 * np.abs(A).max()
+        results[variant] = np.linalg.eigvals(A)
+    classical, stable = results["classical"], results["stable"]
+    assert np.sum(np.abs(classical) < 1e-6) == 3
+    assert np.max(classical.real) < 1e-6  # the rest are stable
+    assert np.max(stable.real) < -0.5

@@ -28,22 +28,29 @@ def state_offsets(diagram):
     return offsets
 
 
-def continuous_jacobian(system, context, eps=1e-6):
-    """A = d(xdot)/dx at the context's continuous state, central differences (n x n)."""
-    x0 = context.get_continuous_state_vector().CopyToVector()
-    ctx = context.Clone()
-    derivatives = system.AllocateTimeDerivatives()
+def numeric_jacobian(vector_field, x0, eps=1e-6):
+    """d(vector_field)/dx at x0 by central differences (n x n)."""
+    x0 = np.asarray(x0, float)
     A = np.empty((len(x0), len(x0)))
     for i in range(len(x0)):
-        cols = []
-        for sign in (1.0, -1.0):
-            x = x0.copy()
-            x[i] += sign * eps
-            ctx.SetContinuousState(x)
-            system.CalcTimeDerivatives(ctx, derivatives)
-            cols.append(derivatives.CopyToVector())
-        A[:, i] = (cols[0] - cols[1]) / (2 * eps)
+        dx = np.zeros(len(x0))
+        dx[i] = eps
+        A[:, i] = (vector_field(x0 + dx) - vector_field(x0 - dx)) / (2 * eps)
     return A
+
+
+def continuous_jacobian(system, context, eps=1e-6):
+    """A = d(xdot)/dx at the context's continuous state, central differences (n x n)."""
+    ctx = context.Clone()
+    derivatives = system.AllocateTimeDerivatives()
+
+    def vector_field(x):
+        ctx.SetContinuousState(x)
+        system.CalcTimeDerivatives(ctx, derivatives)
+        return derivatives.CopyToVector()
+
+    return numeric_jacobian(vector_field, context.get_continuous_state_vector().CopyToVector(),
+                            eps)
 
 
 def time_derivatives(system, context):

@@ -17,6 +17,7 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_flight.errors import ConfigError
+from drake_flight.scenarios.balancing_config import BalancingScenario, validate_balancing
 from drake_flight.scenarios.flying_humanoid_config import (
     FlyingHumanoidScenario, validate_flying_humanoid)
 from drake_flight.scenarios.multirotor_config import MultirotorScenario, validate_multirotor
@@ -33,8 +34,9 @@ class ScenarioFile:
     description: str = ""
     multirotor: Optional[MultirotorScenario] = None  # Michieletto et al. 2020
     flying_humanoid: Optional[FlyingHumanoidScenario] = None  # Pucci et al. 2017
+    balancing: Optional[BalancingScenario] = None  # Nava et al. 2016
 
-    SECTIONS = ("multirotor", "flying_humanoid")
+    SECTIONS = ("multirotor", "flying_humanoid", "balancing")
 
     def section(self):
         """The one paper section that is set (``ConfigError`` if none or several)."""
@@ -153,6 +155,6 @@ def scenario_from_tree(tree, default_name="scenario"):
     if not scenario.name:
         scenario.name = default_name
     kind, section = scenario.section()
-    {"multirotor": validate_multirotor, "flying_humanoid": validate_flying_humanoid}[kind](
-        section)
+    {"multirotor": validate_multirotor, "flying_humanoid": validate_flying_humanoid,
+     "balancing": validate_balancing}[kind](section)
     return scenario

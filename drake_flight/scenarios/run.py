@@ -40,6 +40,8 @@ def run(*, scenario, out_dir, duration_s=None, meshcat=None, progress=True, log=
     start = time.perf_counter()
     if kind == "flying_humanoid":
         summary.update(_run_flying_humanoid(section, out, duration_s, meshcat, progress, live))
+    elif kind == "balancing":
+        summary.update(_run_balancing(scenario, out, duration_s, meshcat, progress, live))
     elif section.initial_attitude_grid_rpy_rad:
         summary.update(_run_grid(section, out, duration_s, meshcat, progress, log))
     else:
@@ -78,6 +80,20 @@ def _run_flying_humanoid(section, out, duration_s, meshcat, progress, live):
                          orientation=section.controller.integral_form != "18")
     return {"results": flying_humanoid_metrics(result.logs, section, built.robot,
                                                built.model.mass, R_d), **_status(result)}
+
+
+def _run_balancing(scenario, out, duration_s, meshcat, progress, live):
+    from drake_flight.analysis.balancing_report import (
+        balancing_metrics, plot_balancing, stability_report)
+    from drake_flight.scenarios.balancing import simulate_balancing
+
+    section = scenario.balancing
+    result = simulate_balancing(scenario=section, duration_s=duration_s, meshcat=meshcat,
+                                progress=progress, realtime_rate=1.0 if live else 0.0)
+    save_log(out / "log.npz", result.logs)
+    report = stability_report(section)
+    plot_balancing(result.logs, report, out, f"{scenario.name} ({section.variant} law)")
+    return {"results": balancing_metrics(result.logs), "stability": report, **_status(result)}
 
 
 def grid_label(rpy):

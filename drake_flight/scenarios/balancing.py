@@ -1,0 +1,150 @@
+"""Diagram of a balancing scenario (Nava et al. 2016): the stance sole welded to the world
+(Drake's SAP weld constraint on the floating-base plant: the "rigid" setup), the
+``MomentumBalancer`` at 1 kHz with its own floating-base model, torques applied as
+generalized forces on the joints, and a sinusoidal CoM reference.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
+from pydrake.multibody.tree import SpatialInertia
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import MatrixGain
+
+from drake_flight.dynamics.balancing import BalancingModel
+from drake_flight.models.humanoid import add_robot, load_robot
+from drake_flight.scenarios.simulation import add_logs_and_replay, run_simulator
+from drake_flight.systems.momentum_balancer import ComSinusoid, MomentumBalancer
+
+
+@dataclass
+class BalancingDiagram:
+    diagram: object
+    plant: object
+    model_instance: object
+    controller: MomentumBalancer
+    robot: object
+    model: BalancingModel
+    loggers: dict = field(default_factory=dict)
+    initial_state: np.ndarray = None
+    visualizer: object = None
+
+
+def standing_state(plant, model, robot, scenario):
+    """State with the joints at ``initial_joint_positions_rad`` and the base placed so
+    that the stance sole is at the world origin, flat."""
+    context = plant.CreateDefaultContext()
+    for name, value in scenario.initial_joint_positions_rad.items():
+        plant.GetJointByName(name, model).set_angle(context, value)
+    foot = next(f for f in robot.feet if f.name == scenario.feet[0])
+    base = plant.GetBodyByName(robot.base_link, model)
+    X_WS = plant.GetFrameByName(foot.frame, model).CalcPoseInWorld(context)
+    X_WB = plant.EvalBodyPoseInWorld(context, base)
+    plant.SetFreeBodyPose(context, base, X_WS.inverse() @ X_WB)
+    return plant.GetPositionsAndVelocities(context)
+
+
+def _context_at(plant, x):
+    context = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(context, x)
+    return context
+
+
+def build_balancing_diagram(scenario, *, meshcat=None):
+    robot, model_path = load_robot(scenario.robot, scenario.robot_model_file or None,
+                                   "balancing.robot")
+    control_plant = MultibodyPlant(0.0)
+    control_instance = add_robot(control_plant, robot, model_path)
+    control_plant.Finalize()
+    x0 = standing_state(control_plant, control_instance, robot, scenario)
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
+    model = add_robot(plant, robot, model_path, "balancing.robot")
+    # The rigid setup: each stance sole welded (SAP weld constraint) to an anchor body that
+    # is itself welded to the world at the origin. (Drake 1.51's pip build crashes on a
+    # weld constraint whose body is the world itself; an anchored body works.)
+    anchor = plant.AddRigidBody("rigid_support", plant.AddModelInstance("rigid_support"),
+                                SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1))
+    plant.WeldFrames(plant.world_frame(), anchor.body_frame())
+    for name in scenario.feet:
+        foot = next(f for f in robot.feet if f.name == name)
+        sole = plant.GetFrameByName(foot.frame, model)
+        X_W_sole = control_plant.GetFrameByName(foot.frame, control_instance).CalcPoseInWorld(
+            _context_at(control_plant, x0))
+        plant.AddWeldConstraint(anchor, X_W_sole, sole.body(), sole.GetFixedPoseInBodyFrame())
+    plant.Finalize()
+    controller = builder.AddNamedSystem("balancer", MomentumBalancer(
+        model=BalancingModel(control_plant, control_instance, robot), gains=scenario.gains,
+        variant=scenario.variant, feet=scenario.feet, initial_state=x0,
+        period_s=scenario.controller_period_s))
+    sim_model = BalancingModel(control_plant, control_instance, robot)
+    com0 = sim_model.compute(x0, []).com
+    r = scenario.reference
+    reference = builder.AddNamedSystem("com_reference", ComSinusoid(
+        start=com0, amplitude_m=r.amplitude_m, frequency_hz=r.frequency_hz, axis=r.axis))
+    n = len(robot.joint_names())
+    selection = np.zeros((plant.num_velocities(), n))
+    selection[sim_model.joint_v, np.arange(n)] = 1.0
+    to_generalized = builder.AddNamedSystem("joint_torques", MatrixGain(selection))
+    state = plant.get_state_output_port(model)
+    builder.Connect(state, controller.GetInputPort("state"))
+    builder.Connect(reference.get_output_port(), controller.GetInputPort("com_reference"))
+    builder.Connect(controller.GetOutputPort("joint_torque"), to_generalized.get_input_port())
+    builder.Connect(to_generalized.get_output_port(),
+                    plant.get_applied_generalized_force_input_port())
+    ports = {"state": state, "com_reference": reference.get_output_port(),
+             "joint_torque": controller.GetOutputPort("joint_torque"),
+             "contact_wrench": controller.GetOutputPort("contact_wrench")}
+    for name, _ in MomentumBalancer.OUTPUTS:
+        ports[name] = controller.GetOutputPort(name)
+    loggers, visualizer = add_logs_and_replay(
+        builder, ports, scene_graph, log_period_s=scenario.log_period_s, meshcat=meshcat,
+        replay_fps=scenario.replay_fps)
+    diagram = builder.Build()
+    diagram.set_name("balancing")
+    return BalancingDiagram(diagram=diagram, plant=plant, model_instance=model,
+                            controller=controller, robot=robot, model=sim_model,
+                            loggers=loggers, initial_state=x0, visualizer=visualizer)
+
+
+def balancing_signals(raw, built):
+    """Adds ``com_position``, ``joint_position``, ``joint_position_reference``."""
+    logs = dict(raw)
+    x = logs.pop("state")
+    m = built.model
+    com = []
+    for xi in x:
+        m.plant.SetPositionsAndVelocities(m.context, xi)
+        com.append(m.plant.CalcCenterOfMassPositionInWorld(m.context, [m.model]))
+    logs["com_position"] = np.array(com)
+    logs["com_reference"] = logs["com_reference"][:, 0:3]
+    logs["joint_position"] = x[:, m.joint_q]
+    logs["joint_position_reference"] = np.tile(built.controller.q_d, (len(x), 1))
+    return logs
+
+
+def simulate_balancing(*, scenario, duration_s=None, meshcat=None, progress=False,
+                       realtime_rate=0.0):
+    """Build and simulate a ``BalancingScenario``; returns a ``SimulationResult``."""
+    built = build_balancing_diagram(scenario, meshcat=meshcat)
+
+    def set_initial_conditions(root_context):
+        built.plant.SetPositionsAndVelocities(
+            built.plant.GetMyMutableContextFromRoot(root_context), built.model_instance,
+            built.initial_state)
+
+    def divergence(root_context):
+        x = built.plant.GetPositionsAndVelocities(
+            built.plant.GetMyContextFromRoot(root_context), built.model_instance)
+        return None if np.isfinite(x).all() else "the plant state is not finite"
+
+    result = run_simulator(
+        diagram=built.diagram, loggers=built.loggers,
+        set_initial_conditions=set_initial_conditions,
+        duration_s=scenario.duration_s if duration_s is None else duration_s,
+        random_seed=scenario.random_seed, progress=progress, divergence_check=divergence,
+        realtime_rate=realtime_rate, visualizer=built.visualizer)
+    result.logs = balancing_signals(result.logs, built)
+    result.built = built
+    return result

@@ -1,0 +1,70 @@
+"""Typed config of a balancing scenario (Nava et al. 2016, Secs. III and V)."""
+
+from dataclasses import dataclass, field
+
+from pydrake.multibody.plant import MultibodyPlantConfig
+
+from drake_flight.errors import ConfigError
+from drake_flight.scenarios.validation import check_positive, check_vector
+from drake_flight.systems.momentum_balancer import BalancingGains
+
+
+@dataclass
+class ComSinusoidConfig:
+    amplitude_m: float = 0.05
+    frequency_hz: float = 0.3
+    axis: int = 1  # 0 x, 1 y, 2 z (world)
+
+
+@dataclass
+class BalancingScenario:
+    duration_s: float = 30.0
+    random_seed: int = 0
+    robot: str = "icub_balancer"
+    robot_model_file: str = ""
+    variant: str = "classical"  # "classical": (15) with K_i as (12); "stable": Lemma 2
+    feet: list[str] = field(default_factory=lambda: ["left"])  # contact feet (one today)
+    setup: str = "rigid"  # the stance foot welded to the world (SAP weld constraint)
+    initial_joint_positions_rad: dict[str, float] = field(default_factory=dict)
+    gains: BalancingGains = field(default_factory=BalancingGains)
+    controller_period_s: float = 0.001
+    reference: ComSinusoidConfig = field(default_factory=ComSinusoidConfig)
+    plant: MultibodyPlantConfig = field(default_factory=lambda: MultibodyPlantConfig(
+        time_step=0.001, discrete_contact_approximation="sap"))
+    log_period_s: float = 0.01
+    replay_fps: float = 25.0
+
+
+def validate_balancing(s, prefix="balancing"):
+    from drake_flight.models.humanoid import load_robot
+
+    check_positive(s.duration_s, f"{prefix}.duration_s", "a positive duration (s)")
+    robot, _ = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
+    if s.variant not in ("classical", "stable"):
+        raise ConfigError(f"{prefix}.variant", "'classical' or 'stable'", s.variant)
+    if s.setup != "rigid":
+        raise ConfigError(f"{prefix}.setup", "'rigid' (the contact setup is not built yet)",
+                          s.setup)
+    names = [f.name for f in robot.feet]
+    if len(s.feet) != 1 or s.feet[0] not in names:
+        raise ConfigError(f"{prefix}.feet", f"one of the robot's feet {names} (the two-feet "
+                          "QP is not built yet)", s.feet)
+    for name in s.initial_joint_positions_rad:
+        if name not in robot.joint_names():
+            raise ConfigError(f"{prefix}.initial_joint_positions_rad",
+                              "names of controlled joints", name)
+    for name, size in (("k_p", 6), ("k_i", 6)):
+        values = check_vector(getattr(s.gains, name), size, f"{prefix}.gains.{name}",
+                              "diagonal entries")
+        if (values <= 0).any():
+            raise ConfigError(f"{prefix}.gains.{name}", "positive diagonal entries (K_i of "
+                              "the classical law has its angular block set to 0 by (12))",
+                              getattr(s.gains, name))
+    check_positive(s.gains.posture_kp, f"{prefix}.gains.posture_kp", "a positive gain")
+    check_positive(s.gains.posture_kd, f"{prefix}.gains.posture_kd", "a positive gain")
+    check_positive(s.controller_period_s, f"{prefix}.controller_period_s", "a positive period")
+    check_positive(s.reference.frequency_hz, f"{prefix}.reference.frequency_hz",
+                   "a positive frequency (Hz)")
+    if s.reference.axis not in (0, 1, 2):
+        raise ConfigError(f"{prefix}.reference.axis", "0, 1 or 2", s.reference.axis)
+    return robot
