@@ -31,3 +31,4 @@ def test_notebook_runs(path, tmp_path, monkeypatch):
 def test_there_is_a_notebook_per_implemented_paper():
     assert any("hexarotor" in p.stem for p in NOTEBOOKS)
     assert any("flying_humanoid" in p.stem for p in NOTEBOOKS)
+    assert any("balancing" in p.stem for p in NOTEBOOKS)
