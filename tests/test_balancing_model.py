@@ -147,7 +147,7 @@ def test_one_foot_torques_realise_the_commanded_wrench(variant, rng):
     x[m.joint_q] += rng.normal(size=c.n) * 0.05  # away from q_j^d, at rest
     ref = np.concatenate([m.compute(built.initial_state, []).com + [0, 0.02, 0],
                           [0, 0.1, 0], [0, -0.2, 0]])
-    tau, f, H_tilde, H_star, q = c.control(x, ref, np.zeros(3))
+    tau, f, H_tilde, H_star, q, _ = c.control(x, ref, np.zeros(3))
     B = np.zeros((q.M.shape[0], c.n))
     B[6:] = np.eye(c.n)
     nu_dot = np.linalg.solve(q.M, B @ tau + q.J.T @ f - q.h)
@@ -185,3 +185,96 @@ def test_one_foot_linearisation_classical_vs_lemma_2():
     assert np.sum(np.abs(classical) < 1e-6) == 3
     assert np.max(classical.real) < 1e-6  # the rest are stable
     assert np.max(stable.real) < -0.5
+
+
+def two_feet_balancer(variant="stable"):
+    from drake_flight.scenarios.balancing import build_balancing_diagram
+    from drake_flight.scenarios.config import load_scenario
+
+    scenario = load_scenario(f"balancing_two_feet_{variant}").balancing
+    return scenario, build_balancing_diagram(scenario)
+
+
+def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
+    """QP (16)-(19) on a fixed state: the OSQP wrenches satisfy (16c), the friction
+    pyramid, the minimum normal force and the CoP limits, and equal scipy's SLSQP solve
+    of the same problem built here from the model quantities."""
+    from scipy.optimize import minimize
+
+    from drake_flight.systems.momentum_balancer import GRAVITY, E3, contact_jacobian_base
+
+    scenario, built = two_feet_balancer()
+    c, m = built.controller, built.model
+    x = built.initial_state.copy()
+    x[m.joint_q] += rng.normal(size=c.n) * 0.03
+    x[m.nq:][m.joint_v] = rng.normal(size=c.n) * 0.1
+    com = m.compute(built.initial_state, []).com
+    # A feasible demand: a lateral CoM offset of 1 cm (a 3 cm one asks for more moment
+    # about the CoM than the two soles' centre-of-pressure limits allow).
+    ref = np.concatenate([com + [0, 0.01, 0], [0, 0.02, 0], [0, 0.0, 0]])
+    tau, f, _, H_star, q, status = c.control(x, ref, np.zeros(3))
+    assert status == 1.0
+    assert np.abs(H_star).max() > 1.0
+    A_eq = np.hstack([contact_jacobian_base(p, q.com).T for p in q.sole_positions])
+    assert_allclose(A_eq @ f, H_star + q.mass * GRAVITY * E3, atol=1e-5)  # (16c)
+    mu = scenario.contact.friction_coefficient
+    for k, (R, (length, width)) in enumerate(zip(q.sole_rotations, c.sole_sizes)):
+        force, torque = R.T @ f[6 * k:6 * k + 3], R.T @ f[6 * k + 3:6 * k + 6]
+        assert force[2] >= scenario.contact.min_normal_force_N - 1e-5
+        assert np.hypot(force[0], force[1]) <= mu * force[2] + 1e-5  # inside the cone
+        assert abs(torque[0]) <= width / 2 * force[2] + 1e-5  # CoP along y
+        assert abs(torque[1]) <= length / 2 * force[2] + 1e-5  # CoP along x
+    # Independent construction of a and T_f from the model quantities (17)-(18).
+    L = q.lemma1
+    J_bar_j = L.jacobian(q.J)[:, 6:]
+    Lam = J_bar_j @ np.linalg.inv(L.M_j)
+    Lam_pinv = np.linalg.pinv(Lam)
+    N = np.eye(c.n) - Lam_pinv @ Lam
+    K_pj, K_dj = c.postural_gains(N, L.M_j)
+    e_q = q.q_j - c.q_d
+    a = Lam_pinv @ (q.J @ np.linalg.solve(q.M, q.h) - q.J_dot_nu) + N @ (
+        q.h_bar[6:] - K_pj @ e_q - K_dj @ q.q_j_dot)
+    T_f = -Lam_pinv @ q.J @ np.linalg.solve(q.M, q.J.T) - N @ J_bar_j.T
+    assert_allclose(a + T_f @ f, tau, atol=1e-8)
+    C, d = c.wrench_constraints(q.sole_rotations)
+    reg = scenario.contact.regularisation
+    objective = lambda g: np.sum((a + T_f @ g) ** 2) + reg * g @ g
+    solution = minimize(objective, f + rng.normal(size=12), jac=lambda g: 2 * T_f.T @ (
+        a + T_f @ g) + 2 * reg * g, method="SLSQP", constraints=[
+        {"type": "eq", "fun": lambda g: A_eq @ g - (H_star + q.mass * GRAVITY * E3),
+         "jac": lambda g: A_eq},
+        {"type": "ineq", "fun": lambda g: d - C @ g, "jac": lambda g: -C}],
+        options={"ftol": 1e-12, "maxiter": 500})
+    assert solution.success
+    assert objective(f) <= objective(solution.x) * (1 + 1e-4) + 1e-9
+    assert_allclose(f, solution.x, atol=1e-2 * np.abs(f).max())
+
+
+def test_two_feet_qp_failure_keeps_the_previous_wrenches():
+    """An infeasible demand (more moment than the CoP limits allow): status 0 and the
+    previous wrenches are kept for that tick."""
+    scenario, built = two_feet_balancer()
+    c, m = built.controller, built.model
+    x = built.initial_state
+    com = m.compute(x, []).com
+    previous = np.concatenate([[0, 0, 140.0, 0, 0, 0]] * 2)
+    ref = np.concatenate([com + [0, 0.03, 0], [0, 0.1, 0], np.zeros(3)])
+    _, f, _, _, _, status = c.control(x, ref, np.zeros(3), warm_start=previous)
+    assert status == 0.0
+    assert_allclose(f, previous)
+
+
+@pytest.mark.parametrize("override,field", [
+    ("balancing.contact.friction_coefficient=0", "balancing.contact.friction_coefficient"),
+    ("balancing.contact.friction_coefficient=-0.3", "balancing.contact.friction_coefficient"),
+    ("balancing.gains.k_p=[1, 2]", "balancing.gains.k_p"),
+    ("balancing.feet=[left, nose]", "balancing.feet"),
+    ("balancing.variant=fancy", "balancing.variant"),
+])
+def test_bad_balancing_settings_are_rejected(override, field):
+    from drake_flight.errors import ConfigError
+    from drake_flight.scenarios.config import load_scenario
+
+    with pytest.raises(ConfigError) as err:
+        load_scenario("balancing_two_feet_stable", [override])
+    assert err.value.field == field

@@ -77,12 +77,13 @@ def build_balancing_diagram(scenario, *, meshcat=None):
     controller = builder.AddNamedSystem("balancer", MomentumBalancer(
         model=BalancingModel(control_plant, control_instance, robot), gains=scenario.gains,
         variant=scenario.variant, feet=scenario.feet, initial_state=x0,
-        period_s=scenario.controller_period_s))
+        period_s=scenario.controller_period_s, contact=scenario.contact))
     sim_model = BalancingModel(control_plant, control_instance, robot)
     com0 = sim_model.compute(x0, []).com
     r = scenario.reference
     reference = builder.AddNamedSystem("com_reference", ComSinusoid(
-        start=com0, amplitude_m=r.amplitude_m, frequency_hz=r.frequency_hz, axis=r.axis))
+        start=com0, amplitude_m=r.amplitude_m, frequency_hz=r.frequency_hz, axis=r.axis,
+        ramp_s=r.ramp_s))
     n = len(robot.joint_names())
     selection = np.zeros((plant.num_velocities(), n))
     selection[sim_model.joint_v, np.arange(n)] = 1.0

@@ -6,7 +6,7 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 
 from drake_flight.errors import ConfigError
 from drake_flight.scenarios.validation import check_positive, check_vector
-from drake_flight.systems.momentum_balancer import BalancingGains
+from drake_flight.systems.momentum_balancer import BalancingGains, ContactLimits
 
 
 @dataclass
@@ -14,6 +14,7 @@ class ComSinusoidConfig:
     amplitude_m: float = 0.05
     frequency_hz: float = 0.3
     axis: int = 1  # 0 x, 1 y, 2 z (world)
+    ramp_s: float = 0.0  # amplitude rises smoothly over this time (0: the paper's sinusoid)
 
 
 @dataclass
@@ -23,10 +24,11 @@ class BalancingScenario:
     robot: str = "icub_balancer"
     robot_model_file: str = ""
     variant: str = "classical"  # "classical": (15) with K_i as (12); "stable": Lemma 2
-    feet: list[str] = field(default_factory=lambda: ["left"])  # contact feet (one today)
+    feet: list[str] = field(default_factory=lambda: ["left"])  # one: (13)-(15); two: QP (16)
     setup: str = "rigid"  # the stance foot welded to the world (SAP weld constraint)
     initial_joint_positions_rad: dict[str, float] = field(default_factory=dict)
     gains: BalancingGains = field(default_factory=BalancingGains)
+    contact: ContactLimits = field(default_factory=ContactLimits)
     controller_period_s: float = 0.001
     reference: ComSinusoidConfig = field(default_factory=ComSinusoidConfig)
     plant: MultibodyPlantConfig = field(default_factory=lambda: MultibodyPlantConfig(
@@ -46,9 +48,16 @@ def validate_balancing(s, prefix="balancing"):
         raise ConfigError(f"{prefix}.setup", "'rigid' (the contact setup is not built yet)",
                           s.setup)
     names = [f.name for f in robot.feet]
-    if len(s.feet) != 1 or s.feet[0] not in names:
-        raise ConfigError(f"{prefix}.feet", f"one of the robot's feet {names} (the two-feet "
-                          "QP is not built yet)", s.feet)
+    if len(s.feet) not in (1, 2) or len(set(s.feet)) != len(s.feet) or any(
+            f not in names for f in s.feet):
+        raise ConfigError(f"{prefix}.feet", f"one or two distinct feet of {names}", s.feet)
+    c = s.contact
+    if not 0 < c.friction_coefficient <= 2:
+        raise ConfigError(f"{prefix}.contact.friction_coefficient",
+                          "a friction coefficient in (0, 2]", c.friction_coefficient)
+    for name in ("min_normal_force_N", "torsional_friction_m", "regularisation"):
+        if not getattr(c, name) >= 0:
+            raise ConfigError(f"{prefix}.contact.{name}", "a number >= 0", getattr(c, name))
     for name in s.initial_joint_positions_rad:
         if name not in robot.joint_names():
             raise ConfigError(f"{prefix}.initial_joint_positions_rad",

@@ -10,12 +10,22 @@ tau_0 = h_bar_j - J_bar_j^T f - K_p^j (q_j - q_j^d) - K_d^j q_dot_j (15c).
 Integral terms: I^L = m (x_c - x_c^d) for both (the integral of H~^L with a matching
 initial value); I^omega: classical integrates H~^omega but K_i^omega = 0 (12); stable
 uses (22), whose integral is J_bar_G^omega(q_j^d) (q_j - q_j^d) (24)-(25).
+
+Two feet: the torques (17)-(18) are affine in the contact wrenches, tau*(f) = a + T_f f
+(the same expression with the stacked Jacobian); the QP (16) minimises |tau*(f)|^2 (plus
+a small regularisation of f) subject to (16c) sum_k J_bar_b,k^T f_k = H_dot* + m g e3 and,
+per foot in its sole frame, a minimum normal force, the friction pyramid inscribed in the
+cone of coefficient mu, the centre-of-pressure rectangle of the sole and a torsional
+limit. It is built once, updated in place and solved by OSQP each tick (warm-started,
+status checked); if a solve fails, the previous wrenches are kept for that tick and
+``qp_status`` reads 0.
 """
 
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import LeafSystem
 
 from drake_flight.math.quaternion import skew
@@ -36,6 +46,16 @@ class BalancingGains:
     posture_kd: float = 6.3
 
 
+@dataclass
+class ContactLimits:
+    """Per-foot wrench limits of the two-feet QP (16b)."""
+
+    friction_coefficient: float = 0.5
+    min_normal_force_N: float = 10.0
+    torsional_friction_m: float = 0.01  # |tau_z| <= this * f_z
+    regularisation: float = 1e-6  # weight of |f|^2 next to |tau|^2
+
+
 def contact_jacobian_base(p_contact, com):
     """J_bar_b of Lemma 1 for one contact: [[1, -S(p_C - p_c)], [0, 1]]."""
     J = np.eye(6)
@@ -44,7 +64,7 @@ def contact_jacobian_base(p_contact, com):
 
 
 class MomentumBalancer(LeafSystem):
-    """Momentum-based balancer, one foot (closed form (13)-(15)).
+    """Momentum-based balancer: one foot (closed form (13)-(15)) or two feet (QP (16)-(19)).
 
     Input ports: ``state`` (Drake plant state), ``com_reference`` (9: x_c^d, its first
     and second derivatives). Output ports (held discrete state): ``joint_torque`` (n,
@@ -52,19 +72,21 @@ class MomentumBalancer(LeafSystem):
     foot, force then torque, world axes at the sole), ``qp_status`` (1; 1 = closed form
     solved) and ``qp_solve_time`` (1, s).
 
-    ``variant``: "classical" or "stable"; ``feet``: names of the contact feet (one);
+    ``variant``: "classical" or "stable"; ``feet``: names of the contact feet (1 or 2);
+    ``contact``: ``ContactLimits`` of the two-feet QP;
     ``initial_state``: the plant state at q_j^d (for J_bar_G^omega(q_j^d) of (22)).
     """
 
     OUTPUTS = (("momentum_error", 6), ("joint_error_norm", 1), ("qp_status", 1),
                ("qp_solve_time", 1))
 
-    def __init__(self, *, model, gains, variant, feet, initial_state, period_s=0.001):
+    def __init__(self, *, model, gains, variant, feet, initial_state, period_s=0.001,
+                 contact=None):
         super().__init__()
         if variant not in ("classical", "stable"):
             raise ValueError("variant must be 'classical' or 'stable'")
-        if len(feet) != 1:
-            raise ValueError("the closed form (13)-(15) is for one foot")
+        if len(feet) not in (1, 2):
+            raise ValueError("one foot (closed form) or two feet (QP (16)-(19))")
         self.model, self.gains, self.variant, self.feet = model, gains, variant, list(feet)
         self.h = float(period_s)
         self.n = len(model.joint_v)
@@ -77,7 +99,7 @@ class MomentumBalancer(LeafSystem):
         self.q_d = x0[model.joint_q]
         q0 = model.compute(x0, self.feet)
         J_bar = q0.lemma1.jacobian(q0.J)
-        J_G = -q0.lemma1.M_b @ np.linalg.solve(J_bar[:, 0:6], J_bar[:, 6:])  # (20)
+        J_G = -q0.lemma1.M_b @ np.linalg.solve(J_bar[0:6, 0:6], J_bar[0:6, 6:])  # (20)
         self.J_G_omega_d = J_G[3:6]
         self.M_j_d = q0.lemma1.M_j
         self._state = self.DeclareVectorInputPort("state", model.nq + model.nv)
@@ -91,6 +113,68 @@ class MomentumBalancer(LeafSystem):
         self.DeclareStateOutputPort("contact_wrench", self._wrench)
         for name, _ in self.OUTPUTS:
             self.DeclareStateOutputPort(name, self._out[name])
+        self.contact = contact or ContactLimits()
+        self.sole_sizes = [(f.length_m, f.width_m) for name in self.feet
+                           for f in model.robot.feet if f.name == name]
+        if len(self.feet) == 2:
+            self._build_qp()
+
+    def _build_qp(self):
+        """The QP (16) over the 12 contact-wrench components, built once."""
+        self.prog = MathematicalProgram()
+        self.f = self.prog.NewContinuousVariables(12, "f")
+        self.cost = self.prog.AddQuadraticCost(np.eye(12), np.zeros(12), self.f,
+                                               is_convex=True)
+        self.equality = self.prog.AddLinearEqualityConstraint(np.zeros((6, 12)), np.zeros(6),
+                                                              self.f)
+        rows = len(self._sole_rows(0))
+        self.inequality = self.prog.AddLinearConstraint(
+            np.zeros((2 * rows, 12)), np.full(2 * rows, -np.inf), np.zeros(2 * rows), self.f)
+        self.osqp, self.options = OsqpSolver(), SolverOptions()
+        for name, value in (("polishing", 0), ("warm_starting", 1), ("verbose", 0),
+                            ("eps_abs", 1e-7), ("eps_rel", 1e-7), ("max_iter", 20000)):
+            self.options.SetOption(self.osqp.id(), name, value)
+
+    def _sole_rows(self, k):
+        """(C, d): C w <= d for one foot's wrench w = (force, torque) in its sole frame."""
+        c, (length, width) = self.contact, self.sole_sizes[k]
+        mu = c.friction_coefficient / np.sqrt(2)  # pyramid inscribed in the cone
+        C = [[0, 0, -1, 0, 0, 0],  # f_z >= f_min
+             [1, 0, -mu, 0, 0, 0], [-1, 0, -mu, 0, 0, 0],
+             [0, 1, -mu, 0, 0, 0], [0, -1, -mu, 0, 0, 0],
+             [0, 0, -width / 2, 1, 0, 0], [0, 0, -width / 2, -1, 0, 0],  # CoP along y
+             [0, 0, -length / 2, 0, 1, 0], [0, 0, -length / 2, 0, -1, 0],  # CoP along x
+             [0, 0, -c.torsional_friction_m, 0, 0, 1], [0, 0, -c.torsional_friction_m, 0, 0, -1]]
+        d = np.zeros(len(C))
+        d[0] = -c.min_normal_force_N
+        return np.array(C, float), d
+
+    def wrench_constraints(self, sole_rotations):
+        """(C, d) over both feet's world-axis wrenches: C f <= d (16b)."""
+        blocks, ds = [], []
+        for k, R in enumerate(sole_rotations):
+            C, d = self._sole_rows(k)
+            to_sole = np.kron(np.eye(2), R.T)  # world axes -> sole axes, force and torque
+            blocks.append(C @ to_sole)
+            ds.append(d)
+        C = np.zeros((sum(len(b) for b in blocks), 12))
+        r = 0
+        for k, b in enumerate(blocks):
+            C[r:r + len(b), 6 * k:6 * k + 6] = b
+            r += len(b)
+        return C, np.concatenate(ds)
+
+    def solve_wrenches(self, t, a, T_f, A_eq, b_eq, sole_rotations, warm_start):
+        """f* of (16) (and its status, 1 solved / 0 failed) for tau*(f) = a + T_f f."""
+        H = 2 * (T_f.T @ T_f + self.contact.regularisation * np.eye(12))
+        self.cost.evaluator().UpdateCoefficients(H, 2 * T_f.T @ a, 0.0, True)
+        self.equality.evaluator().UpdateCoefficients(A_eq, b_eq)
+        C, d = self.wrench_constraints(sole_rotations)
+        self.inequality.evaluator().UpdateCoefficients(C, np.full(len(d), -np.inf), d)
+        result = self.osqp.Solve(self.prog, warm_start, self.options)
+        if not result.is_success():
+            return warm_start, 0.0
+        return result.GetSolution(self.f), 1.0
 
     def postural_gains(self, N, M_j):
         """(K_p^j, K_d^j): (23) for the stable law, the classical inertia-scaled PD."""
@@ -99,8 +183,8 @@ class MomentumBalancer(LeafSystem):
             return g.posture_kp * N @ M_j, g.posture_kd * N @ M_j
         return g.posture_kp * self.M_j_d, g.posture_kd * self.M_j_d
 
-    def control(self, x, ref, integral_omega):
-        """(tau, f, H~, H_dot*, quantities) at plant state ``x``."""
+    def control(self, x, ref, integral_omega, t=0.0, warm_start=None):
+        """(tau, f, H~, H_dot*, quantities, status) at plant state ``x``."""
         q = self.model.compute(x, self.feet)
         L, m = q.lemma1, q.mass
         x_d, xd_dot, xd_ddot = ref[0:3], ref[3:6], ref[6:9]
@@ -112,8 +196,6 @@ class MomentumBalancer(LeafSystem):
         if self.variant == "stable":
             I[3:6] = self.J_G_omega_d @ e_q  # (22), (24)-(25)
         H_star = H_d_dot - self.K_p @ H_tilde - self.K_i @ I  # (11a)
-        J_b = contact_jacobian_base(q.sole_positions[0], q.com)
-        f = np.linalg.solve(J_b.T, H_star + m * GRAVITY * E3)  # (13)
         J_bar = L.jacobian(q.J)
         J_bar_j = J_bar[:, 6:]
         M_j = L.M_j
@@ -121,43 +203,68 @@ class MomentumBalancer(LeafSystem):
         Lam_pinv = np.linalg.pinv(Lam)
         N = np.eye(self.n) - Lam_pinv @ Lam
         K_pj, K_dj = self.postural_gains(N, M_j)
-        tau_0 = q.h_bar[6:] - J_bar_j.T @ f - K_pj @ e_q - K_dj @ q.q_j_dot  # (15c)
-        acceleration = q.J @ np.linalg.solve(q.M, q.h - q.J.T @ f) - q.J_dot_nu
-        tau = Lam_pinv @ acceleration + N @ tau_0  # (14), (15a)
-        return tau, f, H_tilde, H_star, q
+        # tau*(f) = a + T_f f, eqs. (14)-(15) / (17)-(18).
+        M_inv_h = np.linalg.solve(q.M, q.h)
+        M_inv_Jt = np.linalg.solve(q.M, q.J.T)
+        a = Lam_pinv @ (q.J @ M_inv_h - q.J_dot_nu) + N @ (
+            q.h_bar[6:] - K_pj @ e_q - K_dj @ q.q_j_dot)
+        T_f = -Lam_pinv @ q.J @ M_inv_Jt - N @ J_bar_j.T
+        A_eq = np.hstack([contact_jacobian_base(p, q.com).T for p in q.sole_positions])
+        b_eq = H_star + m * GRAVITY * E3  # (10), (16c)
+        status = 1.0
+        if len(self.feet) == 1:
+            f = np.linalg.solve(A_eq, b_eq)  # (13)
+        else:
+            warm = np.zeros(12) if warm_start is None else warm_start
+            f, status = self.solve_wrenches(t, a, T_f, A_eq, b_eq, q.sole_rotations, warm)
+        return a + T_f @ f, f, H_tilde, H_star, q, status
 
     def _update(self, context, state):
         start = time.perf_counter()
         integral = context.get_discrete_state(self._integral).get_value()
-        tau, f, H_tilde, _, q = self.control(self._state.Eval(context),
-                                             self._ref.Eval(context), integral)
+        tau, f, H_tilde, _, q, status = self.control(
+            self._state.Eval(context), self._ref.Eval(context), integral, context.get_time(),
+            context.get_discrete_state(self._wrench).get_value())
         elapsed = time.perf_counter() - start
         state.set_value(self._integral, integral + self.h * H_tilde[3:6])
         state.set_value(self._tau, tau)
         state.set_value(self._wrench, f)
         for name, value in (("momentum_error", H_tilde),
                             ("joint_error_norm", [np.linalg.norm(q.q_j - self.q_d)]),
-                            ("qp_status", [1.0]), ("qp_solve_time", [elapsed])):
+                            ("qp_status", [status]), ("qp_solve_time", [elapsed])):
             state.set_value(self._out[name], np.asarray(value, float))
 
 
 class ComSinusoid(LeafSystem):
-    """x_c^d(t) = x_c(0) + amplitude sin(2 pi frequency t) e_axis and two derivatives.
+    """x_c^d(t) = x_c(0) + A(t) sin(2 pi frequency t) e_axis and two derivatives, the
+    amplitude A(t) rising smoothly (smoothstep) from 0 to ``amplitude_m`` over ``ramp_s``
+    (0: a plain sinusoid, which starts with a velocity step).
 
-    Output ``com_reference`` (9, m, m/s, m/s^2)."""
+    Output ``com_reference`` (9: m, m/s, m/s^2)."""
 
-    def __init__(self, *, start, amplitude_m=0.05, frequency_hz=0.3, axis=1):
+    def __init__(self, *, start, amplitude_m=0.05, frequency_hz=0.3, axis=1, ramp_s=0.0):
         super().__init__()
         self.start, self.a, self.w, self.axis = np.asarray(start, float), amplitude_m, \
             2 * np.pi * frequency_hz, axis
+        self.ramp_s = float(ramp_s)
         self.DeclareVectorOutputPort("com_reference", 9, self._calc)
+
+    def _amplitude(self, t):
+        if self.ramp_s <= 0 or t >= self.ramp_s:
+            return self.a, 0.0, 0.0
+        u = t / self.ramp_s
+        T = self.ramp_s
+        return (self.a * (3 * u * u - 2 * u ** 3), self.a * (6 * u - 6 * u * u) / T,
+                self.a * (6 - 12 * u) / T ** 2)
 
     def at(self, t):
         e = np.zeros(3)
         e[self.axis] = 1.0
-        s, c = np.sin(self.w * t), np.cos(self.w * t)
-        return np.concatenate([self.start + self.a * s * e, self.a * self.w * c * e,
-                               -self.a * self.w ** 2 * s * e])
+        A, A1, A2 = self._amplitude(t)
+        w = self.w
+        s, c = np.sin(w * t), np.cos(w * t)
+        return np.concatenate([self.start + A * s * e, (A1 * s + A * w * c) * e,
+                               (A2 * s + 2 * A1 * w * c - A * w * w * s) * e])
 
     def _calc(self, context, output):
         output.SetFromVector(self.at(context.get_time()))
