@@ -73,3 +73,28 @@ def test_help_lists_the_options():
     assert proc.returncode == 0
     for option in ["--out", "--duration", "--set", "--meshcat", "--quiet"]:
         assert option in proc.stdout
+
+
+@pytest.mark.parametrize("scenario,files,keys", [
+    ("flying_humanoid_sim1", {"fig2.png", "fig3.png", "fig4.png"},
+     {"com_position", "com_reference", "momentum", "momentum_reference", "thrust",
+      "thrust_rate", "joint_velocity", "joint_velocity_reference", "joint_torque",
+      "base_quaternion", "qp_solve_time", "qp_status"}),
+    ("balancing_two_feet_stable", {"balancing.png", "stability.png"},
+     {"com_position", "com_reference", "momentum_error", "joint_position",
+      "joint_position_reference", "joint_error_norm", "joint_torque", "contact_wrench",
+      "qp_solve_time", "qp_status"}),
+])
+def test_humanoid_runs_write_their_folders(tmp_path, scenario, files, keys):
+    out = tmp_path / "run"
+    assert main(["run", scenario, "--out", str(out), "--duration", "0.3", "--quiet"]) == 0
+    assert files | {"log.npz", "summary.json", "replay.html"} <= {p.name for p in out.iterdir()}
+    with np.load(out / "log.npz") as log:
+        assert keys <= set(log.files)
+        n = len(log["time"])
+        assert all(log[k].shape[0] == n for k in keys)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok" and summary["results"]
+    if scenario.startswith("balancing"):
+        assert summary["stability"]["stable"]["max_real_part"] < 0
+        assert summary["stability"]["classical"]["zero_eigenvalues"] == 3

@@ -25,8 +25,9 @@ def balancing_metrics(logs):
 
 
 def stability_report(scenario):
-    """Eigenvalues of the linearised one-foot loop for both laws (both routes of
-    ``analysis.balancing_stability``), with the scenario's robot and gains."""
+    """Eigenvalues of the linearised one-foot loop (Assumption 1, on the scenario's first
+    foot) for both laws (both routes of ``analysis.balancing_stability``), with the
+    scenario's robot and gains."""
     from drake_flight.analysis.balancing_stability import (
         FixedFootClosedLoop, closed_loop_jacobian, paper_jacobian)
     from drake_flight.models.humanoid import load_robot
@@ -35,7 +36,7 @@ def stability_report(scenario):
     report = {}
     for variant in ("classical", "stable"):
         s = copy.deepcopy(scenario)
-        s.variant = variant
+        s.variant, s.feet = variant, s.feet[:1]
         built = build_balancing_diagram(s)
         robot, path = load_robot(s.robot, s.robot_model_file or None)
         loop = FixedFootClosedLoop(built.controller, robot, path, s.feet[0])

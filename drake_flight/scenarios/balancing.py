@@ -14,7 +14,8 @@ from pydrake.systems.primitives import MatrixGain
 
 from drake_flight.dynamics.balancing import BalancingModel
 from drake_flight.models.humanoid import add_robot, load_robot
-from drake_flight.scenarios.simulation import add_logs_and_replay, run_simulator
+from drake_flight.scenarios.simulation import (
+    add_logs_and_replay, com_positions, simulate_built_robot)
 from drake_flight.systems.momentum_balancer import ComSinusoid, MomentumBalancer
 
 
@@ -114,11 +115,7 @@ def balancing_signals(raw, built):
     logs = dict(raw)
     x = logs.pop("state")
     m = built.model
-    com = []
-    for xi in x:
-        m.plant.SetPositionsAndVelocities(m.context, xi)
-        com.append(m.plant.CalcCenterOfMassPositionInWorld(m.context, [m.model]))
-    logs["com_position"] = np.array(com)
+    logs["com_position"] = com_positions(m.plant, m.context, m.model, x)
     logs["com_reference"] = logs["com_reference"][:, 0:3]
     logs["joint_position"] = x[:, m.joint_q]
     logs["joint_position_reference"] = np.tile(built.controller.q_d, (len(x), 1))
@@ -129,23 +126,9 @@ def simulate_balancing(*, scenario, duration_s=None, meshcat=None, progress=Fals
                        realtime_rate=0.0):
     """Build and simulate a ``BalancingScenario``; returns a ``SimulationResult``."""
     built = build_balancing_diagram(scenario, meshcat=meshcat)
-
-    def set_initial_conditions(root_context):
-        built.plant.SetPositionsAndVelocities(
-            built.plant.GetMyMutableContextFromRoot(root_context), built.model_instance,
-            built.initial_state)
-
-    def divergence(root_context):
-        x = built.plant.GetPositionsAndVelocities(
-            built.plant.GetMyContextFromRoot(root_context), built.model_instance)
-        return None if np.isfinite(x).all() else "the plant state is not finite"
-
-    result = run_simulator(
-        diagram=built.diagram, loggers=built.loggers,
-        set_initial_conditions=set_initial_conditions,
-        duration_s=scenario.duration_s if duration_s is None else duration_s,
-        random_seed=scenario.random_seed, progress=progress, divergence_check=divergence,
-        realtime_rate=realtime_rate, visualizer=built.visualizer)
+    result = simulate_built_robot(
+        built, duration_s=scenario.duration_s if duration_s is None else duration_s,
+        random_seed=scenario.random_seed, progress=progress, realtime_rate=realtime_rate)
     result.logs = balancing_signals(result.logs, built)
     result.built = built
     return result

@@ -19,7 +19,8 @@ from scipy.optimize import lsq_linear
 from drake_flight.dynamics.flying_humanoid import FlyingHumanoidModel, hover_posture, joint_limits
 from drake_flight.errors import ConfigError
 from drake_flight.models.humanoid import add_robot, load_robot, thruster_frame_pose
-from drake_flight.scenarios.simulation import add_logs_and_replay
+from drake_flight.scenarios.simulation import (
+    add_logs_and_replay, com_positions, simulate_built_robot)
 from drake_flight.systems.flying_humanoid import (
     GRAVITY, ComReference, JointVelocityTorqueLoop, MomentumFlightController,
     ThrustRateIntegrator)
@@ -160,12 +161,7 @@ def flying_humanoid_signals(raw, built):
     logs = dict(raw)
     x = logs.pop("state")
     m = built.model
-    com = []
-    plant, ctx = built.plant, m.context
-    for xi in x:
-        plant.SetPositionsAndVelocities(ctx, xi)
-        com.append(plant.CalcCenterOfMassPositionInWorld(ctx, [built.model_instance]))
-    logs["com_position"] = np.array(com)
+    logs["com_position"] = com_positions(built.plant, m.context, built.model_instance, x)
     logs["com_reference"] = logs["com_reference"][:, 0:3]
     logs["base_quaternion"] = x[:, 0:4]
     logs["base_position"] = x[:, 4:7]
@@ -177,30 +173,10 @@ def flying_humanoid_signals(raw, built):
 def simulate_flying_humanoid(*, scenario, duration_s=None, meshcat=None, progress=False,
                              realtime_rate=0.0):
     """Build and simulate a ``FlyingHumanoidScenario``; returns a ``SimulationResult``."""
-    from drake_flight.scenarios.simulation import run_simulator
-
     built = build_flying_humanoid_diagram(scenario, meshcat=meshcat)
-
-    def set_initial_conditions(root_context):
-        built.plant.SetPositionsAndVelocities(
-            built.plant.GetMyMutableContextFromRoot(root_context), built.model_instance,
-            built.initial_state)
-
-    def divergence(root_context):
-        x = built.plant.GetPositionsAndVelocities(
-            built.plant.GetMyContextFromRoot(root_context), built.model_instance)
-        if not np.isfinite(x).all():
-            return "the plant state is not finite"
-        if np.linalg.norm(x[4:7]) > 1e3:
-            return "the robot is more than 1 km from the origin"
-        return None
-
-    result = run_simulator(
-        diagram=built.diagram, loggers=built.loggers,
-        set_initial_conditions=set_initial_conditions,
-        duration_s=scenario.duration_s if duration_s is None else duration_s,
-        random_seed=scenario.random_seed, progress=progress, divergence_check=divergence,
-        realtime_rate=realtime_rate, visualizer=built.visualizer)
+    result = simulate_built_robot(
+        built, duration_s=scenario.duration_s if duration_s is None else duration_s,
+        random_seed=scenario.random_seed, progress=progress, realtime_rate=realtime_rate)
     result.logs = flying_humanoid_signals(result.logs, built)
     result.built = built
     return result

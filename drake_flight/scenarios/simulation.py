@@ -8,6 +8,7 @@ and the logs recorded so far are kept.
 import time
 from dataclasses import dataclass, field
 
+import numpy as np
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
@@ -117,3 +118,39 @@ def run_simulator(*, diagram, loggers, set_initial_conditions, duration_s, rando
         visualizer.PublishRecording()
     result.logs = extract_logs(loggers, context)
     return result
+
+
+def com_positions(plant, context, model_instance, states):
+    """CoM (N, 3) of ``model_instance`` for each logged plant state (N, nq + nv)."""
+    com = []
+    for x in states:
+        plant.SetPositionsAndVelocities(context, model_instance, x)
+        com.append(plant.CalcCenterOfMassPositionInWorld(context, [model_instance]))
+    return np.array(com)
+
+
+def simulate_built_robot(built, *, duration_s, random_seed=0, progress=False,
+                         realtime_rate=0.0, max_distance_m=1e3):
+    """Run a built humanoid diagram (``built.plant``, ``built.model_instance``,
+    ``built.initial_state``, ``built.loggers``, ``built.visualizer``) from its initial
+    state; stops when the state is not finite or the base is ``max_distance_m`` away."""
+
+    def set_initial_conditions(root_context):
+        built.plant.SetPositionsAndVelocities(
+            built.plant.GetMyMutableContextFromRoot(root_context), built.model_instance,
+            built.initial_state)
+
+    def divergence(root_context):
+        x = built.plant.GetPositionsAndVelocities(
+            built.plant.GetMyContextFromRoot(root_context), built.model_instance)
+        if not np.isfinite(x).all():
+            return "the plant state is not finite"
+        if np.linalg.norm(x[4:7]) > max_distance_m:
+            return f"the robot is more than {max_distance_m:g} m from the origin"
+        return None
+
+    return run_simulator(
+        diagram=built.diagram, loggers=built.loggers,
+        set_initial_conditions=set_initial_conditions, duration_s=duration_s,
+        random_seed=random_seed, progress=progress, divergence_check=divergence,
+        realtime_rate=realtime_rate, visualizer=built.visualizer)
