@@ -278,3 +278,31 @@ def test_bad_balancing_settings_are_rejected(override, field):
     with pytest.raises(ConfigError) as err:
         load_scenario("balancing_two_feet_stable", [override])
     assert err.value.field == field
+
+
+GENOVA_POSTURE = ("{l_knee: -0.3, r_knee: -0.3, l_hip_pitch: 0.15, r_hip_pitch: 0.15, "
+                  "l_ankle_pitch: -0.15, r_ankle_pitch: -0.15, l_shoulder_roll: 0.3, "
+                  "r_shoulder_roll: 0.3, l_elbow: 0.5, r_elbow: 0.5}")
+
+
+@pytest.mark.skipif(not GENOVA.exists(), reason="../shared/models/icub is not here (a "
+                    "user's clone): the iCubGenova04 URDF is needed")
+def test_icub_genova04_runs_the_balancing_scenarios():
+    """The real iCub (23 joints controlled, the other 9 locked): the scenarios build and
+    run, and the stability report shows the same contrast as on the shipped model."""
+    from drake_flight.analysis.balancing_report import stability_report
+    from drake_flight.scenarios.balancing import simulate_balancing
+    from drake_flight.scenarios.config import load_scenario
+
+    overrides = ["balancing.robot=icub_genova04", f"balancing.robot_model_file={GENOVA}",
+                 f"balancing.initial_joint_positions_rad={GENOVA_POSTURE}"]
+    for name in ("balancing_one_foot_stable", "balancing_two_feet_classical"):
+        scenario = load_scenario(name, overrides).balancing
+        result = simulate_balancing(scenario=scenario, duration_s=0.2)
+        assert result.failure is None
+        assert len(result.logs["time"]) > 10
+        assert result.built.plant.num_velocities() == 6 + 23
+    report = stability_report(load_scenario("balancing_one_foot_stable", overrides).balancing)
+    assert report["stable"]["max_real_part"] < 0
+    assert report["classical"]["zero_eigenvalues"] == 3
+    assert report["stable"]["jacobian_vs_paper_A1_A2"] < 1e-6

@@ -1,5 +1,6 @@
-"""Diagram of a balancing scenario (Nava et al. 2016): the stance sole welded to the world
-(Drake's SAP weld constraint on the floating-base plant: the "rigid" setup), the
+"""Diagram of a balancing scenario (Nava et al. 2016): the stance soles welded to the world
+(Drake's SAP weld constraints on the floating-base plant: the "rigid" setup) or standing
+on a ground slab through compliant SAP contact with friction (the "contact" setup), the
 ``MomentumBalancer`` at 1 kHz with its own floating-base model, torques applied as
 generalized forces on the joints, and a sinusoidal CoM reference.
 """
@@ -7,10 +8,12 @@ generalized forces on the joints, and a sinusoidal CoM reference.
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
+from pydrake.geometry import Box
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import MatrixGain
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 
 from drake_flight.dynamics.balancing import BalancingModel
 from drake_flight.models.humanoid import add_robot, load_robot
@@ -52,7 +55,11 @@ def _context_at(plant, x):
     return context
 
 
-def build_balancing_diagram(scenario, *, meshcat=None):
+def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False):
+    """Build the diagram of a ``BalancingScenario``.
+
+    ``zero_torque``: the balancer's torques replaced by a C++ zero source (the
+    benchmark's floor; the balancer and its loggers are left out)."""
     robot, model_path = load_robot(scenario.robot, scenario.robot_model_file or None,
                                    "balancing.robot")
     control_plant = MultibodyPlant(0.0)
@@ -62,23 +69,33 @@ def build_balancing_diagram(scenario, *, meshcat=None):
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
     model = add_robot(plant, robot, model_path, "balancing.robot")
-    # The rigid setup: each stance sole welded (SAP weld constraint) to an anchor body that
-    # is itself welded to the world at the origin. (Drake 1.51's pip build crashes on a
-    # weld constraint whose body is the world itself; an anchored body works.)
-    anchor = plant.AddRigidBody("rigid_support", plant.AddModelInstance("rigid_support"),
-                                SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1))
-    plant.WeldFrames(plant.world_frame(), anchor.body_frame())
-    for name in scenario.feet:
-        foot = next(f for f in robot.feet if f.name == name)
-        sole = plant.GetFrameByName(foot.frame, model)
-        X_W_sole = control_plant.GetFrameByName(foot.frame, control_instance).CalcPoseInWorld(
-            _context_at(control_plant, x0))
-        plant.AddWeldConstraint(anchor, X_W_sole, sole.body(), sole.GetFixedPoseInBodyFrame())
+    if scenario.setup == "rigid":
+        # Each stance sole welded (SAP weld constraint) to an anchor body that is itself
+        # welded to the world. (Drake 1.51's pip build crashes on a weld constraint whose
+        # body is the world itself; an anchored body works.)
+        anchor = plant.AddRigidBody("rigid_support", plant.AddModelInstance("rigid_support"),
+                                    SpatialInertia.SolidBoxWithMass(1.0, 0.1, 0.1, 0.1))
+        plant.WeldFrames(plant.world_frame(), anchor.body_frame())
+        for name in scenario.feet:
+            foot = next(f for f in robot.feet if f.name == name)
+            sole = plant.GetFrameByName(foot.frame, model)
+            X_W_sole = control_plant.GetFrameByName(
+                foot.frame, control_instance).CalcPoseInWorld(_context_at(control_plant, x0))
+            plant.AddWeldConstraint(anchor, X_W_sole, sole.body(),
+                                    sole.GetFixedPoseInBodyFrame())
+    else:  # "contact": the feet's collision boxes on a ground slab, SAP friction
+        ground = RigidTransform([0, 0, -0.5])
+        slab = Box(10.0, 10.0, 1.0)
+        mu = scenario.ground_friction_coefficient
+        plant.RegisterCollisionGeometry(plant.world_body(), ground, slab, "ground",
+                                        CoulombFriction(mu, mu))
+        plant.RegisterVisualGeometry(plant.world_body(), ground, slab, "ground",
+                                     np.array([0.85, 0.85, 0.8, 1.0]))
     plant.Finalize()
-    controller = builder.AddNamedSystem("balancer", MomentumBalancer(
+    controller = MomentumBalancer(
         model=BalancingModel(control_plant, control_instance, robot), gains=scenario.gains,
         variant=scenario.variant, feet=scenario.feet, initial_state=x0,
-        period_s=scenario.controller_period_s, contact=scenario.contact))
+        period_s=scenario.controller_period_s, contact=scenario.contact)
     sim_model = BalancingModel(control_plant, control_instance, robot)
     com0 = sim_model.compute(x0, []).com
     r = scenario.reference
@@ -90,16 +107,22 @@ def build_balancing_diagram(scenario, *, meshcat=None):
     selection[sim_model.joint_v, np.arange(n)] = 1.0
     to_generalized = builder.AddNamedSystem("joint_torques", MatrixGain(selection))
     state = plant.get_state_output_port(model)
-    builder.Connect(state, controller.GetInputPort("state"))
-    builder.Connect(reference.get_output_port(), controller.GetInputPort("com_reference"))
-    builder.Connect(controller.GetOutputPort("joint_torque"), to_generalized.get_input_port())
     builder.Connect(to_generalized.get_output_port(),
                     plant.get_applied_generalized_force_input_port())
-    ports = {"state": state, "com_reference": reference.get_output_port(),
-             "joint_torque": controller.GetOutputPort("joint_torque"),
-             "contact_wrench": controller.GetOutputPort("contact_wrench")}
-    for name, _ in MomentumBalancer.OUTPUTS:
-        ports[name] = controller.GetOutputPort(name)
+    ports = {"state": state, "com_reference": reference.get_output_port()}
+    if zero_torque:
+        zero = builder.AddNamedSystem("zero_torque", ConstantVectorSource(np.zeros(n)))
+        builder.Connect(zero.get_output_port(), to_generalized.get_input_port())
+    else:
+        builder.AddNamedSystem("balancer", controller)
+        builder.Connect(state, controller.GetInputPort("state"))
+        builder.Connect(reference.get_output_port(), controller.GetInputPort("com_reference"))
+        builder.Connect(controller.GetOutputPort("joint_torque"),
+                        to_generalized.get_input_port())
+        ports["joint_torque"] = controller.GetOutputPort("joint_torque")
+        ports["contact_wrench"] = controller.GetOutputPort("contact_wrench")
+        for name, _ in MomentumBalancer.OUTPUTS:
+            ports[name] = controller.GetOutputPort(name)
     loggers, visualizer = add_logs_and_replay(
         builder, ports, scene_graph, log_period_s=scenario.log_period_s, meshcat=meshcat,
         replay_fps=scenario.replay_fps)

@@ -25,7 +25,8 @@ class BalancingScenario:
     robot_model_file: str = ""
     variant: str = "classical"  # "classical": (15) with K_i as (12); "stable": Lemma 2
     feet: list[str] = field(default_factory=lambda: ["left"])  # one: (13)-(15); two: QP (16)
-    setup: str = "rigid"  # the stance foot welded to the world (SAP weld constraint)
+    setup: str = "rigid"  # "rigid": soles welded (SAP weld constraints); "contact": ground
+    ground_friction_coefficient: float = 0.8  # of the ground slab in the contact setup
     initial_joint_positions_rad: dict[str, float] = field(default_factory=dict)
     gains: BalancingGains = field(default_factory=BalancingGains)
     contact: ContactLimits = field(default_factory=ContactLimits)
@@ -44,9 +45,11 @@ def validate_balancing(s, prefix="balancing"):
     robot, _ = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
     if s.variant not in ("classical", "stable"):
         raise ConfigError(f"{prefix}.variant", "'classical' or 'stable'", s.variant)
-    if s.setup != "rigid":
-        raise ConfigError(f"{prefix}.setup", "'rigid' (the contact setup is not built yet)",
-                          s.setup)
+    if s.setup not in ("rigid", "contact"):
+        raise ConfigError(f"{prefix}.setup", "'rigid' or 'contact'", s.setup)
+    if not 0 < s.ground_friction_coefficient <= 2:
+        raise ConfigError(f"{prefix}.ground_friction_coefficient",
+                          "a friction coefficient in (0, 2]", s.ground_friction_coefficient)
     names = [f.name for f in robot.feet]
     if len(s.feet) not in (1, 2) or len(set(s.feet)) != len(s.feet) or any(
             f not in names for f in s.feet):
