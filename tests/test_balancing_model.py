@@ -228,8 +228,8 @@ def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
     L = q.lemma1
     J_bar_j = L.jacobian(q.J)[:, 6:]
     Lam = J_bar_j @ np.linalg.inv(L.M_j)
-    Lam_pinv = np.linalg.pinv(Lam)
-    N = np.eye(c.n) - Lam_pinv @ Lam
+    Lam_pinv, N = c.task_inverse(Lam, L.M_j)
+    assert_allclose(Lam @ Lam_pinv, np.eye(12), atol=1e-8)  # a right inverse
     K_pj, K_dj = c.postural_gains(N, L.M_j)
     e_q = q.q_j - c.q_d
     a = Lam_pinv @ (q.J @ np.linalg.solve(q.M, q.h) - q.J_dot_nu) + N @ (

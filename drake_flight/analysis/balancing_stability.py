@@ -87,8 +87,7 @@ def paper_jacobian(controller, x_d):
     J_b, J_j, M_b, M_j = J_bar[:, 0:6], J_bar[:, 6:], L.M_b, L.M_j
     M_j_inv = np.linalg.inv(M_j)
     Lam = J_j @ M_j_inv
-    Lam_pinv = np.linalg.pinv(Lam)
-    N = np.eye(c.n) - Lam_pinv @ Lam
+    Lam_pinv, N = c.task_inverse(Lam, M_j)
     K_pj, K_dj = c.postural_gains(N, M_j)
     G = J_b @ np.linalg.solve(M_b, np.eye(6))  # J_b M_b^-1
     W = M_b @ np.linalg.solve(J_b, J_j)  # M_b J_b^-1 J_j

@@ -95,7 +95,8 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False):
     controller = MomentumBalancer(
         model=BalancingModel(control_plant, control_instance, robot), gains=scenario.gains,
         variant=scenario.variant, feet=scenario.feet, initial_state=x0,
-        period_s=scenario.controller_period_s, contact=scenario.contact)
+        period_s=scenario.controller_period_s, contact=scenario.contact,
+        pseudo_inverse=scenario.pseudo_inverse)
     sim_model = BalancingModel(control_plant, control_instance, robot)
     com0 = sim_model.compute(x0, []).com
     r = scenario.reference

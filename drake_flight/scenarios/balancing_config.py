@@ -29,6 +29,9 @@ class BalancingScenario:
     ground_friction_coefficient: float = 0.8  # of the ground slab in the contact setup
     initial_joint_positions_rad: dict[str, float] = field(default_factory=dict)
     gains: BalancingGains = field(default_factory=BalancingGains)
+    # Lambda^+ of (14): "inertia_weighted" (default, see MomentumBalancer) or the paper's
+    # "moore_penrose"
+    pseudo_inverse: str = "inertia_weighted"
     contact: ContactLimits = field(default_factory=ContactLimits)
     controller_period_s: float = 0.001
     reference: ComSinusoidConfig = field(default_factory=ComSinusoidConfig)
@@ -45,6 +48,9 @@ def validate_balancing(s, prefix="balancing"):
     robot, _ = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
     if s.variant not in ("classical", "stable"):
         raise ConfigError(f"{prefix}.variant", "'classical' or 'stable'", s.variant)
+    if s.pseudo_inverse not in ("inertia_weighted", "moore_penrose"):
+        raise ConfigError(f"{prefix}.pseudo_inverse", "'inertia_weighted' or 'moore_penrose'",
+                          s.pseudo_inverse)
     if s.setup not in ("rigid", "contact"):
         raise ConfigError(f"{prefix}.setup", "'rigid' or 'contact'", s.setup)
     if not 0 < s.ground_friction_coefficient <= 2:

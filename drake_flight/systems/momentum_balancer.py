@@ -11,6 +11,13 @@ Integral terms: I^L = m (x_c - x_c^d) for both (the integral of H~^L with a matc
 initial value); I^omega: classical integrates H~^omega but K_i^omega = 0 (12); stable
 uses (22), whose integral is J_bar_G^omega(q_j^d) (q_j - q_j^d) (24)-(25).
 
+Deviation (default, switchable): the paper's Lambda^+ is Moore-Penrose, i.e. the torques
+of least norm; on the shipped model (and on iCubGenova04) that solution moves the light
+links (arms, the free foot) radians away and the paper's 5 cm sinusoid diverges within
+2-4 s under both laws. ``pseudo_inverse="inertia_weighted"`` uses
+M_j Lambda^T (Lambda M_j Lambda^T)^-1 (least tau^T M_j^-1 tau) and the matching projector;
+the equilibrium, (13)-(15)'s wrench and the constraint are unchanged.
+
 Two feet: the torques (17)-(18) are affine in the contact wrenches, tau*(f) = a + T_f f
 (the same expression with the stacked Jacobian); the QP (16) minimises |tau*(f)|^2 (plus
 a small regularisation of f) subject to (16c) sum_k J_bar_b,k^T f_k = H_dot* + m g e3 and,
@@ -32,6 +39,7 @@ from drake_flight.math.quaternion import skew
 
 GRAVITY = 9.81
 E3 = np.array([0, 0, 1.0, 0, 0, 0])
+PSEUDO_INVERSES = ("inertia_weighted", "moore_penrose")
 
 
 @dataclass
@@ -81,10 +89,13 @@ class MomentumBalancer(LeafSystem):
                ("qp_solve_time", 1))
 
     def __init__(self, *, model, gains, variant, feet, initial_state, period_s=0.001,
-                 contact=None):
+                 contact=None, pseudo_inverse="inertia_weighted"):
         super().__init__()
         if variant not in ("classical", "stable"):
             raise ValueError("variant must be 'classical' or 'stable'")
+        if pseudo_inverse not in PSEUDO_INVERSES:
+            raise ValueError(f"pseudo_inverse must be one of {PSEUDO_INVERSES}")
+        self.pseudo_inverse = pseudo_inverse
         if len(feet) not in (1, 2):
             raise ValueError("one foot (closed form) or two feet (QP (16)-(19))")
         self.model, self.gains, self.variant, self.feet = model, gains, variant, list(feet)
@@ -176,6 +187,18 @@ class MomentumBalancer(LeafSystem):
             return warm_start, 0.0
         return result.GetSolution(self.f), 1.0
 
+    def task_inverse(self, Lam, M_j):
+        """Lambda^+ of (14) and the projector N_Lambda = 1 - Lambda^+ Lambda.
+
+        "moore_penrose" (the paper's) minimises |tau|; "inertia_weighted"
+        (M_j Lambda^T (Lambda M_j Lambda^T)^-1) minimises tau^T M_j^-1 tau, which does not
+        favour the lightest links (see the module docstring)."""
+        if self.pseudo_inverse == "moore_penrose":
+            inverse = np.linalg.pinv(Lam)
+        else:
+            inverse = M_j @ Lam.T @ np.linalg.inv(Lam @ M_j @ Lam.T)
+        return inverse, np.eye(self.n) - inverse @ Lam
+
     def postural_gains(self, N, M_j):
         """(K_p^j, K_d^j): (23) for the stable law, the classical inertia-scaled PD."""
         g = self.gains
@@ -200,8 +223,7 @@ class MomentumBalancer(LeafSystem):
         J_bar_j = J_bar[:, 6:]
         M_j = L.M_j
         Lam = J_bar_j @ np.linalg.inv(M_j)  # Lambda = J_j M_j^-1
-        Lam_pinv = np.linalg.pinv(Lam)
-        N = np.eye(self.n) - Lam_pinv @ Lam
+        Lam_pinv, N = self.task_inverse(Lam, M_j)
         K_pj, K_dj = self.postural_gains(N, M_j)
         # tau*(f) = a + T_f f, eqs. (14)-(15) / (17)-(18).
         M_inv_h = np.linalg.solve(q.M, q.h)

@@ -1,0 +1,52 @@
+"""Nava et al. 2016's contrast, simulated (rigid setups, 30 s, the paper's 5 cm / 0.3 Hz
+CoM sinusoid, q_j^d = q_j(0), inertia-weighted Lambda^+; see the README for the
+Moore-Penrose case, which diverges on this model).
+
+Stated bounds, from the paper's claims: the momentum error is small after the start
+(|H~| < 0.1 kg m/s after 2 s) under both laws; the classical law's joint error keeps
+growing while Lemma 2's settles: on one foot the classical error increases from 10 s to
+30 s and ends above 3x the stable one, which stays within 5 mrad of its 10 s value; on two
+feet the classical error exceeds 2 rad while the stable one stays below 0.5 rad. (The
+paper's one-foot error "grows"; ours grows slowly -- it does not double in 30 s.)
+"""
+
+import numpy as np
+import pytest
+
+from drake_flight.scenarios.balancing import simulate_balancing
+from drake_flight.scenarios.config import load_scenario
+
+
+def run(name):
+    result = simulate_balancing(scenario=load_scenario(name).balancing)
+    assert result.failure is None, result.failure
+    logs = result.logs
+    t = logs["time"]
+    H = np.linalg.norm(logs["momentum_error"], axis=1)
+    assert H[t > 2].max() < 0.1
+    assert np.all(logs["qp_status"][1:] == 1.0)
+    e = logs["joint_error_norm"][:, 0]
+    return {"e10": e[np.searchsorted(t, 10.0)], "e30": e[-1], "logs": logs}
+
+
+@pytest.mark.slow
+def test_one_foot_classical_drifts_stable_settles():
+    classical, stable = run("balancing_one_foot_classical"), run("balancing_one_foot_stable")
+    assert classical["e30"] > classical["e10"]
+    assert classical["e30"] > 3 * stable["e30"]
+    assert abs(stable["e30"] - stable["e10"]) < 5e-3
+    assert stable["e30"] < 0.05
+
+
+@pytest.mark.slow
+def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible():
+    classical, stable = run("balancing_two_feet_classical"), run("balancing_two_feet_stable")
+    assert classical["e30"] > 2.0
+    assert stable["e30"] < 0.5
+    for result in (classical, stable):
+        wrench = result["logs"]["contact_wrench"][1:]
+        for k in (0, 1):  # flat soles: world axes are sole axes
+            f_z = wrench[:, 6 * k + 2]
+            assert f_z.min() >= 10.0 - 1e-3  # minimum normal force
+            tangential = np.hypot(wrench[:, 6 * k], wrench[:, 6 * k + 1])
+            assert np.all(tangential <= 0.5 * f_z + 1e-3)  # inside the friction cone
