@@ -69,7 +69,7 @@ def main(argv=None):
 
         for name, path in builtin_scenarios().items():
             description = (yaml.safe_load(path.read_text()) or {}).get("description", "")
-            print(f"{name:32s} {description}")
+            print(f"{name:38s} {description}")
         return 0
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     if args.command == "sweep":
