@@ -67,9 +67,12 @@ def main(argv=None):
     if args.command == "list":
         import yaml
 
-        for name, path in builtin_scenarios().items():
-            description = (yaml.safe_load(path.read_text()) or {}).get("description", "")
-            print(f"{name:38s} {description}")
+        try:
+            for name, path in builtin_scenarios().items():
+                description = (yaml.safe_load(path.read_text()) or {}).get("description", "")
+                print(f"{name:38s} {description}")
+        except BrokenPipeError:  # e.g. piped into head
+            sys.stderr.close()
         return 0
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     if args.command == "sweep":
