@@ -7,9 +7,9 @@ import numpy as np
 
 from drake_flight.analysis.metrics import settling_time, window_mean
 from drake_flight.math.quaternion import rotation
+from drake_flight.models import GRAVITY
 
 COM_TOLERANCE_M = 0.05
-GRAVITY = 9.81
 
 
 def orientation_error_angle(logs, R_d_quaternion):

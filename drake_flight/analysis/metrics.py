@@ -2,7 +2,6 @@
 
 import numpy as np
 
-from drake_flight.math.quaternion import quat_inv, quat_mul
 
 
 def settling_time(time, error, threshold, start=0.0, end=None):
@@ -29,7 +28,3 @@ def attitude_error_angle(q, q_ref):
     dots = np.abs(np.sum(np.asarray(q) * np.asarray(q_ref), axis=-1))
     return 2 * np.arccos(np.clip(dots, 0.0, 1.0))
 
-
-def relative_quaternions(q_ref, q):
-    """q_ref^-1 o q row by row."""
-    return np.array([quat_mul(quat_inv(a), b) for a, b in zip(q_ref, q)])

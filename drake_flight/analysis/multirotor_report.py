@@ -7,10 +7,10 @@ import numpy as np
 
 from drake_flight.analysis.metrics import attitude_error_angle, settling_time, window_mean
 from drake_flight.math.quaternion import quat_to_rpy, rpy_to_quat
+from drake_flight.models import GRAVITY
 
 POSITION_TOLERANCE_M = 0.05
 ATTITUDE_TOLERANCE_RAD = np.deg2rad(2.0)
-GRAVITY = 9.81
 
 
 def reference_quaternion(logs):

@@ -23,6 +23,7 @@ from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
 from drake_flight.dynamics.centroidal import bias_and_gravity, centroidal_momentum_matrix
 from drake_flight.math.quaternion import skew
+from drake_flight.models import GRAVITY
 from drake_flight.models.humanoid import thruster_frame_pose
 
 
@@ -64,12 +65,8 @@ class FlyingHumanoidModel:
         self.jet_frames = [plant.GetFrameByName(t.frame, model) for t in robot.thrusters]
         self.axes_in_frame = [np.asarray(t.axis, float) for t in robot.thrusters]
         self.mass = plant.CalcTotalMass(self.context, [model])
-        self.bodies = plant.GetBodyIndices(model)
         self.world = plant.world_frame()
         self.forces = MultibodyForces(plant)
-
-    def set_state(self, x):
-        self.plant.SetPositionsAndVelocities(self.context, x)
 
     def compute(self, x, T, *, momentum=True, dynamics=True):
         """Quantities at plant state ``x`` (nq + nv) with jet thrusts ``T`` (k, N).
@@ -125,7 +122,7 @@ def joint_limits(plant, robot, margin=0.0):
     return lo + margin, hi - margin
 
 
-def hover_posture(model, x0, *, gravity=9.81, margin_rad=0.05, posture_weight=0.3,
+def hover_posture(model, x0, *, gravity=GRAVITY, margin_rad=0.05, posture_weight=0.3,
                   thrust_weight=0.02):
     """Joint angles near those of ``x0`` and thrusts within limits that balance the weight.
 

@@ -18,11 +18,12 @@ from scipy.optimize import lsq_linear
 
 from drake_flight.dynamics.flying_humanoid import FlyingHumanoidModel, hover_posture, joint_limits
 from drake_flight.errors import ConfigError
+from drake_flight.models import GRAVITY
 from drake_flight.models.humanoid import add_robot, load_robot, thruster_frame_pose
 from drake_flight.scenarios.simulation import (
     add_logs_and_replay, com_positions, simulate_built_robot)
 from drake_flight.systems.flying_humanoid import (
-    GRAVITY, ComReference, JointVelocityTorqueLoop, MomentumFlightController,
+    ComReference, JointVelocityTorqueLoop, MomentumFlightController,
     ThrustRateIntegrator)
 
 

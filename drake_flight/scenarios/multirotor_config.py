@@ -13,7 +13,6 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 
 from drake_flight.errors import ConfigError
-from drake_flight.math.quaternion import rpy_to_quat
 from drake_flight.models.multirotor import (
     control_matrices, load_vehicle, zero_moment_allocation)
 from drake_flight.scenarios.validation import (
@@ -120,10 +119,6 @@ class MultirotorScenario:
 
     def resolved_vehicle(self):
         return load_vehicle(self.vehicle)
-
-
-def initial_quaternion(scenario):
-    return rpy_to_quat(scenario.initial_rpy_rad)
 
 
 def validate_multirotor(s, prefix="multirotor"):

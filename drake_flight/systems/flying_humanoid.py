@@ -22,8 +22,8 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_flight.errors import SimulationFailure
 from drake_flight.math.quaternion import rotation
+from drake_flight.models import GRAVITY
 
-GRAVITY = 9.81
 E3 = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 
 

@@ -36,8 +36,8 @@ from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import LeafSystem
 
 from drake_flight.math.quaternion import skew
+from drake_flight.models import GRAVITY
 
-GRAVITY = 9.81
 E3 = np.array([0, 0, 1.0, 0, 0, 0])
 PSEUDO_INVERSES = ("inertia_weighted", "moore_penrose")
 

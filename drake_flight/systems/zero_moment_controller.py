@@ -30,10 +30,9 @@ from drake_flight.errors import SimulationFailure
 from drake_flight.math.quaternion import IDENTITY, quat_exp
 from drake_flight.math.vec3 import (
     conj as _conj, cross as _cross, dot as _dot, qmul as _qmul, rotate as _rotate)
+from drake_flight.models import GRAVITY
 from drake_flight.models.floating_base import STATE_SIZE, split_free_body_state
 from drake_flight.models.multirotor import zero_moment_allocation
-
-GRAVITY = 9.81  # m/s^2
 
 
 @dataclass
