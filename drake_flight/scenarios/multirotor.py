@@ -25,7 +25,7 @@ from drake_flight.models.floating_base import STATE_SIZE, join_free_body_state
 from drake_flight.models.multirotor import (
     control_matrices, inertia_matrix, load_vehicle, rotor_arrays)
 from drake_flight.models.multirotor_sdf import vehicle_sdf
-from drake_flight.scenarios.simulation import add_logs_and_replay
+from drake_flight.scenarios.simulation import add_logs_and_replay, simulate_built_robot
 from drake_flight.systems.rotor_drive import EscQuantizer, make_motor, make_thrust_command
 from drake_flight.systems.zero_moment_controller import ZeroMomentController, ZeroMomentLaw
 
@@ -258,18 +258,6 @@ def multirotor_signals(raw):
     return logs
 
 
-def _divergence(built, limit_m=1e3):
-    def check(root_context):
-        x = built.plant.GetPositionsAndVelocities(
-            built.plant.GetMyContextFromRoot(root_context), built.model_instance)
-        if not np.isfinite(x).all():
-            return "the plant state is not finite"
-        if np.linalg.norm(x[4:7]) > limit_m:
-            return f"the vehicle is more than {limit_m:g} m from the origin"
-        return None
-    return check
-
-
 def simulate_multirotor(*, scenario, duration_s=None, initial_rpy_rad=None, meshcat=None,
                         progress=False, realtime_rate=0.0):
     """Build and simulate a ``MultirotorScenario``; returns a ``SimulationResult``.
@@ -277,17 +265,13 @@ def simulate_multirotor(*, scenario, duration_s=None, initial_rpy_rad=None, mesh
     ``result.logs`` holds ``time`` and the signals of ``multirotor_signals``; on failure
     ``result.failure`` says when and why, and the logs run up to that time.
     """
-    from drake_flight.scenarios.simulation import run_simulator
-
     built = build_multirotor_diagram(scenario, initial_rpy_rad=initial_rpy_rad,
                                      meshcat=meshcat)
-    result = run_simulator(
-        diagram=built.diagram, loggers=built.loggers,
+    result = simulate_built_robot(
+        built, duration_s=scenario.duration_s if duration_s is None else duration_s,
+        random_seed=scenario.random_seed, progress=progress, realtime_rate=realtime_rate,
         set_initial_conditions=lambda ctx: set_initial_conditions(built, ctx),
-        duration_s=scenario.duration_s if duration_s is None else duration_s,
-        random_seed=scenario.random_seed, progress=progress,
-        divergence_check=_divergence(built), realtime_rate=realtime_rate,
-        visualizer=built.visualizer, simulator_config=scenario.simulator)
+        simulator_config=scenario.simulator, what="vehicle")
     result.logs = multirotor_signals(result.logs)
     result.built = built
     return result

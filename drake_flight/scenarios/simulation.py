@@ -130,12 +130,16 @@ def com_positions(plant, context, model_instance, states):
 
 
 def simulate_built_robot(built, *, duration_s, random_seed=0, progress=False,
-                         realtime_rate=0.0, max_distance_m=1e3):
-    """Run a built humanoid diagram (``built.plant``, ``built.model_instance``,
-    ``built.initial_state``, ``built.loggers``, ``built.visualizer``) from its initial
-    state; stops when the state is not finite or the base is ``max_distance_m`` away."""
+                         realtime_rate=0.0, max_distance_m=1e3, set_initial_conditions=None,
+                         simulator_config=None, what="robot"):
+    """Run a built floating-base diagram (``built.plant``, ``built.model_instance``,
+    ``built.initial_state``, ``built.loggers``, ``built.visualizer``); stops when the state
+    is not finite or the base is ``max_distance_m`` from the origin.
 
-    def set_initial_conditions(root_context):
+    ``set_initial_conditions(root_context)`` replaces the default (the plant at
+    ``built.initial_state``); ``what`` names the body in the failure message."""
+
+    def at_initial_state(root_context):
         built.plant.SetPositionsAndVelocities(
             built.plant.GetMyMutableContextFromRoot(root_context), built.model_instance,
             built.initial_state)
@@ -145,12 +149,13 @@ def simulate_built_robot(built, *, duration_s, random_seed=0, progress=False,
             built.plant.GetMyContextFromRoot(root_context), built.model_instance)
         if not np.isfinite(x).all():
             return "the plant state is not finite"
-        if np.linalg.norm(x[4:7]) > max_distance_m:
-            return f"the robot is more than {max_distance_m:g} m from the origin"
+        if np.linalg.norm(x[4:7]) > max_distance_m:  # the free base's position
+            return f"the {what} is more than {max_distance_m:g} m from the origin"
         return None
 
     return run_simulator(
         diagram=built.diagram, loggers=built.loggers,
-        set_initial_conditions=set_initial_conditions, duration_s=duration_s,
-        random_seed=random_seed, progress=progress, divergence_check=divergence,
-        realtime_rate=realtime_rate, visualizer=built.visualizer)
+        set_initial_conditions=set_initial_conditions or at_initial_state,
+        duration_s=duration_s, random_seed=random_seed, progress=progress,
+        divergence_check=divergence, realtime_rate=realtime_rate,
+        visualizer=built.visualizer, simulator_config=simulator_config)
