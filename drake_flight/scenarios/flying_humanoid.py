@@ -70,12 +70,14 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None):
     plant.Finalize()
     sim_model = FlyingHumanoidModel(plant, model, robot)
 
+    # The controller's own (exact, continuous) copy of the robot; each system evaluates it
+    # on its own scratch context.
+    control_plant = MultibodyPlant(0.0)
+    control_instance = add_robot(control_plant, robot, model_path)
+    control_plant.Finalize()
+
     def controller_model():
-        control_plant = MultibodyPlant(0.0)
-        add_robot(control_plant, robot, model_path)
-        control_plant.Finalize()
-        return FlyingHumanoidModel(control_plant, control_plant.GetModelInstanceByName(
-            plant.GetModelInstanceName(model)), robot)
+        return FlyingHumanoidModel(control_plant, control_instance, robot)
 
     x0 = initial_state(plant, model, scenario, robot)
     q0 = sim_model.compute(x0, np.zeros(len(robot.thrusters)))

@@ -17,12 +17,13 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
+from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
 from drake_flight.errors import SimulationFailure
 from drake_flight.math.quaternion import rotation
 from drake_flight.models import GRAVITY
+from drake_flight.systems import osqp
 
 E3 = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 
@@ -147,11 +148,12 @@ class MomentumFlightController(LeafSystem):
                                                self.x, is_convex=True)
         self.bounds = self.prog.AddBoundingBoxConstraint(
             -np.ones(k + self.n), np.ones(k + self.n), self.x)
-        self.osqp = OsqpSolver()
-        self.options = SolverOptions()
-        for name, value in (("polishing", 0), ("warm_starting", 1), ("verbose", 0),
-                            ("eps_abs", 1e-5), ("eps_rel", 1e-5), ("max_iter", 20000)):
-            self.options.SetOption(self.osqp.id(), name, value)
+        self.osqp, self.options = osqp(eps=1e-5)
+        # Constant parts of (23a)-(23b) and (14a).
+        self.Q = np.zeros((k + self.n, k + self.n))
+        self.Q[:k, :k] = self.W
+        self.Q[k:, k:] = (g.lambda_p + g.lambda_s) * np.eye(self.n)
+        self.K_D_plus_1 = self.K_D + np.eye(6)
 
     def terms(self, x, T, ref, q_Rd, integral):
         """(15)'s delta, A, B, the posture task p and the diagnostics, at one state."""
@@ -178,7 +180,7 @@ class MomentumFlightController(LeafSystem):
         xi = A @ T + F  # (10a)
         Lambda_b, Lambda_s = mq.Lambda[:, 0:6], mq.Lambda[:, jv]
         delta = ((Lambda_b + self.K_tilde @ J_h[:, 0:6]) @ v_B
-                 + (self.K_D + np.eye(6)) @ h_tilde_dot + self.K_P @ I - h_d_ddot
+                 + self.K_D_plus_1 @ h_tilde_dot + self.K_P @ I - h_d_ddot
                  - self.K_tilde @ h_d)  # (14a)
         B = Lambda_s + self.K_tilde @ J_h[:, jv]  # (14b)
         s = x[self.model.joint_q]
@@ -196,9 +198,7 @@ class MomentumFlightController(LeafSystem):
             z = np.concatenate([np.zeros(k), terms["p"]])
             u = -G_pinv @ terms["delta"] + (np.eye(k + n) - G_pinv @ G) @ z
             return u[:k], u[k:], 0, time.perf_counter() - start
-        Q = np.zeros((k + n, k + n))
-        Q[:k, :k], Q[k:, k:] = self.W, (g.lambda_p + g.lambda_s) * np.eye(n)
-        H = 2 * (g.lambda_m * G.T @ G + Q)
+        H = 2 * (g.lambda_m * G.T @ G + self.Q)
         c = 2 * (g.lambda_m * G.T @ terms["delta"]
                  - np.concatenate([np.zeros(k), g.lambda_p * terms["p"]]))
         self.cost.evaluator().UpdateCoefficients(H, c, 0.0, True)  # convex by construction

@@ -32,11 +32,13 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
+from scipy.linalg import block_diag
+from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
 from drake_flight.math.quaternion import skew
 from drake_flight.models import GRAVITY
+from drake_flight.systems import osqp
 
 E3 = np.array([0, 0, 1.0, 0, 0, 0])
 PSEUDO_INVERSES = ("inertia_weighted", "moore_penrose")
@@ -138,13 +140,11 @@ class MomentumBalancer(LeafSystem):
                                                is_convex=True)
         self.equality = self.prog.AddLinearEqualityConstraint(np.zeros((6, 12)), np.zeros(6),
                                                               self.f)
-        rows = len(self._sole_rows(0))
+        self.sole_rows = [self._sole_rows(k) for k in range(2)]  # constant per foot
+        rows = sum(len(d) for _, d in self.sole_rows)
         self.inequality = self.prog.AddLinearConstraint(
-            np.zeros((2 * rows, 12)), np.full(2 * rows, -np.inf), np.zeros(2 * rows), self.f)
-        self.osqp, self.options = OsqpSolver(), SolverOptions()
-        for name, value in (("polishing", 0), ("warm_starting", 1), ("verbose", 0),
-                            ("eps_abs", 1e-7), ("eps_rel", 1e-7), ("max_iter", 20000)):
-            self.options.SetOption(self.osqp.id(), name, value)
+            np.zeros((rows, 12)), np.full(rows, -np.inf), np.zeros(rows), self.f)
+        self.osqp, self.options = osqp(eps=1e-7)
 
     def _sole_rows(self, k):
         """(C, d): C w <= d for one foot's wrench w = (force, torque) in its sole frame."""
@@ -162,18 +162,10 @@ class MomentumBalancer(LeafSystem):
 
     def wrench_constraints(self, sole_rotations):
         """(C, d) over both feet's world-axis wrenches: C f <= d (16b)."""
-        blocks, ds = [], []
-        for k, R in enumerate(sole_rotations):
-            C, d = self._sole_rows(k)
-            to_sole = np.kron(np.eye(2), R.T)  # world axes -> sole axes, force and torque
-            blocks.append(C @ to_sole)
-            ds.append(d)
-        C = np.zeros((sum(len(b) for b in blocks), 12))
-        r = 0
-        for k, b in enumerate(blocks):
-            C[r:r + len(b), 6 * k:6 * k + 6] = b
-            r += len(b)
-        return C, np.concatenate(ds)
+        # world axes -> sole axes (force and torque), one block per foot
+        C = block_diag(*(C @ np.kron(np.eye(2), R.T)
+                         for (C, _), R in zip(self.sole_rows, sole_rotations)))
+        return C, np.concatenate([d for _, d in self.sole_rows])
 
     def solve_wrenches(self, t, a, T_f, A_eq, b_eq, sole_rotations, warm_start):
         """f* of (16) (and its status, 1 solved / 0 failed) for tau*(f) = a + T_f f."""
