@@ -9,6 +9,7 @@ closed form of J_bar_b, and the transformed equations of motion (5).
 
 from pathlib import Path
 
+import floating_states
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -37,10 +38,7 @@ def make(name, model_file):
 
 
 def random_state(plant, rng, scale=0.3):
-    x = np.concatenate([rng.normal(size=4), rng.normal(size=plant.num_positions() - 4) * scale,
-                        rng.normal(size=plant.num_velocities()) * scale])
-    x[:4] /= np.linalg.norm(x[:4])
-    return x
+    return floating_states.random_state(plant, rng, scale)
 
 
 def test_shipped_balancer_matches_its_generator():

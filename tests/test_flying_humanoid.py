@@ -8,6 +8,7 @@ motion equals A u1 + Lambda v (11c) by central differences.
 
 from pathlib import Path
 
+import floating_states
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -35,10 +36,7 @@ def make_model(name="icub_flyer", model_file=None):
 
 
 def random_state(plant, rng, scale=0.4):
-    x = np.concatenate([rng.normal(size=4), rng.normal(size=plant.num_positions() - 4) * scale,
-                        rng.normal(size=plant.num_velocities()) * scale])
-    x[:4] /= np.linalg.norm(x[:4])
-    return x
+    return floating_states.random_state(plant, rng, scale)
 
 
 MODELS = [("icub_flyer", None)] + ([("ironcub_mk1", str(IRONCUB))] if IRONCUB.exists() else [])
