@@ -94,11 +94,8 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None):
     lo = [t.min_thrust_N for t in robot.thrusters]
     hi = [t.max_thrust_N for t in robot.thrusters]
     n = len(robot.joint_names())
-    gains = c.gains
-    if len(gains.posture) == 1:
-        gains.posture = list(gains.posture) * n
     controller = builder.AddNamedSystem("controller", MomentumFlightController(
-        model=controller_model(), gains=gains, period_s=c.period_s,
+        model=controller_model(), gains=c.gains, period_s=c.period_s,
         integral_form=c.integral_form, model_error_factor=c.model_error_factor,
         posture_reference=x0[sim_model.joint_q], min_thrust_N=lo, max_thrust_N=hi,
         joint_limits=joint_limits(plant, robot), solver=c.solver))

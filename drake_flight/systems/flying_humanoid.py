@@ -123,8 +123,10 @@ class MomentumFlightController(LeafSystem):
                                         np.diag(g.k_o))
         self.K_tilde = self.K_P + self.K_D + np.linalg.inv(self.K_O)  # (14c)
         posture = np.asarray(g.posture, float)
+        if len(posture) == 1:  # one value for every joint
+            posture = np.full(self.n, posture[0])
         if len(posture) != self.n:
-            raise ValueError(f"gains.posture: expected {self.n} entries, got {len(posture)}")
+            raise ValueError(f"gains.posture: expected 1 or {self.n} entries, got {len(posture)}")
         self.K_posture = np.diag(posture)
         k = self.k
         self.W = np.eye(k) + g.w_s_norm * (np.eye(k) - np.ones((k, k)) / k)
