@@ -4,9 +4,9 @@
 
 Prints, in one run: the balancer tick (one MomentumBalancer update through Drake) for one
 foot (closed form) and two feet (QP (16)-(19)), median and p99 in us; the real-time
-factors of the one-foot rigid and two-feet contact scenarios (the latter over the time
-it runs before it fails, see the README); and the floor: the same plants with constant
-C++ zero torques.
+factors of the one-foot rigid and two-feet contact scenarios (targets on the 2-core
+reference machine: ticks <= 120 / 300 us, real-time factors >= 4 / 2); and the floor: the
+same plants with constant C++ zero torques.
 """
 
 import argparse

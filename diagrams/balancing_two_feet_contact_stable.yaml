@@ -1,7 +1,7 @@
-# Nava et al. 2016: balancing on both feet standing on a ground slab (compliant SAP
+# Nava et al. 2016: balancing on both feet standing on a ground slab (compliant hydroelastic feet, SAP
 # contact with friction: the paper's Gazebo setup), torque-minimising contact wrenches from the QP (16)-(19),
 # CoM sinusoid 5 cm along y at 0.3 Hz, q_j^d = q_j(0); the stable law.
-description: "Balancer on two feet on the ground (SAP contact, QP (16)-(19)), stable law: CoM sinusoid 5 cm along y at 0.3 Hz, 30 s -- currently fails after ~0.3 s (README)"
+description: "Balancer on two feet on the ground (hydroelastic feet, SAP contact with friction, QP (16)-(19)), stable law: CoM sinusoid 5 cm along y at 0.3 Hz, 30 s"
 balancing:
   duration_s: 30.0
   variant: stable

@@ -94,8 +94,12 @@ def main(argv=None):
         meshcat = Meshcat()
         print(f"Meshcat: {meshcat.web_url()}", flush=True)
     say(f"running {scenario.name} -> {out}")
-    summary = run(scenario=scenario, out_dir=out, duration_s=args.duration, meshcat=meshcat,
-                  progress=not args.quiet, log=say)
+    try:
+        summary = run(scenario=scenario, out_dir=out, duration_s=args.duration,
+                      meshcat=meshcat, progress=not args.quiet, log=say)
+    except ConfigError as e:  # found while building the diagram, before the simulation
+        print(f"drake-flight: invalid scenario: {e}", file=sys.stderr)
+        return 2
     if summary.get("status") != "ok":
         failure = summary.get("failure") or {}
         print(f"drake-flight: run failed at t = {failure.get('time_s', float('nan')):.3f} s: "

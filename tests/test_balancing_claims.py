@@ -1,13 +1,15 @@
-"""Nava et al. 2016's contrast, simulated (rigid setups, 30 s, the paper's 5 cm / 0.3 Hz
-CoM sinusoid, q_j^d = q_j(0), inertia-weighted Lambda^+; see the README for the
-Moore-Penrose case, which diverges on this model).
+"""Nava et al. 2016's contrast, simulated (rigid and contact setups, 30 s, the paper's
+5 cm / 0.3 Hz CoM sinusoid, q_j^d = q_j(0), inertia-weighted Lambda^+; see the README for
+the Moore-Penrose case, which diverges on this model).
 
 Stated bounds, from the paper's claims: the momentum error is small after the start
 (|H~| < 0.1 kg m/s after 2 s) under both laws; the classical law's joint error keeps
 growing while Lemma 2's settles: on one foot the classical error increases from 10 s to
 30 s and ends above 3x the stable one, which stays within 5 mrad of its 10 s value; on two
-feet the classical error exceeds 2 rad while the stable one stays below 0.5 rad. (The
-paper's one-foot error "grows"; ours grows slowly -- it does not double in 30 s.)
+feet, rigid or on the ground (the paper's Gazebo setup), the classical error exceeds 2 rad
+while the stable one stays below 0.5 rad; on the ground the soles stay put (< 1 mm,
+< 2 degrees). (The paper's one-foot error "grows"; ours grows slowly -- it does not double
+in 30 s.)
 """
 
 import numpy as np
@@ -39,14 +41,27 @@ def test_one_foot_classical_drifts_stable_settles():
 
 
 @pytest.mark.slow
-def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible():
-    classical, stable = run("balancing_two_feet_classical"), run("balancing_two_feet_stable")
+@pytest.mark.parametrize("setup", ["", "contact_"])
+def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible(setup):
+    classical = run(f"balancing_two_feet_{setup}classical")
+    stable = run(f"balancing_two_feet_{setup}stable")
     assert classical["e30"] > 2.0
     assert stable["e30"] < 0.5
     for result in (classical, stable):
         wrench = result["logs"]["contact_wrench"][1:]
-        for k in (0, 1):  # flat soles: world axes are sole axes
-            f_z = wrench[:, 6 * k + 2]
-            assert f_z.min() >= 10.0 - 1e-3  # minimum normal force
-            tangential = np.hypot(wrench[:, 6 * k], wrench[:, 6 * k + 1])
-            assert np.all(tangential <= 0.5 * f_z + 1e-3)  # inside the friction cone
+        motion = result["logs"]["sole_motion"]
+        assert motion[:, 0::2].max() < 1e-3 and motion[:, 1::2].max() < np.radians(2)
+        # The QP bounds the wrenches in sole axes; the logged ones are in world axes,
+        # which the soles start aligned with and turn from by at most tilt (rad).
+        tilt = np.sin(motion[:, 1::2].max())
+        for k in (0, 1):
+            force, torque = wrench[:, 6 * k:6 * k + 3], wrench[:, 6 * k + 3:6 * k + 6]
+            slack_f = tilt * np.linalg.norm(force, axis=1) + 1e-3
+            slack_t = tilt * np.linalg.norm(torque, axis=1) + 1e-5
+            f_z = force[:, 2]
+            assert np.all(f_z >= 10.0 - slack_f)  # minimum normal force
+            tangential = np.hypot(force[:, 0], force[:, 1])
+            assert np.all(tangential <= 0.5 * f_z + (1 + 0.5) * slack_f)  # friction cone
+            half_sole = 0.5 * np.array([0.07, 0.15]) / 2  # CoP limits: half the sole
+            for i in (0, 1):  # (tau_x, tau_y) <= (half width, half length) f_z
+                assert np.all(np.abs(torque[:, i]) <= half_sole[i] * (f_z + slack_f) + slack_t)

@@ -41,6 +41,13 @@ def random_state(plant, rng, scale=0.3):
     return floating_states.random_state(plant, rng, scale)
 
 
+def contact_jacobian_base(p_contact, com):
+    """J_bar_b of Lemma 1 for one contact, closed form: [[1, -S(p_C - x_c)], [0, 1]]."""
+    J = np.eye(6)
+    J[0:3, 3:6] = -skew(np.asarray(p_contact) - np.asarray(com))
+    return J
+
+
 def test_shipped_balancer_matches_its_generator():
     assert (MODELS_DIR / "icub_balancer.sdf").read_text() == humanoid_sdf("icub_balancer")
     assert (MODELS_DIR / "icub_balancer.yaml").read_text() == robot_yaml("icub_balancer")
@@ -73,7 +80,11 @@ def test_lemma_1_against_the_plant(name, model_file, rng):
         q = model.compute(x, ["left", "right"])
         L = q.lemma1
         scale = np.abs(L.M_bar).max()
-        assert np.abs(L.M_bar[0:6, 6:]).max() < 1e-10 * scale  # (6a) block diagonal
+        T_inv = np.linalg.inv(L.T)  # the closed forms against a plain inversion
+        assert_allclose(L.T_inv, T_inv, atol=1e-10)
+        M_bar = T_inv.T @ q.M @ T_inv  # (6a)
+        assert np.abs(M_bar[0:6, 6:]).max() < 1e-10 * scale  # block diagonal
+        assert_allclose(L.M_bar, M_bar, atol=1e-10 * scale)
         ctx = model.context
         inertia = plant.CalcSpatialInertia(ctx, plant.world_frame(),
                                            plant.GetBodyIndices(instance)).Shift(q.com)
@@ -86,12 +97,12 @@ def test_lemma_1_against_the_plant(name, model_file, rng):
             ctx, [instance]), atol=1e-10)
         h = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, [instance], q.com)
         assert_allclose(M_b[3:6, 3:6] @ v_bar[3:6], h.rotational(), atol=1e-10)  # omega_c
+        assert_allclose(q.H, np.concatenate([h.translational(), h.rotational()]), atol=1e-10)
         assert_allclose(v_bar[6:], q.q_j_dot)
         J_bar = L.jacobian(q.J)
         for k, p_C in enumerate(q.sole_positions):  # J_bar_b closed form of Lemma 1
-            expected = np.eye(6)
-            expected[0:3, 3:6] = -skew(p_C - q.com)
-            assert_allclose(J_bar[6 * k:6 * k + 6, 0:6], expected, atol=1e-9)
+            assert_allclose(J_bar[6 * k:6 * k + 6, 0:6], contact_jacobian_base(p_C, q.com),
+                            atol=1e-9)
 
 
 @pytest.mark.parametrize("name,model_file", MODELS)
@@ -199,7 +210,7 @@ def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
     of the same problem built here from the model quantities."""
     from scipy.optimize import minimize
 
-    from drake_flight.systems.momentum_balancer import GRAVITY, E3, contact_jacobian_base
+    from drake_flight.systems.momentum_balancer import GRAVITY, E3
 
     scenario, built = two_feet_balancer()
     c, m = built.controller, built.model
@@ -215,13 +226,13 @@ def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
     assert np.abs(H_star).max() > 1.0
     A_eq = np.hstack([contact_jacobian_base(p, q.com).T for p in q.sole_positions])
     assert_allclose(A_eq @ f, H_star + q.mass * GRAVITY * E3, atol=1e-5)  # (16c)
-    mu = scenario.contact.friction_coefficient
+    mu, cop = scenario.contact.friction_coefficient, scenario.contact.center_of_pressure_fraction
     for k, (R, (length, width)) in enumerate(zip(q.sole_rotations, c.sole_sizes)):
         force, torque = R.T @ f[6 * k:6 * k + 3], R.T @ f[6 * k + 3:6 * k + 6]
         assert force[2] >= scenario.contact.min_normal_force_N - 1e-5
         assert np.hypot(force[0], force[1]) <= mu * force[2] + 1e-5  # inside the cone
-        assert abs(torque[0]) <= width / 2 * force[2] + 1e-5  # CoP along y
-        assert abs(torque[1]) <= length / 2 * force[2] + 1e-5  # CoP along x
+        assert abs(torque[0]) <= cop * width / 2 * force[2] + 1e-5  # CoP along y
+        assert abs(torque[1]) <= cop * length / 2 * force[2] + 1e-5  # CoP along x
     # Independent construction of a and T_f from the model quantities (17)-(18).
     L = q.lemma1
     J_bar_j = L.jacobian(q.J)[:, 6:]
@@ -268,6 +279,8 @@ def test_two_feet_qp_failure_keeps_the_previous_wrenches():
     ("balancing.gains.k_p=[1, 2]", "balancing.gains.k_p"),
     ("balancing.feet=[left, nose]", "balancing.feet"),
     ("balancing.variant=fancy", "balancing.variant"),
+    ("balancing.contact.center_of_pressure_fraction=1.5",
+     "balancing.contact.center_of_pressure_fraction"),
 ])
 def test_bad_balancing_settings_are_rejected(override, field):
     from drake_flight.errors import ConfigError
@@ -276,6 +289,35 @@ def test_bad_balancing_settings_are_rejected(override, field):
     with pytest.raises(ConfigError) as err:
         load_scenario("balancing_two_feet_stable", [override])
     assert err.value.field == field
+
+
+def test_ground_friction_the_feet_cannot_reach_is_rejected_before_the_run():
+    """The ground's coefficient is chosen so that Drake's combination with the feet's
+    (1.0) gives the requested one; 2.0 or more cannot be reached."""
+    from drake_flight.errors import ConfigError
+    from drake_flight.scenarios.balancing import build_balancing_diagram
+    from drake_flight.scenarios.config import load_scenario
+
+    scenario = load_scenario("balancing_two_feet_contact_stable",
+                             ["balancing.ground_friction_coefficient=2.0"]).balancing
+    with pytest.raises(ConfigError) as err:
+        build_balancing_diagram(scenario)
+    assert err.value.field == "balancing.ground_friction_coefficient"
+    assert "2 x the feet's coefficient 1" in str(err.value)
+    scenario.ground_friction_coefficient = 0.6
+    built = build_balancing_diagram(scenario)
+    plant = built.plant
+    context = built.diagram.CreateDefaultContext()
+    query = plant.get_geometry_query_input_port().Eval(plant.GetMyContextFromRoot(context))
+    frictions = {}
+    for geometry in query.inspector().GetAllGeometryIds():
+        properties = query.inspector().GetProximityProperties(geometry)
+        if properties is not None:
+            frictions[query.inspector().GetName(geometry)] = properties.GetProperty(
+                "material", "coulomb_friction").dynamic_friction()
+    ground = next(v for k, v in frictions.items() if k.endswith("ground"))
+    foot = next(v for k, v in frictions.items() if "l_foot" in k)
+    assert_allclose(2 * ground * foot / (ground + foot), 0.6)
 
 
 GENOVA_POSTURE = ("{l_knee: -0.3, r_knee: -0.3, l_hip_pitch: 0.15, r_hip_pitch: 0.15, "

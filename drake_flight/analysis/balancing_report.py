@@ -20,6 +20,8 @@ def balancing_metrics(logs):
         "com_error_rms_m": float(np.sqrt(np.mean(e_c ** 2))),
         "max_normal_force_N": float(logs["contact_wrench"][:, 2].max()),
         "min_normal_force_N": float(logs["contact_wrench"][:, 2].min()),
+        "max_sole_displacement_m": float(logs["sole_motion"][:, 0::2].max()),
+        "max_sole_rotation_rad": float(logs["sole_motion"][:, 1::2].max()),
         "controller_time_median_us": float(np.median(logs["qp_solve_time"][1:]) * 1e6),
     }
 

@@ -2,8 +2,8 @@
 
 ``BalancingModel.compute(x, feet)`` returns, in the paper's coordinates (nu = (v_B, w_B,
 q_dot_j), wrenches (force, torque)), the mass matrix M and h = C nu + G, Lemma 1's
-block diagonalisation with h_bar = T^-T (h - M T^-1 T_dot nu) (T_dot by central
-differences of T along nu), and per contact foot its Jacobian J (rows: sole velocity,
+block diagonalisation with h_bar = T^-T (h - M T^-1 T_dot nu) (T_dot nu by a forward
+difference of T(q) nu along q_dot), and per contact foot its Jacobian J (rows: sole velocity,
 angular velocity), J_dot nu and sole pose.
 """
 
@@ -12,8 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
+from drake_flight.math.quaternion import skew
 from drake_flight.dynamics.centroidal import (
-    bias_and_gravity, block_diagonalize, centroidal_momentum_matrix, drake_to_paper, spatial_jacobian_to_paper)
+    bias_and_gravity, block_diagonalize, paper_order, spatial_jacobian_to_paper)
 
 
 @dataclass
@@ -50,44 +51,54 @@ class BalancingModel:
         if sorted(self.joint_v) != list(range(6, self.nv)):
             raise ValueError("every non-base velocity must be a controlled joint")
         self.feet = {f.name: plant.GetFrameByName(f.frame, model) for f in robot.feet}
-        self.P = drake_to_paper(self.nv, self.joint_v)  # joints in the groups' order
+        self.order = paper_order(self.nv, self.joint_v)  # nu = v[order], joints by group
+        self.P = np.eye(self.nv)[self.order]  # the same as a matrix: nu = P v
+        self._paper_rows_cols = np.ix_(self.order, self.order)
         self.mass = plant.CalcTotalMass(self.context, [model])
         self.forces = MultibodyForces(plant)
 
-    def _lemma1(self, x):
+    def _paper_mass_matrix(self, x):
+        """(M in the paper's order, CoM, base origin) at Drake state ``x``."""
         plant, ctx = self.plant, self.context
         plant.SetPositionsAndVelocities(ctx, x)
-        M = self.P @ plant.CalcMassMatrix(ctx) @ self.P.T
+        M = plant.CalcMassMatrix(ctx)[self._paper_rows_cols]
         com = plant.CalcCenterOfMassPositionInWorld(ctx, [self.model])
-        p_B = plant.EvalBodyPoseInWorld(ctx, self.base).translation()
-        return M, com, p_B, block_diagonalize(M, p_B, com)
+        return M, com, plant.EvalBodyPoseInWorld(ctx, self.base).translation()
 
-    def compute(self, x, feet, eps=1e-6):
+    @staticmethod
+    def _centroidal_velocity(M, com, p_B, nu):
+        """(c_dot, omega_c), the first six rows of T(q) nu (Lemma 1): X M_b^-1 (M nu)_b."""
+        v = np.linalg.solve(M[0:6, 0:6], M[0:6] @ nu)
+        v[0:3] -= skew(com - p_B) @ v[3:6]  # X of (4b)
+        return v
+
+    def compute(self, x, feet, eps=1e-7):
         """Quantities at Drake state ``x`` for the contact feet named in ``feet``."""
         plant, ctx, W = self.plant, self.context, self.plant.world_frame()
         nq = self.nq
         v = x[nq:]
-        nu = self.P @ v
-        # T_dot nu by central differences of T along q_dot = N(q) v.
+        nu = v[self.order]
+        # T_dot nu by a forward difference of T(q) nu along q_dot = N(q) v (only T's first
+        # six rows depend on q); ``eps`` is the step in seconds.
         plant.SetPositionsAndVelocities(ctx, x)
-        q_dot = plant.MapVelocityToQDot(ctx, v)
-        T_rate = []
-        for sign in (1.0, -1.0):
-            xs = x.copy()
-            xs[:nq] += sign * eps * q_dot
-            xs[:4] /= np.linalg.norm(xs[:4])
-            T_rate.append(self._lemma1(xs)[3].T)
-        T_dot = (T_rate[0] - T_rate[1]) / (2 * eps)
-        M, com, p_B, lemma1 = self._lemma1(x)
-        h = self.P @ bias_and_gravity(plant, ctx, self.forces)
-        h_bar = lemma1.generalized_forces(h - M @ lemma1.T_inv @ T_dot @ nu)
-        H = centroidal_momentum_matrix(self.P.T @ M @ self.P, p_B, com) @ v
+        xs = x.copy()
+        xs[:nq] += eps * plant.MapVelocityToQDot(ctx, v)
+        xs[:4] /= np.linalg.norm(xs[:4])
+        ahead = self._centroidal_velocity(*self._paper_mass_matrix(xs), nu)
+        M, com, p_B = self._paper_mass_matrix(x)
+        T_dot_nu = np.zeros(self.nv)
+        T_dot_nu[0:6] = (ahead - self._centroidal_velocity(M, com, p_B, nu)) / eps
+        lemma1 = block_diagonalize(M, p_B, com)
+        h = bias_and_gravity(plant, ctx, self.forces)[self.order]
+        h_bar = lemma1.generalized_forces(h - M @ (lemma1.T_inv @ T_dot_nu))
+        H = M[0:6] @ nu  # spatial momentum about the base origin, (linear, angular) ...
+        H[3:6] -= skew(com - p_B) @ H[0:3]  # ... shifted to the CoM
         Js, Jdots, ps, Rs = [], [], [], []
         for name in feet:
             frame = self.feet[name]
             J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame,
                                                   np.zeros(3), W, W)
-            Js.append(spatial_jacobian_to_paper(J, self.P))
+            Js.append(spatial_jacobian_to_paper(J, self.order))
             a = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, frame,
                                                   np.zeros(3), W, W)
             Jdots.append(np.concatenate([a.translational(), a.rotational()]))

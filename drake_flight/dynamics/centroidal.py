@@ -1,7 +1,7 @@
 """Centroidal quantities of a floating-base MultibodyPlant, and Lemma 1 of Nava et al. 2016.
 
 Drake's generalized velocity of a floating base is v = [w_B, v_B, q_dot_j] (world frame,
-angular first); the papers write nu = (v_B, w_B, q_dot_j). ``PaperCoordinates`` holds the
+angular first); the papers write nu = (v_B, w_B, q_dot_j). ``paper_order`` gives the
 permutation between the two; everything called "paper" below uses nu's order and wrenches
 as (force, torque).
 """
@@ -37,21 +37,18 @@ def bias_and_gravity(plant, context, forces):
     return plant.CalcInverseDynamics(context, np.zeros(plant.num_velocities()), forces)
 
 
-def drake_to_paper(nv, joint_v=None):
-    """P with nu_paper = P v_drake: the base's linear block first, then its angular block,
-    then the joint velocities in the order of ``joint_v`` (their Drake indices; default
-    Drake's own order)."""
+def paper_order(nv, joint_v=None):
+    """Indices with nu_paper = v_drake[order]: the base's linear block first, then its
+    angular block, then the joint velocities in the order of ``joint_v`` (their Drake
+    indices; default Drake's own order)."""
     joint_v = np.arange(6, nv) if joint_v is None else np.asarray(joint_v)
-    P = np.zeros((nv, nv))
-    P[0:3, 3:6] = P[3:6, 0:3] = np.eye(3)
-    P[np.arange(6, nv), joint_v] = 1.0
-    return P
+    return np.concatenate([[3, 4, 5, 0, 1, 2], joint_v]).astype(int)
 
 
-def spatial_jacobian_to_paper(J_drake, P):
+def spatial_jacobian_to_paper(J_drake, order):
     """A Drake spatial Jacobian (rows [w; v], columns Drake v) in the paper's order
     (rows [v; w], columns nu)."""
-    return np.vstack([J_drake[3:6], J_drake[0:3]]) @ P.T
+    return np.vstack([J_drake[3:6], J_drake[0:3]])[:, order]
 
 
 @dataclass
@@ -81,13 +78,20 @@ class BlockDiagonalization:
 
 
 def block_diagonalize(M, p_base, com):
-    """Lemma 1 (4)-(6) for the paper-order mass matrix M (nu = (v_B, w_B, q_dot_j))."""
+    """Lemma 1 (4)-(6) for the paper-order mass matrix M (nu = (v_B, w_B, q_dot_j)).
+
+    Closed forms, no inversion beyond M_b's: with X of (4b) and A = M_b^-1 M_bj,
+    T = [[X, X A], [0, 1]], T^-1 = [[X^-1, -A], [0, 1]] (X^-1 = [[1, S(r)], [0, 1]]) and
+    M_bar = blkdiag(X^-T M_b X^-1, M_j - M_jb A) (the tests check it against T^-T M T^-1)."""
     nv = len(M)
-    X = np.eye(6)
-    X[0:3, 3:6] = -skew(np.asarray(com) - np.asarray(p_base))  # (4b)
-    T = np.eye(nv)
-    T[0:6, 0:6] = X
-    T[0:6, 6:] = X @ np.linalg.solve(M[0:6, 0:6], M[0:6, 6:])  # (4a)
-    T_inv = np.linalg.inv(T)
-    M_bar = T_inv.T @ M @ T_inv
+    S = skew(np.asarray(com) - np.asarray(p_base))
+    X, X_inv = np.eye(6), np.eye(6)
+    X[0:3, 3:6], X_inv[0:3, 3:6] = -S, S  # (4b)
+    A = np.linalg.solve(M[0:6, 0:6], M[0:6, 6:])
+    T, T_inv = np.eye(nv), np.eye(nv)
+    T[0:6, 0:6], T[0:6, 6:] = X, X @ A  # (4a)
+    T_inv[0:6, 0:6], T_inv[0:6, 6:] = X_inv, -A
+    M_bar = np.zeros_like(M)
+    M_bar[0:6, 0:6] = X_inv.T @ M[0:6, 0:6] @ X_inv
+    M_bar[6:, 6:] = M[6:, 6:] - M[6:, 0:6] @ A
     return BlockDiagonalization(T=T, T_inv=T_inv, M_bar=M_bar)

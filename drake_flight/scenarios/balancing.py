@@ -1,6 +1,7 @@
 """Diagram of a balancing scenario (Nava et al. 2016): the stance soles welded to the world
 (Drake's SAP weld constraints on the floating-base plant: the "rigid" setup) or standing
-on a ground slab through compliant SAP contact with friction (the "contact" setup), the
+on a rigid-hydroelastic ground slab through SAP contact with friction (the "contact"
+setup; the shipped feet are compliant hydroelastic boxes), the
 ``MomentumBalancer`` at 1 kHz with its own floating-base model, torques applied as
 generalized forces on the joints, and a sinusoidal CoM reference.
 """
@@ -8,7 +9,8 @@ generalized forces on the joints, and a sinusoidal CoM reference.
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.geometry import Box
+from pydrake.geometry import (
+    AddContactMaterial, AddRigidHydroelasticProperties, Box, ProximityProperties)
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia
@@ -16,6 +18,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 
 from drake_flight.dynamics.balancing import BalancingModel
+from drake_flight.errors import ConfigError
 from drake_flight.models.humanoid import add_robot, load_robot
 from drake_flight.scenarios.simulation import (
     add_logs_and_replay, com_positions, simulate_built_robot)
@@ -47,6 +50,49 @@ def standing_state(plant, model, robot, scenario):
     X_WB = plant.EvalBodyPoseInWorld(context, base)
     plant.SetFreeBodyPose(context, base, X_WS.inverse() @ X_WB)
     return plant.GetPositionsAndVelocities(context)
+
+
+def foot_friction(plant, scene_graph, model, robot, foot_name):
+    """Coulomb friction coefficient (dynamic) of a foot's collision geometry: on the sole
+    frame's body or a body welded to it (URDF soles are often separate welded links);
+    None when the foot has none."""
+    inspector = scene_graph.model_inspector()
+    foot = next(f for f in robot.feet if f.name == foot_name)
+    for body in plant.GetBodiesWeldedTo(plant.GetFrameByName(foot.frame, model).body()):
+        for geometry in plant.GetCollisionGeometriesForBody(body):
+            friction = inspector.GetProximityProperties(geometry).GetPropertyOrDefault(
+                "material", "coulomb_friction", None)
+            if friction is not None:
+                return friction.dynamic_friction()
+    return None
+
+
+def add_ground(plant, scene_graph, model, robot, scenario):
+    """A 10 m x 10 m rigid-hydroelastic slab with its top at z = 0 (the soles' height).
+
+    Its friction is chosen so that Drake's combination with the stance feet's
+    (2 mu_g mu_f / (mu_g + mu_f)) equals ``scenario.ground_friction_coefficient``."""
+    mu = scenario.ground_friction_coefficient
+    mu_feet = {foot_friction(plant, scene_graph, model, robot, f) for f in scenario.feet}
+    mu_feet.discard(None)
+    if len(mu_feet) > 1:
+        raise ConfigError("balancing.robot", "stance feet with one friction coefficient",
+                          sorted(mu_feet))
+    mu_ground = mu
+    if mu_feet:
+        mu_f = mu_feet.pop()
+        if not mu < 2 * mu_f:
+            raise ConfigError("balancing.ground_friction_coefficient",
+                              f"below 2 x the feet's coefficient {mu_f:g} (Drake combines "
+                              "the two as 2 mu_g mu_f / (mu_g + mu_f))", mu)
+        mu_ground = mu * mu_f / (2 * mu_f - mu)
+    properties = ProximityProperties()
+    AddContactMaterial(friction=CoulombFriction(mu_ground, mu_ground), properties=properties)
+    AddRigidHydroelasticProperties(properties=properties)
+    ground, slab = RigidTransform([0, 0, -0.5]), Box(10.0, 10.0, 1.0)
+    plant.RegisterCollisionGeometry(plant.world_body(), ground, slab, "ground", properties)
+    plant.RegisterVisualGeometry(plant.world_body(), ground, slab, "ground",
+                                 np.array([0.85, 0.85, 0.8, 1.0]))
 
 
 def _context_at(plant, x):
@@ -83,14 +129,8 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False):
                 foot.frame, control_instance).CalcPoseInWorld(_context_at(control_plant, x0))
             plant.AddWeldConstraint(anchor, X_W_sole, sole.body(),
                                     sole.GetFixedPoseInBodyFrame())
-    else:  # "contact": the feet's collision boxes on a ground slab, SAP friction
-        ground = RigidTransform([0, 0, -0.5])
-        slab = Box(10.0, 10.0, 1.0)
-        mu = scenario.ground_friction_coefficient
-        plant.RegisterCollisionGeometry(plant.world_body(), ground, slab, "ground",
-                                        CoulombFriction(mu, mu))
-        plant.RegisterVisualGeometry(plant.world_body(), ground, slab, "ground",
-                                     np.array([0.85, 0.85, 0.8, 1.0]))
+    else:  # "contact": the feet's collision geometry on a rigid-hydroelastic ground slab
+        add_ground(plant, scene_graph, model, robot, scenario)
     plant.Finalize()
     controller = MomentumBalancer(
         model=BalancingModel(control_plant, control_instance, robot), gains=scenario.gains,
@@ -134,8 +174,25 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False):
                             loggers=loggers, initial_state=x0, visualizer=visualizer)
 
 
+def sole_motion(model, states, feet):
+    """(N, 2 per foot): each stance sole's distance from its initial position (m) and
+    its rotation angle from its initial orientation (rad), per logged plant state."""
+    frames = [model.feet[name] for name in feet]
+    poses = []
+    for x in states:
+        model.plant.SetPositionsAndVelocities(model.context, model.model, x)
+        poses.append([frame.CalcPoseInWorld(model.context) for frame in frames])
+    out = np.zeros((len(states), 2 * len(frames)))
+    for i, row in enumerate(poses):
+        for k, (X, X0) in enumerate(zip(row, poses[0])):
+            out[i, 2 * k] = np.linalg.norm(X.translation() - X0.translation())
+            out[i, 2 * k + 1] = (X0.rotation().inverse() @ X.rotation()).ToAngleAxis().angle()
+    return out
+
+
 def balancing_signals(raw, built):
-    """Adds ``com_position``, ``joint_position``, ``joint_position_reference``."""
+    """Adds ``com_position``, ``joint_position``, ``joint_position_reference`` and
+    ``sole_motion`` (see ``sole_motion``)."""
     logs = dict(raw)
     x = logs.pop("state")
     m = built.model
@@ -143,6 +200,7 @@ def balancing_signals(raw, built):
     logs["com_reference"] = logs["com_reference"][:, 0:3]
     logs["joint_position"] = x[:, m.joint_q]
     logs["joint_position_reference"] = np.tile(built.controller.q_d, (len(x), 1))
+    logs["sole_motion"] = sole_motion(m, x, built.controller.feet)
     return logs
 
 

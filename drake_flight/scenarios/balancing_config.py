@@ -26,7 +26,9 @@ class BalancingScenario:
     variant: str = "classical"  # "classical": (15) with K_i as (12); "stable": Lemma 2
     feet: list[str] = field(default_factory=lambda: ["left"])  # one: (13)-(15); two: QP (16)
     setup: str = "rigid"  # "rigid": soles welded (SAP weld constraints); "contact": ground
-    ground_friction_coefficient: float = 0.8  # of the ground slab in the contact setup
+    # foot-ground friction coefficient of the contact setup (the ground's own is chosen so
+    # that Drake's combination with the feet's gives this)
+    ground_friction_coefficient: float = 0.8
     initial_joint_positions_rad: dict[str, float] = field(default_factory=dict)
     gains: BalancingGains = field(default_factory=BalancingGains)
     # Lambda^+ of (14): "inertia_weighted" (default, see MomentumBalancer) or the paper's
@@ -64,6 +66,9 @@ def validate_balancing(s, prefix="balancing"):
     if not 0 < c.friction_coefficient <= 2:
         raise ConfigError(f"{prefix}.contact.friction_coefficient",
                           "a friction coefficient in (0, 2]", c.friction_coefficient)
+    if not 0 < c.center_of_pressure_fraction <= 1:
+        raise ConfigError(f"{prefix}.contact.center_of_pressure_fraction",
+                          "a fraction of the sole in (0, 1]", c.center_of_pressure_fraction)
     for name in ("min_normal_force_N", "torsional_friction_m", "regularisation"):
         if not getattr(c, name) >= 0:
             raise ConfigError(f"{prefix}.contact.{name}", "a number >= 0", getattr(c, name))

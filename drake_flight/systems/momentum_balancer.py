@@ -22,8 +22,9 @@ Two feet: the torques (17)-(18) are affine in the contact wrenches, tau*(f) = a 
 (the same expression with the stacked Jacobian); the QP (16) minimises |tau*(f)|^2 (plus
 a small regularisation of f) subject to (16c) sum_k J_bar_b,k^T f_k = H_dot* + m g e3 and,
 per foot in its sole frame, a minimum normal force, the friction pyramid inscribed in the
-cone of coefficient mu, the centre-of-pressure rectangle of the sole and a torsional
-limit. It is built once, updated in place and solved by OSQP each tick (warm-started,
+cone of coefficient mu, the centre-of-pressure rectangle of the sole (scaled by
+``center_of_pressure_fraction``, default 0.5: a margin from the edges, without which the
+compliant feet of the contact setup roll over) and a torsional limit. It is built once, updated in place and solved by OSQP each tick (warm-started,
 status checked); if a solve fails, the previous wrenches are kept for that tick and
 ``qp_status`` reads 0.
 """
@@ -32,7 +33,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import block_diag
 from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
@@ -63,14 +63,10 @@ class ContactLimits:
     friction_coefficient: float = 0.5
     min_normal_force_N: float = 10.0
     torsional_friction_m: float = 0.01  # |tau_z| <= this * f_z
+    # The CoP stays inside the sole rectangle scaled by this (1: the whole sole). A CoP on
+    # the sole's edge leaves a compliant foot on the verge of tilting; 0.5 keeps a margin.
+    center_of_pressure_fraction: float = 0.5
     regularisation: float = 1e-6  # weight of |f|^2 next to |tau|^2
-
-
-def contact_jacobian_base(p_contact, com):
-    """J_bar_b of Lemma 1 for one contact: [[1, -S(p_C - p_c)], [0, 1]]."""
-    J = np.eye(6)
-    J[0:3, 3:6] = -skew(np.asarray(p_contact) - np.asarray(com))
-    return J
 
 
 class MomentumBalancer(LeafSystem):
@@ -141,6 +137,8 @@ class MomentumBalancer(LeafSystem):
         self.equality = self.prog.AddLinearEqualityConstraint(np.zeros((6, 12)), np.zeros(6),
                                                               self.f)
         self.sole_rows = [self._sole_rows(k) for k in range(2)]  # constant per foot
+        self.sole_bounds = np.concatenate([d for _, d in self.sole_rows])
+        self.no_lower_bounds = np.full(len(self.sole_bounds), -np.inf)
         rows = sum(len(d) for _, d in self.sole_rows)
         self.inequality = self.prog.AddLinearConstraint(
             np.zeros((rows, 12)), np.full(rows, -np.inf), np.zeros(rows), self.f)
@@ -149,6 +147,7 @@ class MomentumBalancer(LeafSystem):
     def _sole_rows(self, k):
         """(C, d): C w <= d for one foot's wrench w = (force, torque) in its sole frame."""
         c, (length, width) = self.contact, self.sole_sizes[k]
+        length, width = c.center_of_pressure_fraction * length, c.center_of_pressure_fraction * width
         mu = c.friction_coefficient / np.sqrt(2)  # pyramid inscribed in the cone
         C = [[0, 0, -1, 0, 0, 0],  # f_z >= f_min
              [1, 0, -mu, 0, 0, 0], [-1, 0, -mu, 0, 0, 0],
@@ -162,10 +161,14 @@ class MomentumBalancer(LeafSystem):
 
     def wrench_constraints(self, sole_rotations):
         """(C, d) over both feet's world-axis wrenches: C f <= d (16b)."""
-        # world axes -> sole axes (force and torque), one block per foot
-        C = block_diag(*(C @ np.kron(np.eye(2), R.T)
-                         for (C, _), R in zip(self.sole_rows, sole_rotations)))
-        return C, np.concatenate([d for _, d in self.sole_rows])
+        C = np.zeros((sum(len(d) for _, d in self.sole_rows), 12))
+        row = 0
+        for k, ((C_k, _), R) in enumerate(zip(self.sole_rows, sole_rotations)):
+            rows = slice(row, row + len(C_k))  # world axes -> sole axes, force and torque
+            C[rows, 6 * k:6 * k + 3] = C_k[:, 0:3] @ R.T
+            C[rows, 6 * k + 3:6 * k + 6] = C_k[:, 3:6] @ R.T
+            row += len(C_k)
+        return C, self.sole_bounds
 
     def solve_wrenches(self, t, a, T_f, A_eq, b_eq, sole_rotations, warm_start):
         """f* of (16) (and its status, 1 solved / 0 failed) for tau*(f) = a + T_f f."""
@@ -173,7 +176,7 @@ class MomentumBalancer(LeafSystem):
         self.cost.evaluator().UpdateCoefficients(H, 2 * T_f.T @ a, 0.0, True)
         self.equality.evaluator().UpdateCoefficients(A_eq, b_eq)
         C, d = self.wrench_constraints(sole_rotations)
-        self.inequality.evaluator().UpdateCoefficients(C, np.full(len(d), -np.inf), d)
+        self.inequality.evaluator().UpdateCoefficients(C, self.no_lower_bounds, d)
         result = self.osqp.Solve(self.prog, warm_start, self.options)
         if not result.is_success():
             return warm_start, 0.0
@@ -198,6 +201,13 @@ class MomentumBalancer(LeafSystem):
             return g.posture_kp * N @ M_j, g.posture_kd * N @ M_j
         return g.posture_kp * self.M_j_d, g.posture_kd * self.M_j_d
 
+    def postural_torque(self, N, M_j, e_q, q_dot_j):
+        """K_p^j e_q + K_d^j q_dot_j of (15c) with the gains of ``postural_gains``,
+        evaluated as matrix-vector products."""
+        g = self.gains
+        u = g.posture_kp * e_q + g.posture_kd * q_dot_j
+        return N @ (M_j @ u) if self.variant == "stable" else self.M_j_d @ u
+
     def control(self, x, ref, integral_omega, t=0.0, warm_start=None):
         """(tau, f, H~, H_dot*, quantities, status) at plant state ``x``."""
         q = self.model.compute(x, self.feet)
@@ -214,23 +224,24 @@ class MomentumBalancer(LeafSystem):
         J_bar = L.jacobian(q.J)
         J_bar_j = J_bar[:, 6:]
         M_j = L.M_j
-        Lam = J_bar_j @ np.linalg.inv(M_j)  # Lambda = J_j M_j^-1
+        Lam = np.linalg.solve(M_j, J_bar_j.T).T  # Lambda = J_bar_j M_j^-1 (M_j symmetric)
         Lam_pinv, N = self.task_inverse(Lam, M_j)
-        K_pj, K_dj = self.postural_gains(N, M_j)
         # tau*(f) = a + T_f f, eqs. (14)-(15) / (17)-(18).
-        M_inv_h = np.linalg.solve(q.M, q.h)
-        M_inv_Jt = np.linalg.solve(q.M, q.J.T)
-        a = Lam_pinv @ (q.J @ M_inv_h - q.J_dot_nu) + N @ (
-            q.h_bar[6:] - K_pj @ e_q - K_dj @ q.q_j_dot)
-        T_f = -Lam_pinv @ q.J @ M_inv_Jt - N @ J_bar_j.T
-        A_eq = np.hstack([contact_jacobian_base(p, q.com).T for p in q.sole_positions])
-        b_eq = H_star + m * GRAVITY * E3  # (10), (16c)
+        M_inv = np.linalg.solve(q.M, np.column_stack([q.h, q.J.T]))  # M^-1 [h, J^T]
+        J_M_inv = q.J @ M_inv
+        a = Lam_pinv @ (J_M_inv[:, 0] - q.J_dot_nu) + N @ (
+            q.h_bar[6:] - self.postural_torque(N, M_j, e_q, q.q_j_dot))
+        T_f = -Lam_pinv @ J_M_inv[:, 1:] - N @ J_bar_j.T
+        b_eq = H_star + m * GRAVITY * E3  # (10), (16c): sum_k J_bar_b,k^T f_k = b_eq
         status = 1.0
         if len(self.feet) == 1:
-            f = np.linalg.solve(A_eq, b_eq)  # (13)
+            # (13): J_bar_b^-T = [[1, 0], [-S(p_C - x_c), 1]] (J_bar_b closed form, Lemma 1)
+            f = b_eq.copy()
+            f[3:6] -= skew(q.sole_positions[0] - q.com) @ b_eq[0:3]
         else:
             warm = np.zeros(12) if warm_start is None else warm_start
-            f, status = self.solve_wrenches(t, a, T_f, A_eq, b_eq, q.sole_rotations, warm)
+            f, status = self.solve_wrenches(t, a, T_f, J_bar[:, 0:6].T, b_eq, q.sole_rotations,
+                                            warm)
         return a + T_f @ f, f, H_tilde, H_star, q, status
 
     def _update(self, context, state):
