@@ -2,14 +2,18 @@
 5 cm / 0.3 Hz CoM sinusoid, q_j^d = q_j(0), inertia-weighted Lambda^+; see the README for
 the Moore-Penrose case, which diverges on this model).
 
-Stated bounds, from the paper's claims: the momentum error is small after the start
-(|H~| < 0.1 kg m/s after 2 s) under both laws; the classical law's joint error keeps
-growing while Lemma 2's settles: on one foot the classical error increases from 10 s to
-30 s and ends above 3x the stable one, which stays within 5 mrad of its 10 s value; on two
-feet, rigid or on the ground (the paper's Gazebo setup), the classical error exceeds 2 rad
-while the stable one stays below 0.5 rad; on the ground the soles stay put (< 1 mm,
-< 2 degrees). (The paper's one-foot error "grows"; ours grows slowly -- it does not double
-in 30 s.)
+Stated bounds, from the paper's claims. The 0.3 Hz reference makes the joints swing
+periodically (a forced response of 0.26-0.32 rad peaks on one foot, 1.4 rad on two feet
+under Lemma 2), so the drift is read stroboscopically, once per period (t = 10 s and
+30 s are whole periods), and the periodic part by the peak and mean over 10-20 s and
+20-30 s. The momentum error is small after the start (|H~| < 0.1 kg m/s after 2 s) under
+both laws; on one foot the classical law's per-period error increases from 10 s to 30 s
+and ends above 3x the stable one, which stays within 5 mrad of its 10 s value; on two
+feet, rigid or on the ground (the paper's Gazebo setup), the classical per-period error
+exceeds 2 rad while the stable one stays below 0.5 rad, Lemma 2's swing has settled (its
+20-30 s peak within 5 % of its 10-20 s peak) and the classical mean error is above 2.5x
+the stable one; on the ground the soles stay put (< 1 mm, < 2 degrees). (The paper's
+one-foot error "grows"; ours grows slowly -- it does not double in 30 s.)
 """
 
 import numpy as np
@@ -28,7 +32,9 @@ def run(name):
     assert H[t > 2].max() < 0.1
     assert np.all(logs["qp_status"][1:] == 1.0)
     e = logs["joint_error_norm"][:, 0]
-    return {"e10": e[np.searchsorted(t, 10.0)], "e30": e[-1], "logs": logs}
+    late, middle = e[t >= 20.0], e[(t >= 10.0) & (t < 20.0)]
+    return {"e10": e[np.searchsorted(t, 10.0)], "e30": e[-1], "peak_10_20": middle.max(),
+            "peak_20_30": late.max(), "mean_20_30": late.mean(), "logs": logs}
 
 
 @pytest.mark.slow
@@ -47,6 +53,8 @@ def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible(setup):
     stable = run(f"balancing_two_feet_{setup}stable")
     assert classical["e30"] > 2.0
     assert stable["e30"] < 0.5
+    assert abs(stable["peak_20_30"] - stable["peak_10_20"]) < 0.05 * stable["peak_10_20"]
+    assert classical["mean_20_30"] > 2.5 * stable["mean_20_30"]
     for result in (classical, stable):
         wrench = result["logs"]["contact_wrench"][1:]
         motion = result["logs"]["sole_motion"]

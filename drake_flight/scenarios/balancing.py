@@ -6,11 +6,12 @@ setup; the shipped feet are compliant hydroelastic boxes), the
 generalized forces on the joints, and a sinusoidal CoM reference.
 """
 
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import (
-    AddContactMaterial, AddRigidHydroelasticProperties, Box, ProximityProperties)
+    AddContactMaterial, AddRigidHydroelasticProperties, Box, HalfSpace, ProximityProperties)
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia
@@ -52,6 +53,17 @@ def standing_state(plant, model, robot, scenario):
     return plant.GetPositionsAndVelocities(context)
 
 
+class _NoDeformableHalfSpaceWarning(logging.Filter):
+    """Drops Drake's "half spaces are not currently supported for deformable contact"
+    warning (printed at every context creation): the scenarios have no deformables."""
+
+    def filter(self, record):
+        return "half spaces are not currently supported for deformable" not in record.getMessage()
+
+
+logging.getLogger("drake").addFilter(_NoDeformableHalfSpaceWarning())
+
+
 def foot_friction(plant, scene_graph, model, robot, foot_name):
     """Coulomb friction coefficient (dynamic) of a foot's collision geometry: on the sole
     frame's body or a body welded to it (URDF soles are often separate welded links);
@@ -68,7 +80,8 @@ def foot_friction(plant, scene_graph, model, robot, foot_name):
 
 
 def add_ground(plant, scene_graph, model, robot, scenario):
-    """A 10 m x 10 m rigid-hydroelastic slab with its top at z = 0 (the soles' height).
+    """A rigid-hydroelastic half space z <= 0 (the soles' height; Meshcat shows a 10 m
+    slab), cheaper in contact with the compliant soles than a box.
 
     Its friction is chosen so that Drake's combination with the stance feet's
     (2 mu_g mu_f / (mu_g + mu_f)) equals ``scenario.ground_friction_coefficient``."""
@@ -89,8 +102,9 @@ def add_ground(plant, scene_graph, model, robot, scenario):
     properties = ProximityProperties()
     AddContactMaterial(friction=CoulombFriction(mu_ground, mu_ground), properties=properties)
     AddRigidHydroelasticProperties(properties=properties)
-    ground, slab = RigidTransform([0, 0, -0.5]), Box(10.0, 10.0, 1.0)
-    plant.RegisterCollisionGeometry(plant.world_body(), ground, slab, "ground", properties)
+    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground",
+                                    properties)
+    ground, slab = RigidTransform([0, 0, -0.5]), Box(10.0, 10.0, 1.0)  # what Meshcat shows
     plant.RegisterVisualGeometry(plant.world_body(), ground, slab, "ground",
                                  np.array([0.85, 0.85, 0.8, 1.0]))
 

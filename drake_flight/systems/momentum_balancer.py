@@ -142,7 +142,9 @@ class MomentumBalancer(LeafSystem):
         rows = sum(len(d) for _, d in self.sole_rows)
         self.inequality = self.prog.AddLinearConstraint(
             np.zeros((rows, 12)), np.full(rows, -np.inf), np.zeros(rows), self.f)
-        self.osqp, self.options = osqp(eps=1e-7)
+        # 1e-6: the wrenches to ~1e-4 N; the active CoP limits make ADMM slow to settle,
+        # re-tuning rho every 5 iterations halves the iterations (~450 -> ~125)
+        self.osqp, self.options = osqp(eps=1e-6, adaptive_rho_interval=5)
 
     def _sole_rows(self, k):
         """(C, d): C w <= d for one foot's wrench w = (force, torque) in its sole frame."""
