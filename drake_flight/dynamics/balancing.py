@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
+from drake_flight.math.linalg import solve_spd
 from drake_flight.math.quaternion import skew
 from drake_flight.dynamics.centroidal import (
     bias_and_gravity, block_diagonalize, paper_order, spatial_jacobian_to_paper)
@@ -68,7 +69,7 @@ class BalancingModel:
     @staticmethod
     def _centroidal_velocity(M, com, p_B, nu):
         """(c_dot, omega_c), the first six rows of T(q) nu (Lemma 1): X M_b^-1 (M nu)_b."""
-        v = np.linalg.solve(M[0:6, 0:6], M[0:6] @ nu)
+        v = solve_spd(M[0:6, 0:6], M[0:6] @ nu)
         v[0:3] -= skew(com - p_B) @ v[3:6]  # X of (4b)
         return v
 
@@ -87,8 +88,8 @@ class BalancingModel:
         ahead = self._centroidal_velocity(*self._paper_mass_matrix(xs), nu)
         M, com, p_B = self._paper_mass_matrix(x)
         T_dot_nu = np.zeros(self.nv)
-        T_dot_nu[0:6] = (ahead - self._centroidal_velocity(M, com, p_B, nu)) / eps
         lemma1 = block_diagonalize(M, p_B, com)
+        T_dot_nu[0:6] = (ahead - lemma1.T[0:6] @ nu) / eps
         h = bias_and_gravity(plant, ctx, self.forces)[self.order]
         h_bar = lemma1.generalized_forces(h - M @ (lemma1.T_inv @ T_dot_nu))
         H = M[0:6] @ nu  # spatial momentum about the base origin, (linear, angular) ...

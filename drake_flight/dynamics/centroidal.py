@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_flight.math.linalg import solve_spd
 from drake_flight.math.quaternion import skew
 
 
@@ -87,7 +88,7 @@ def block_diagonalize(M, p_base, com):
     S = skew(np.asarray(com) - np.asarray(p_base))
     X, X_inv = np.eye(6), np.eye(6)
     X[0:3, 3:6], X_inv[0:3, 3:6] = -S, S  # (4b)
-    A = np.linalg.solve(M[0:6, 0:6], M[0:6, 6:])
+    A = solve_spd(M[0:6, 0:6], M[0:6, 6:])
     T, T_inv = np.eye(nv), np.eye(nv)
     T[0:6, 0:6], T[0:6, 6:] = X, X @ A  # (4a)
     T_inv[0:6, 0:6], T_inv[0:6, 6:] = X_inv, -A

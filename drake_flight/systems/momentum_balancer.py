@@ -36,6 +36,7 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
+from drake_flight.math.linalg import solve_spd
 from drake_flight.math.quaternion import skew
 from drake_flight.models import GRAVITY
 from drake_flight.systems import osqp
@@ -193,7 +194,8 @@ class MomentumBalancer(LeafSystem):
         if self.pseudo_inverse == "moore_penrose":
             inverse = np.linalg.pinv(Lam)
         else:
-            inverse = M_j @ Lam.T @ np.linalg.inv(Lam @ M_j @ Lam.T)
+            M_Lam_t = M_j @ Lam.T
+            inverse = solve_spd(Lam @ M_Lam_t, M_Lam_t.T).T  # (Lam M_j Lam^T symmetric)
         return inverse, np.eye(self.n) - inverse @ Lam
 
     def postural_gains(self, N, M_j):
@@ -226,10 +228,10 @@ class MomentumBalancer(LeafSystem):
         J_bar = L.jacobian(q.J)
         J_bar_j = J_bar[:, 6:]
         M_j = L.M_j
-        Lam = np.linalg.solve(M_j, J_bar_j.T).T  # Lambda = J_bar_j M_j^-1 (M_j symmetric)
+        Lam = solve_spd(M_j, J_bar_j.T).T  # Lambda = J_bar_j M_j^-1 (M_j symmetric)
         Lam_pinv, N = self.task_inverse(Lam, M_j)
         # tau*(f) = a + T_f f, eqs. (14)-(15) / (17)-(18).
-        M_inv = np.linalg.solve(q.M, np.column_stack([q.h, q.J.T]))  # M^-1 [h, J^T]
+        M_inv = solve_spd(q.M, np.column_stack([q.h, q.J.T]))  # M^-1 [h, J^T]
         J_M_inv = q.J @ M_inv
         a = Lam_pinv @ (J_M_inv[:, 0] - q.J_dot_nu) + N @ (
             q.h_bar[6:] - self.postural_torque(N, M_j, e_q, q.q_j_dot))
