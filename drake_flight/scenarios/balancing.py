@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import (
-    AddContactMaterial, AddRigidHydroelasticProperties, Box, HalfSpace, ProximityProperties)
+    AddContactMaterial, AddRigidHydroelasticProperties, Box, CollisionFilterDeclaration,
+    GeometrySet, HalfSpace, ProximityProperties)
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia
@@ -109,6 +110,15 @@ def add_ground(plant, scene_graph, model, robot, scenario):
                                  np.array([0.85, 0.85, 0.8, 1.0]))
 
 
+def exclude_self_collisions(plant, scene_graph, model):
+    """No contact between the robot's own collision geometries (the swinging foot against
+    the stance foot): neither of the paper's simulators has self-collision."""
+    geometries = [g for b in plant.GetBodyIndices(model)
+                  for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))]
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeWithin(GeometrySet(geometries)))
+
+
 def _context_at(plant, x):
     context = plant.CreateDefaultContext()
     plant.SetPositionsAndVelocities(context, x)
@@ -146,6 +156,7 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False):
     else:  # "contact": the feet's collision geometry on a rigid-hydroelastic ground slab
         add_ground(plant, scene_graph, model, robot, scenario)
     plant.Finalize()
+    exclude_self_collisions(plant, scene_graph, model)
     controller = MomentumBalancer(
         model=BalancingModel(control_plant, control_instance, robot), gains=scenario.gains,
         variant=scenario.variant, feet=scenario.feet, initial_state=x0,
