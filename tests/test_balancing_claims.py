@@ -11,8 +11,8 @@ both laws. On one foot Lemma 2's per-period error settles (within 5 mrad from 10
 30 s, below 0.05 rad) and the classical one stays above twice it; the paper's claim that
 the classical error grows does NOT reproduce (it holds at 0.03 rad from 10 s to 30 s):
 that test is a strict xfail. On two feet, rigid or on the ground (the paper's Gazebo
-setup), the classical per-period error exceeds 2 rad while the stable one stays below
-0.5 rad, Lemma 2's swing has settled (its 20-30 s peak within 5 % of its 10-20 s peak) and
+setup), the classical error wanders between 1.3 and 4.5 rad, its mean over 20-30 s above
+2 rad, while the stable per-period one stays below 0.5 rad, Lemma 2's swing has settled (its 20-30 s peak within 5 % of its 10-20 s peak) and
 the classical mean error is above 2.5x the stable one; on the ground the soles stay put
 (< 1 mm, < 2 degrees).
 """
@@ -65,7 +65,7 @@ def test_one_foot_classical_joint_error_grows(one_foot):
 def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible(setup):
     classical = run(f"balancing_two_feet_{setup}classical")
     stable = run(f"balancing_two_feet_{setup}stable")
-    assert classical["e30"] > 2.0
+    assert classical["mean_20_30"] > 2.0  # it wanders (1.3-4.5 rad): a mean, not a sample
     assert stable["e30"] < 0.5
     assert abs(stable["peak_20_30"] - stable["peak_10_20"]) < 0.05 * stable["peak_10_20"]
     assert classical["mean_20_30"] > 2.5 * stable["mean_20_30"]
@@ -74,12 +74,13 @@ def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible(setup):
         motion = result["logs"]["sole_motion"]
         assert motion[:, 0::2].max() < 1e-3 and motion[:, 1::2].max() < np.radians(2)
         # The QP bounds the wrenches in sole axes; the logged ones are in world axes,
-        # which the soles start aligned with and turn from by at most tilt (rad).
+        # which the soles start aligned with and turn from by at most tilt (rad). OSQP
+        # (eps 1e-6) meets the bounds to ~1e-6 x |wrench|: 1e-3 N, N m of slack.
         tilt = np.sin(motion[:, 1::2].max())
         for k in (0, 1):
             force, torque = wrench[:, 6 * k:6 * k + 3], wrench[:, 6 * k + 3:6 * k + 6]
             slack_f = tilt * np.linalg.norm(force, axis=1) + 1e-3
-            slack_t = tilt * np.linalg.norm(torque, axis=1) + 1e-5
+            slack_t = tilt * np.linalg.norm(torque, axis=1) + 1e-3
             f_z = force[:, 2]
             assert np.all(f_z >= 10.0 - slack_f)  # minimum normal force
             tangential = np.hypot(force[:, 0], force[:, 1])
@@ -87,3 +88,21 @@ def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible(setup):
             half_sole = 0.5 * np.array([0.07, 0.15]) / 2  # CoP limits: half the sole
             for i in (0, 1):  # (tau_x, tau_y) <= (half width, half length) f_z
                 assert np.all(np.abs(torque[:, i]) <= half_sole[i] * (f_z + slack_f) + slack_t)
+
+
+def test_after_a_kick_lemma_2_returns_to_the_posture_the_classical_law_does_not():
+    """The zero dynamics themselves (one foot, rigid, CoM held still, a joint-velocity kick
+    at t = 0, 6 s): the classical law keeps the offset the kick leaves (more than 15 % of
+    the peak error, unchanged to 2 mrad from 3 s to 6 s), Lemma 2 brings the joints back
+    (below 2 % of the peak)."""
+    errors = {}
+    for variant in ("classical", "stable"):
+        scenario = load_scenario(f"balancing_one_foot_kick_{variant}").balancing
+        result = simulate_balancing(scenario=scenario, duration_s=6.0)
+        assert result.failure is None, result.failure
+        t, e = result.logs["time"], result.logs["joint_error_norm"][:, 0]
+        errors[variant] = (e.max(), e[np.searchsorted(t, 3.0)], e[-1])
+    peak, at_3, at_6 = errors["classical"]
+    assert at_6 > 0.15 * peak and abs(at_6 - at_3) < 2e-3
+    peak, _, at_6 = errors["stable"]
+    assert at_6 < 0.02 * peak

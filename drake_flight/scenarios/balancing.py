@@ -119,6 +119,15 @@ def exclude_self_collisions(plant, scene_graph, model):
         CollisionFilterDeclaration().ExcludeWithin(GeometrySet(geometries)))
 
 
+def kicked_state(plant, model, x0, scenario):
+    """``x0`` with the joint velocities of ``initial_joint_velocities_rad_s`` (the plant's
+    initial state; the controller's q_j^d stays q_j(0))."""
+    context = _context_at(plant, x0)
+    for name, value in scenario.initial_joint_velocities_rad_s.items():
+        plant.GetJointByName(name, model).set_angular_rate(context, value)
+    return plant.GetPositionsAndVelocities(context)
+
+
 def _context_at(plant, x):
     context = plant.CreateDefaultContext()
     plant.SetPositionsAndVelocities(context, x)
@@ -196,7 +205,9 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False):
     diagram.set_name("balancing")
     return BalancingDiagram(diagram=diagram, plant=plant, model_instance=model,
                             controller=controller, robot=robot, model=sim_model,
-                            loggers=loggers, initial_state=x0, visualizer=visualizer)
+                            loggers=loggers, initial_state=kicked_state(
+                                control_plant, control_instance, x0, scenario),
+                            visualizer=visualizer)
 
 
 def sole_motion(model, states, feet):

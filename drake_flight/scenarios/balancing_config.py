@@ -2,6 +2,7 @@
 
 from dataclasses import dataclass, field
 
+import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from drake_flight.errors import ConfigError
@@ -30,6 +31,9 @@ class BalancingScenario:
     # that Drake's combination with the feet's gives this)
     ground_friction_coefficient: float = 0.8
     initial_joint_positions_rad: dict[str, float] = field(default_factory=dict)
+    # a kick: joint velocities at t = 0 (the rigid soles' constraint absorbs the part
+    # that would move them); q_j^d stays q_j(0)
+    initial_joint_velocities_rad_s: dict[str, float] = field(default_factory=dict)
     gains: BalancingGains = field(default_factory=BalancingGains)
     # Lambda^+ of (14): "inertia_weighted" (default, see MomentumBalancer) or the paper's
     # "moore_penrose"
@@ -72,10 +76,12 @@ def validate_balancing(s, prefix="balancing"):
     for name in ("min_normal_force_N", "torsional_friction_m", "regularisation"):
         if not getattr(c, name) >= 0:
             raise ConfigError(f"{prefix}.contact.{name}", "a number >= 0", getattr(c, name))
-    for name in s.initial_joint_positions_rad:
-        if name not in robot.joint_names():
-            raise ConfigError(f"{prefix}.initial_joint_positions_rad",
-                              "names of controlled joints", name)
+    for key in ("initial_joint_positions_rad", "initial_joint_velocities_rad_s"):
+        for name, value in getattr(s, key).items():
+            if name not in robot.joint_names():
+                raise ConfigError(f"{prefix}.{key}", "names of controlled joints", name)
+            if not np.isfinite(value):
+                raise ConfigError(f"{prefix}.{key}.{name}", "a finite number", value)
     for name, size in (("k_p", 6), ("k_i", 6)):
         values = check_vector(getattr(s.gains, name), size, f"{prefix}.gains.{name}",
                               "diagonal entries")
