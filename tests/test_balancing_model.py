@@ -329,19 +329,25 @@ GENOVA_POSTURE = ("{l_knee: -0.3, r_knee: -0.3, l_hip_pitch: 0.15, r_hip_pitch: 
                     "user's clone): the iCubGenova04 URDF is needed")
 def test_icub_genova04_runs_the_balancing_scenarios():
     """The real iCub (23 joints controlled, the other 9 locked): the scenarios build and
-    run, and the stability report shows the same contrast as on the shipped model."""
+    run (rigid and on the ground), and the stability report shows the same contrast as on
+    the shipped model."""
     from drake_flight.analysis.balancing_report import stability_report
     from drake_flight.scenarios.balancing import simulate_balancing
     from drake_flight.scenarios.config import load_scenario
 
     overrides = ["balancing.robot=icub_genova04", f"balancing.robot_model_file={GENOVA}",
                  f"balancing.initial_joint_positions_rad={GENOVA_POSTURE}"]
-    for name in ("balancing_one_foot_stable", "balancing_two_feet_classical"):
+    for name, duration_s in (("balancing_one_foot_stable", 0.2),
+                             ("balancing_two_feet_classical", 0.2),
+                             ("balancing_two_feet_contact_stable", 1.0)):
         scenario = load_scenario(name, overrides).balancing
-        result = simulate_balancing(scenario=scenario, duration_s=0.2)
+        result = simulate_balancing(scenario=scenario, duration_s=duration_s)
         assert result.failure is None
         assert len(result.logs["time"]) > 10
         assert result.built.plant.num_velocities() == 6 + 23
+    # The URDF's soles have no collision geometry: the contact setup gave them boxes, and
+    # the robot stands on them.
+    assert result.logs["sole_motion"][:, 0::2].max() < 1e-3
     report = stability_report(load_scenario("balancing_one_foot_stable", overrides).balancing)
     assert report["stable"]["max_real_part"] < 0
     assert report["classical"]["zero_eigenvalues"] == 3

@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import (
-    AddContactMaterial, AddRigidHydroelasticProperties, Box, CollisionFilterDeclaration,
+    AddCompliantHydroelasticProperties, AddContactMaterial, AddRigidHydroelasticProperties, Box,
+    CollisionFilterDeclaration,
     GeometrySet, HalfSpace, ProximityProperties)
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
@@ -22,6 +23,7 @@ from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 from drake_flight.dynamics.balancing import BalancingModel
 from drake_flight.errors import ConfigError
 from drake_flight.models.humanoid import add_robot, load_robot
+from drake_flight.models.humanoid_sdf import FOOT_CONTACT
 from drake_flight.scenarios.simulation import (
     add_logs_and_replay, com_positions, simulate_built_robot)
 from drake_flight.systems.momentum_balancer import ComSinusoid, MomentumBalancer
@@ -78,6 +80,28 @@ def foot_friction(plant, scene_graph, model, robot, foot_name):
             if friction is not None:
                 return friction.dynamic_friction()
     return None
+
+
+def add_sole_box_if_missing(plant, scene_graph, model, robot, foot_name, thickness_m=0.02):
+    """A foot with no collision geometry (e.g. a mesh-free URDF) gets a compliant-
+    hydroelastic box of the robot YAML's sole length x width, its bottom face on the sole
+    frame, with the shipped soles' material (``humanoid_sdf.FOOT_CONTACT``)."""
+    if foot_friction(plant, scene_graph, model, robot, foot_name) is not None:
+        return
+    foot = next(f for f in robot.feet if f.name == foot_name)
+    sole = plant.GetFrameByName(foot.frame, model)
+    material = FOOT_CONTACT
+    properties = ProximityProperties()
+    friction = material["friction_coefficient"]
+    AddContactMaterial(dissipation=material["hunt_crossley_dissipation_s_per_m"],
+                       friction=CoulombFriction(friction, friction), properties=properties)
+    AddCompliantHydroelasticProperties(resolution_hint=thickness_m,
+                                       hydroelastic_modulus=material["hydroelastic_modulus_Pa"],
+                                       properties=properties)
+    X_body_box = sole.GetFixedPoseInBodyFrame() @ RigidTransform([0, 0, thickness_m / 2])
+    plant.RegisterCollisionGeometry(sole.body(), X_body_box,
+                                    Box(foot.length_m, foot.width_m, thickness_m),
+                                    f"{foot_name}_sole_box", properties)
 
 
 def add_ground(plant, scene_graph, model, robot, scenario):
@@ -163,6 +187,8 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False):
             plant.AddWeldConstraint(anchor, X_W_sole, sole.body(),
                                     sole.GetFixedPoseInBodyFrame())
     else:  # "contact": the feet's collision geometry on a rigid-hydroelastic ground slab
+        for name in scenario.feet:
+            add_sole_box_if_missing(plant, scene_graph, model, robot, name)
         add_ground(plant, scene_graph, model, robot, scenario)
     plant.Finalize()
     exclude_self_collisions(plant, scene_graph, model)
