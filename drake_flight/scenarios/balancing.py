@@ -67,26 +67,32 @@ class _NoDeformableHalfSpaceWarning(logging.Filter):
 logging.getLogger("drake").addFilter(_NoDeformableHalfSpaceWarning())
 
 
-def foot_friction(plant, scene_graph, model, robot, foot_name):
-    """Coulomb friction coefficient (dynamic) of a foot's collision geometry: on the sole
-    frame's body or a body welded to it (URDF soles are often separate welded links);
-    None when the foot has none."""
-    inspector = scene_graph.model_inspector()
+def foot_collision_geometries(plant, model, robot, foot_name):
+    """Collision geometries of a foot: on the sole frame's body or a body welded to it
+    (URDF soles are often separate welded links)."""
     foot = next(f for f in robot.feet if f.name == foot_name)
-    for body in plant.GetBodiesWeldedTo(plant.GetFrameByName(foot.frame, model).body()):
-        for geometry in plant.GetCollisionGeometriesForBody(body):
-            friction = inspector.GetProximityProperties(geometry).GetPropertyOrDefault(
-                "material", "coulomb_friction", None)
-            if friction is not None:
-                return friction.dynamic_friction()
+    sole_body = plant.GetFrameByName(foot.frame, model).body()
+    return [g for body in plant.GetBodiesWeldedTo(sole_body)
+            for g in plant.GetCollisionGeometriesForBody(body)]
+
+
+def foot_friction(plant, scene_graph, model, robot, foot_name):
+    """Coulomb friction coefficient (dynamic) of a foot's collision geometry; None when
+    it has none."""
+    inspector = scene_graph.model_inspector()
+    for geometry in foot_collision_geometries(plant, model, robot, foot_name):
+        friction = inspector.GetProximityProperties(geometry).GetPropertyOrDefault(
+            "material", "coulomb_friction", None)
+        if friction is not None:
+            return friction.dynamic_friction()
     return None
 
 
-def add_sole_box_if_missing(plant, scene_graph, model, robot, foot_name, thickness_m=0.02):
+def add_sole_box_if_missing(plant, model, robot, foot_name, thickness_m=0.02):
     """A foot with no collision geometry (e.g. a mesh-free URDF) gets a compliant-
     hydroelastic box of the robot YAML's sole length x width, its bottom face on the sole
     frame, with the shipped soles' material (``humanoid_sdf.FOOT_CONTACT``)."""
-    if foot_friction(plant, scene_graph, model, robot, foot_name) is not None:
+    if foot_collision_geometries(plant, model, robot, foot_name):
         return
     foot = next(f for f in robot.feet if f.name == foot_name)
     sole = plant.GetFrameByName(foot.frame, model)
@@ -188,7 +194,7 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False):
                                     sole.GetFixedPoseInBodyFrame())
     else:  # "contact": the feet's collision geometry on a rigid-hydroelastic ground slab
         for name in scenario.feet:
-            add_sole_box_if_missing(plant, scene_graph, model, robot, name)
+            add_sole_box_if_missing(plant, model, robot, name)
         add_ground(plant, scene_graph, model, robot, scenario)
     plant.Finalize()
     exclude_self_collisions(plant, scene_graph, model)
