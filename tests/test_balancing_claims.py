@@ -12,9 +12,10 @@ both laws. On one foot Lemma 2's per-period error settles (within 5 mrad from 10
 the classical error grows does NOT reproduce (it holds at 0.03 rad from 10 s to 30 s):
 that test is a strict xfail. On two feet, rigid or on the ground (the paper's Gazebo
 setup), the classical error wanders between 1.3 and 4.5 rad, its mean over 20-30 s above
-2 rad, while the stable per-period one stays below 0.5 rad, Lemma 2's swing has settled (its 20-30 s peak within 5 % of its 10-20 s peak) and
-the classical mean error is above 2.5x the stable one; on the ground the soles stay put
-(< 1 mm, < 2 degrees).
+2 rad, while the stable per-period one stays below 0.5 rad, Lemma 2's swing has settled
+(its 20-30 s peak within 5 % of its 10-20 s peak) and the classical mean error is above
+2.5x the stable one; on the ground the soles stay put (< 1 mm, < 2 degrees). The zero
+dynamics themselves show after a kick (the last test, short: in the default suite).
 """
 
 import numpy as np
