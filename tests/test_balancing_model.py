@@ -165,9 +165,10 @@ def test_one_foot_torques_realise_the_commanded_wrench(variant, rng):
 
     plant = m.plant
     plant.SetPositionsAndVelocities(m.context, x)
+    P = np.eye(m.nv)[m.order]  # nu = P v
     J_h = centroidal_momentum_matrix(
-        m.P.T @ q.M @ m.P, plant.EvalBodyPoseInWorld(m.context, m.base).translation(), q.com)
-    assert_allclose(J_h @ (m.P.T @ nu_dot), H_star, atol=1e-7 * max(1, np.abs(H_star).max()))
+        P.T @ q.M @ P, plant.EvalBodyPoseInWorld(m.context, m.base).translation(), q.com)
+    assert_allclose(J_h @ (P.T @ nu_dot), H_star, atol=1e-7 * max(1, np.abs(H_star).max()))
     assert np.abs(H_star).max() > 1.0  # a non-trivial command
 
 

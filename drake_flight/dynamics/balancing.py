@@ -3,8 +3,8 @@
 ``BalancingModel.compute(x, feet)`` returns, in the paper's coordinates (nu = (v_B, w_B,
 q_dot_j), wrenches (force, torque)), the mass matrix M and h = C nu + G, Lemma 1's
 block diagonalisation with h_bar = T^-T (h - M T^-1 T_dot nu) (T_dot nu by a forward
-difference of T(q) nu along q_dot), and per contact foot its Jacobian J (rows: sole velocity,
-angular velocity), J_dot nu and sole pose.
+difference of T(q) nu along q_dot), and per contact foot its Jacobian J (rows: sole
+velocity, angular velocity), J_dot nu and sole pose.
 """
 
 from dataclasses import dataclass
@@ -53,7 +53,6 @@ class BalancingModel:
             raise ValueError("every non-base velocity must be a controlled joint")
         self.feet = {f.name: plant.GetFrameByName(f.frame, model) for f in robot.feet}
         self.order = paper_order(self.nv, self.joint_v)  # nu = v[order], joints by group
-        self.P = np.eye(self.nv)[self.order]  # the same as a matrix: nu = P v
         self._paper_rows_cols = np.ix_(self.order, self.order)
         self.mass = plant.CalcTotalMass(self.context, [model])
         self.forces = MultibodyForces(plant)

@@ -25,7 +25,7 @@ from drake_flight.errors import ConfigError
 from drake_flight.models.humanoid import add_robot, load_robot
 from drake_flight.models.humanoid_sdf import FOOT_CONTACT
 from drake_flight.scenarios.simulation import (
-    add_logs_and_replay, com_positions, simulate_built_robot)
+    add_logs_and_replay, com_positions, simulate_scenario)
 from drake_flight.systems.momentum_balancer import ComSinusoid, MomentumBalancer
 
 
@@ -276,9 +276,6 @@ def simulate_balancing(*, scenario, duration_s=None, meshcat=None, progress=Fals
                        realtime_rate=0.0):
     """Build and simulate a ``BalancingScenario``; returns a ``SimulationResult``."""
     built = build_balancing_diagram(scenario, meshcat=meshcat)
-    result = simulate_built_robot(
-        built, duration_s=scenario.duration_s if duration_s is None else duration_s,
-        random_seed=scenario.random_seed, progress=progress, realtime_rate=realtime_rate)
-    result.logs = balancing_signals(result.logs, built)
-    result.built = built
-    return result
+    return simulate_scenario(built, scenario, lambda logs: balancing_signals(logs, built),
+                             duration_s=duration_s, progress=progress,
+                             realtime_rate=realtime_rate)

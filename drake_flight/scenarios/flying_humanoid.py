@@ -21,7 +21,7 @@ from drake_flight.errors import ConfigError
 from drake_flight.models import GRAVITY
 from drake_flight.models.humanoid import add_robot, load_robot, thruster_frame_pose
 from drake_flight.scenarios.simulation import (
-    add_logs_and_replay, com_positions, simulate_built_robot)
+    add_logs_and_replay, com_positions, simulate_scenario)
 from drake_flight.systems.flying_humanoid import (
     ComReference, JointVelocityTorqueLoop, MomentumFlightController,
     ThrustRateIntegrator)
@@ -174,9 +174,6 @@ def simulate_flying_humanoid(*, scenario, duration_s=None, meshcat=None, progres
                              realtime_rate=0.0):
     """Build and simulate a ``FlyingHumanoidScenario``; returns a ``SimulationResult``."""
     built = build_flying_humanoid_diagram(scenario, meshcat=meshcat)
-    result = simulate_built_robot(
-        built, duration_s=scenario.duration_s if duration_s is None else duration_s,
-        random_seed=scenario.random_seed, progress=progress, realtime_rate=realtime_rate)
-    result.logs = flying_humanoid_signals(result.logs, built)
-    result.built = built
-    return result
+    return simulate_scenario(built, scenario, lambda logs: flying_humanoid_signals(logs, built),
+                             duration_s=duration_s, progress=progress,
+                             realtime_rate=realtime_rate)

@@ -25,7 +25,7 @@ from drake_flight.models.floating_base import STATE_SIZE, join_free_body_state
 from drake_flight.models.multirotor import (
     control_matrices, inertia_matrix, load_vehicle, rotor_arrays)
 from drake_flight.models.multirotor_sdf import vehicle_sdf
-from drake_flight.scenarios.simulation import add_logs_and_replay, simulate_built_robot
+from drake_flight.scenarios.simulation import add_logs_and_replay, simulate_scenario
 from drake_flight.systems.rotor_drive import EscQuantizer, make_motor, make_thrust_command
 from drake_flight.systems.zero_moment_controller import ZeroMomentController, ZeroMomentLaw
 
@@ -267,11 +267,8 @@ def simulate_multirotor(*, scenario, duration_s=None, initial_rpy_rad=None, mesh
     """
     built = build_multirotor_diagram(scenario, initial_rpy_rad=initial_rpy_rad,
                                      meshcat=meshcat)
-    result = simulate_built_robot(
-        built, duration_s=scenario.duration_s if duration_s is None else duration_s,
-        random_seed=scenario.random_seed, progress=progress, realtime_rate=realtime_rate,
+    return simulate_scenario(
+        built, scenario, multirotor_signals, duration_s=duration_s, progress=progress,
+        realtime_rate=realtime_rate,
         set_initial_conditions=lambda ctx: set_initial_conditions(built, ctx),
         simulator_config=scenario.simulator, what="vehicle")
-    result.logs = multirotor_signals(result.logs)
-    result.built = built
-    return result

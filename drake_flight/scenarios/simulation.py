@@ -159,3 +159,16 @@ def simulate_built_robot(built, *, duration_s, random_seed=0, progress=False,
         duration_s=duration_s, random_seed=random_seed, progress=progress,
         divergence_check=divergence, realtime_rate=realtime_rate,
         visualizer=built.visualizer, simulator_config=simulator_config)
+
+
+def simulate_scenario(built, scenario, signals, *, duration_s=None, **options):
+    """``simulate_built_robot`` for a built scenario: ``scenario.duration_s`` unless
+    ``duration_s`` is given, ``scenario.random_seed``; ``signals(logs)`` names the logged
+    signals; the ``SimulationResult`` keeps ``built``. ``options``: those of
+    ``simulate_built_robot`` (progress, realtime_rate, initial conditions, ...)."""
+    result = simulate_built_robot(
+        built, duration_s=scenario.duration_s if duration_s is None else duration_s,
+        random_seed=scenario.random_seed, **options)
+    result.logs = signals(result.logs)
+    result.built = built
+    return result

@@ -24,8 +24,8 @@ a small regularisation of f) subject to (16c) sum_k J_bar_b,k^T f_k = H_dot* + m
 per foot in its sole frame, a minimum normal force, the friction pyramid inscribed in the
 cone of coefficient mu, the centre-of-pressure rectangle of the sole (scaled by
 ``center_of_pressure_fraction``, default 0.5: a margin from the edges, without which the
-compliant feet of the contact setup roll over) and a torsional limit. It is built once, updated in place and solved by OSQP each tick (warm-started,
-status checked); if a solve fails, the previous wrenches are kept for that tick and
+compliant feet of the contact setup roll over) and a torsional limit. It is built once,
+updated in place and solved by OSQP each tick (warm-started, status checked); if a solve fails, the previous wrenches are kept for that tick and
 ``qp_status`` reads 0.
 """
 
@@ -140,9 +140,9 @@ class MomentumBalancer(LeafSystem):
         self.sole_rows = [self._sole_rows(k) for k in range(2)]  # constant per foot
         self.sole_bounds = np.concatenate([d for _, d in self.sole_rows])
         self.no_lower_bounds = np.full(len(self.sole_bounds), -np.inf)
-        rows = sum(len(d) for _, d in self.sole_rows)
+        rows = len(self.sole_bounds)
         self.inequality = self.prog.AddLinearConstraint(
-            np.zeros((rows, 12)), np.full(rows, -np.inf), np.zeros(rows), self.f)
+            np.zeros((rows, 12)), self.no_lower_bounds, np.zeros(rows), self.f)
         # 1e-6: the wrenches to ~1e-4 N; the active CoP limits make ADMM slow to settle,
         # re-tuning rho every 5 iterations halves the iterations (~450 -> ~125)
         self.osqp, self.options = osqp(eps=1e-6, adaptive_rho_interval=5)
@@ -150,7 +150,7 @@ class MomentumBalancer(LeafSystem):
     def _sole_rows(self, k):
         """(C, d): C w <= d for one foot's wrench w = (force, torque) in its sole frame."""
         c, (length, width) = self.contact, self.sole_sizes[k]
-        length, width = c.center_of_pressure_fraction * length, c.center_of_pressure_fraction * width
+        length, width = (c.center_of_pressure_fraction * size for size in (length, width))
         mu = c.friction_coefficient / np.sqrt(2)  # pyramid inscribed in the cone
         C = [[0, 0, -1, 0, 0, 0],  # f_z >= f_min
              [1, 0, -mu, 0, 0, 0], [-1, 0, -mu, 0, 0, 0],
@@ -164,7 +164,7 @@ class MomentumBalancer(LeafSystem):
 
     def wrench_constraints(self, sole_rotations):
         """(C, d) over both feet's world-axis wrenches: C f <= d (16b)."""
-        C = np.zeros((sum(len(d) for _, d in self.sole_rows), 12))
+        C = np.zeros((len(self.sole_bounds), 12))
         row = 0
         for k, ((C_k, _), R) in enumerate(zip(self.sole_rows, sole_rotations)):
             rows = slice(row, row + len(C_k))  # world axes -> sole axes, force and torque
@@ -198,19 +198,16 @@ class MomentumBalancer(LeafSystem):
             inverse = solve_spd(Lam @ M_Lam_t, M_Lam_t.T).T  # (Lam M_j Lam^T symmetric)
         return inverse, np.eye(self.n) - inverse @ Lam
 
-    def postural_gains(self, N, M_j):
-        """(K_p^j, K_d^j): (23) for the stable law, the classical inertia-scaled PD."""
-        g = self.gains
-        if self.variant == "stable":
-            return g.posture_kp * N @ M_j, g.posture_kd * N @ M_j
-        return g.posture_kp * self.M_j_d, g.posture_kd * self.M_j_d
+    def postural_shape(self, N, M_j):
+        """The matrix the postural gains scale: N_Lambda M_j for the stable law (23),
+        M_j(q_j^d) for the classical inertia-scaled PD."""
+        return N @ M_j if self.variant == "stable" else self.M_j_d
 
-    def postural_torque(self, N, M_j, e_q, q_dot_j):
-        """K_p^j e_q + K_d^j q_dot_j of (15c) with the gains of ``postural_gains``,
-        evaluated as matrix-vector products."""
-        g = self.gains
-        u = g.posture_kp * e_q + g.posture_kd * q_dot_j
-        return N @ (M_j @ u) if self.variant == "stable" else self.M_j_d @ u
+    def postural_gains(self, N, M_j):
+        """(K_p^j, K_d^j) of (15c): ``posture_kp`` and ``posture_kd`` times
+        ``postural_shape``."""
+        shape = self.postural_shape(N, M_j)
+        return self.gains.posture_kp * shape, self.gains.posture_kd * shape
 
     def control(self, x, ref, integral_omega, t=0.0, warm_start=None):
         """(tau, f, H~, H_dot*, quantities, status) at plant state ``x``."""
@@ -234,7 +231,8 @@ class MomentumBalancer(LeafSystem):
         M_inv = solve_spd(q.M, np.column_stack([q.h, q.J.T]))  # M^-1 [h, J^T]
         J_M_inv = q.J @ M_inv
         a = Lam_pinv @ (J_M_inv[:, 0] - q.J_dot_nu) + N @ (
-            q.h_bar[6:] - self.postural_torque(N, M_j, e_q, q.q_j_dot))
+            q.h_bar[6:] - self.postural_shape(N, M_j) @ (  # K_p^j e_q + K_d^j q_dot_j
+                self.gains.posture_kp * e_q + self.gains.posture_kd * q.q_j_dot))
         T_f = -Lam_pinv @ J_M_inv[:, 1:] - N @ J_bar_j.T
         b_eq = H_star + m * GRAVITY * E3  # (10), (16c): sum_k J_bar_b,k^T f_k = b_eq
         status = 1.0
