@@ -15,8 +15,8 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from drake_flight.scenarios.balancing import build_balancing_diagram, simulate_balancing
-from drake_flight.scenarios.config import load_scenario
+from drake_flight.balancing.diagram import build_balancing_diagram, simulate_balancing
+from drake_flight.core.config import load_scenario
 
 
 def ticks(built, samples=50, repeats=5):

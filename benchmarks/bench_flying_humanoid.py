@@ -15,8 +15,8 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from drake_flight.scenarios.config import load_scenario
-from drake_flight.scenarios.flying_humanoid import (
+from drake_flight.core.config import load_scenario
+from drake_flight.flying_humanoid.diagram import (
     build_flying_humanoid_diagram, simulate_flying_humanoid)
 
 
@@ -47,7 +47,8 @@ def floor(scenario):
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-    from drake_flight.models.humanoid import add_robot, load_robot, thruster_frame_pose
+    from drake_flight.humanoid.plant import add_robot, thruster_frame_pose
+from drake_flight.humanoid.robot import load_robot
 
     robot, path = load_robot(scenario.robot)
     builder = DiagramBuilder()

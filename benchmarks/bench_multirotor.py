@@ -19,9 +19,9 @@ import time
 import numpy as np
 from pydrake.common import RandomGenerator
 
-from drake_flight.scenarios.config import load_scenario
-from drake_flight.scenarios.multirotor import build_multirotor_diagram, set_initial_conditions
-from drake_flight.scenarios.simulation import run_simulator
+from drake_flight.core.config import load_scenario
+from drake_flight.multirotor.diagram import build_multirotor_diagram, set_initial_conditions
+from drake_flight.core.simulation import run_simulator
 
 
 def simulate(scenario, constant_command=False):

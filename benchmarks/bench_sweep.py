@@ -10,8 +10,8 @@ writes its full folder (log, summary, figure, replay) as in a real sweep.
 import tempfile
 import time
 
-from drake_flight.scenarios.config import load_scenario
-from drake_flight.scenarios.sweep import sweep
+from drake_flight.core.config import load_scenario
+from drake_flight.core.sweep import sweep
 
 
 def main():

@@ -1,8 +1,9 @@
 # Nava et al. 2016: balancing on the left foot, rigid setup (the left sole welded to the
 # world), CoM reference 0.05 m sinusoid along y at 0.3 Hz, q_j^d = q_j(0); the classical law.
 description: "Balancer on one foot (rigid), classical law: CoM sinusoid 5 cm along y at 0.3 Hz, 30 s"
-balancing:
+run:
   duration_s: 30.0
+balancing:
   variant: classical
   feet: [left]
   setup: rigid

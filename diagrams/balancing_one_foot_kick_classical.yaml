@@ -3,8 +3,9 @@
 # t = 0. Lemma 2 brings the joints back to q_j^d; the classical law keeps the offset the
 # kick left (three zero eigenvalues in the linearisation). The classical law.
 description: "Balancer on one foot (rigid), classical law: joint-velocity kick at t = 0, CoM held still, 10 s"
-balancing:
+run:
   duration_s: 10.0
+balancing:
   variant: classical
   feet: [left]
   setup: rigid

@@ -2,8 +2,9 @@
 # with SAP weld constraints), torque-minimising contact wrenches from the QP (16)-(19),
 # CoM sinusoid 5 cm along y at 0.3 Hz, q_j^d = q_j(0); the classical law.
 description: "Balancer on two feet (rigid, QP (16)-(19)), classical law: CoM sinusoid 5 cm along y at 0.3 Hz, 30 s"
-balancing:
+run:
   duration_s: 30.0
+balancing:
   variant: classical
   feet: [left, right]
   setup: rigid

@@ -2,8 +2,9 @@
 # contact with friction: the paper's Gazebo setup), torque-minimising contact wrenches from the QP (16)-(19),
 # CoM sinusoid 5 cm along y at 0.3 Hz, q_j^d = q_j(0); the classical law.
 description: "Balancer on two feet on the ground (hydroelastic feet, SAP contact with friction, QP (16)-(19)), classical law: CoM sinusoid 5 cm along y at 0.3 Hz, 30 s"
-balancing:
+run:
   duration_s: 30.0
+balancing:
   variant: classical
   feet: [left, right]
   setup: contact

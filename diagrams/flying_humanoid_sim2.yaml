@@ -2,8 +2,9 @@
 # rotated 60 deg about the vertical, controller model over-estimated by 10 % (M, C v + G,
 # J_h; the simulated robot is exact).
 description: "Flying humanoid, Sec. IV-C: helix of radius 2 m climbing 1 m/s, orientation control (I of (21)), 10 % model error"
-flying_humanoid:
+run:
   duration_s: 20.0
+flying_humanoid:
   robot: icub_flyer
   initial_joint_positions_rad: {l_shoulder_roll: 0.4363323129985824, r_shoulder_roll: -0.4363323129985824}
   controller:

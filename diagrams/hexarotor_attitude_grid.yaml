@@ -3,9 +3,10 @@
 # reference (0, 0, 1) m with f(0) = m g, q_d(0) = q(0) and the nine initial attitudes
 # (phi0, theta0) in {-pi/3, 0, pi/3}^2, psi0 = 0. All non-idealities on.
 description: "Tilted hexarotor, Fig. 5: phase 2 from nine initial attitudes (roll, pitch in {-60, 0, 60} deg), 15 s each"
-multirotor:
+run:
   duration_s: 15.0
   random_seed: 0
+multirotor:
   vehicle: tilted_hexarotor
   ground: false
   initial_position_m: [0.0, 0.0, 1.0]

@@ -2,9 +2,10 @@
 # Reference positions are not given in the paper; ours: take off to 1 m above the start,
 # then move 1 m along x and y at the same height.
 description: "Tilted hexarotor, 30 s: take-off (d* = e3), move with d* tilted pi/18 about x_W, then q_r = RPY(pi/18, 0, pi/4) with k_q = 1; all non-idealities on"
-multirotor:
+run:
   duration_s: 30.0
   random_seed: 0
+multirotor:
   vehicle: tilted_hexarotor
   initial_position_m: [0.0, 0.0, 0.0]
   initial_rpy_rad: [0.0, 0.0, 0.0]

@@ -1,9 +1,10 @@
 # Michieletto et al. 2020, Sec. 7 / Fig. 4 without any non-ideality (exact feedback,
 # ideal actuators). Same phases and reference positions as hexarotor_three_phase.
 description: "Tilted hexarotor, the same three phases with ideal feedback and actuators (no noise, delay, sampling, ESC, motor)"
-multirotor:
+run:
   duration_s: 30.0
   random_seed: 0
+multirotor:
   vehicle: tilted_hexarotor
   phases:
     - start_s: 0.0

@@ -2,8 +2,9 @@
 # 0.5 m/s for 3 s, then translating 0.5 m/s along x. The URDF is not shipped: run with
 #   --set flying_humanoid.robot_model_file=/path/to/iRonCub-Mk1.urdf
 description: "iRonCub-Mk1 (needs --set flying_humanoid.robot_model_file=...): climb 0.5 m/s for 3 s, then 0.5 m/s along x, 8 s"
-flying_humanoid:
+run:
   duration_s: 8.0
+flying_humanoid:
   robot: ironcub_mk1
   initial_posture: hover  # nearest posture where the jets balance the weight
   controller:

@@ -1,12 +1,13 @@
 """drake_flight: control papers for flying and balancing robots as Drake systems.
 
-Subpackages, one concern each:
+One package per paper on a shared core (imports point one way: paper -> humanoid -> core):
 
-- ``math``: quaternions in the papers' (w, x, y, z) Hamilton convention, SO(3) helpers.
-- ``models``: robot descriptions (multirotor rotor geometry -> F, M; SDF generation).
-- ``systems``: the LeafSystems (controllers, actuator and sensor models).
-- ``scenarios``: typed YAML scenario configs, diagram builders, ``simulate``/``run``.
-- ``analysis``: logs, figures, metrics, linearisation.
+- ``core``: errors, maths, state conversions, the scenario schema, the paper registry,
+  the simulation runner, run, sweep, logs, metrics, linearisation.
+- ``humanoid``: robot YAML, plant set-up, centroidal quantities (both humanoid papers).
+- ``multirotor``: Michieletto et al. 2020, zero-moment-direction control.
+- ``flying_humanoid``: Pucci et al. 2017, momentum control of a jet-powered humanoid.
+- ``balancing``: Nava et al. 2016, momentum-based balancing with stable zero dynamics.
 - ``cli``: the ``drake-flight`` command line.
 """
 

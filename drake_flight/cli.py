@@ -15,7 +15,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from drake_flight.errors import ConfigError
+from drake_flight.core.errors import ConfigError
 
 
 def _parser():
@@ -30,11 +30,12 @@ def _parser():
     r.add_argument("--out", type=Path, default=None,
                    help="output folder (default: runs/<scenario name>)")
     r.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="simulated duration in seconds (default: the scenario's)")
+                   help="simulated duration in seconds (default: the scenario's "
+                   "run.duration_s)")
     r.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY=VALUE",
                    help="override a field, e.g. --set multirotor.controller.gains.k_pp=10 "
-                   "(VALUE is YAML; repeatable)")
+                   "or --set run.random_seed=3 (VALUE is YAML; repeatable)")
     r.add_argument("--meshcat", action="store_true",
                    help="also serve the run live in Meshcat (prints the URL; real time)")
     r.add_argument("--quiet", action="store_true", help="no progress bar or messages")
@@ -62,15 +63,16 @@ def _parser():
 
 def main(argv=None):
     args = _parser().parse_args(argv)
-    from drake_flight.scenarios.config import builtin_scenarios, load_scenario
+    from drake_flight.core.config import builtin_scenarios, load_scenario
 
     if args.command == "list":
         import yaml
 
         try:
             for name, path in builtin_scenarios().items():
-                description = (yaml.safe_load(path.read_text()) or {}).get("description", "")
-                print(f"{name:38s} {description}")
+                tree = yaml.safe_load(path.read_text()) or {}
+                paper = next((k for k in tree if k not in ("name", "description", "run")), "")
+                print(f"{name:38s} {paper:16s} {tree.get('description', '')}")
         except BrokenPipeError:  # e.g. piped into head
             sys.stderr.close()
         return 0
@@ -78,13 +80,16 @@ def main(argv=None):
     if args.command == "sweep":
         return _sweep(args, say)
     try:
-        scenario = load_scenario(args.scenario, args.overrides)
-        if args.duration is not None and not args.duration > 0:
-            raise ConfigError("--duration", "a positive number of seconds", args.duration)
+        if args.duration is not None and not (0 < args.duration < float("inf")):
+            raise ConfigError("--duration", "a positive, finite number of seconds",
+                              args.duration)
+        overrides = args.overrides + ([f"run.duration_s={args.duration!r}"]
+                                      if args.duration is not None else [])
+        scenario = load_scenario(args.scenario, overrides)
     except ConfigError as e:
         print(f"drake-flight: invalid scenario: {e}", file=sys.stderr)
         return 2
-    from drake_flight.scenarios.run import run
+    from drake_flight.core.run import run
 
     out = args.out or Path("runs") / scenario.name
     meshcat = None
@@ -95,8 +100,8 @@ def main(argv=None):
         print(f"Meshcat: {meshcat.web_url()}", flush=True)
     say(f"running {scenario.name} -> {out}")
     try:
-        summary = run(scenario=scenario, out_dir=out, duration_s=args.duration,
-                      meshcat=meshcat, progress=not args.quiet, log=say)
+        summary = run(scenario=scenario, out_dir=out, meshcat=meshcat,
+                      progress=not args.quiet, log=say)
     except ConfigError as e:  # found while building the diagram, before the simulation
         print(f"drake-flight: invalid scenario: {e}", file=sys.stderr)
         return 2
@@ -111,7 +116,7 @@ def main(argv=None):
 
 
 def _sweep(args, say):
-    from drake_flight.scenarios.sweep import parse_grid, sweep
+    from drake_flight.core.sweep import parse_grid, sweep
 
     try:
         grid = parse_grid(args.grid)
@@ -119,7 +124,7 @@ def _sweep(args, say):
             raise ConfigError("--seeds", "a positive integer", args.seeds)
         if args.workers < 1:
             raise ConfigError("--workers", "a positive integer", args.workers)
-        from drake_flight.scenarios.config import load_scenario, resolve_scenario_path
+        from drake_flight.core.config import load_scenario, resolve_scenario_path
 
         resolve_scenario_path(args.scenario)
         load_scenario(args.scenario, args.overrides)

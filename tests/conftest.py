@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from drake_flight.models.multirotor import control_matrices, load_vehicle
+from drake_flight.multirotor.vehicle import control_matrices, load_vehicle
 
 
 @pytest.fixture(scope="session")

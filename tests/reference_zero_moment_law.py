@@ -3,7 +3,7 @@ independent reference for the controller's optimised float implementation."""
 
 import numpy as np
 
-from drake_flight.math.quaternion import IDENTITY, quat_inv, quat_mul, rotation
+from drake_flight.core.quaternion import IDENTITY, quat_inv, quat_mul, rotation
 
 E3 = np.array([0.0, 0.0, 1.0])
 _cross = np.cross

@@ -21,8 +21,8 @@ dynamics themselves show after a kick (the last test, short: in the default suit
 import numpy as np
 import pytest
 
-from drake_flight.scenarios.balancing import simulate_balancing
-from drake_flight.scenarios.config import load_scenario
+from drake_flight.balancing.diagram import simulate_balancing
+from drake_flight.core.config import load_scenario
 
 
 def run(name):

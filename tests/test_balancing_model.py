@@ -16,12 +16,13 @@ from numpy.testing import assert_allclose
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces
 
-from drake_flight.dynamics.balancing import BalancingModel
-from drake_flight.dynamics.centroidal import bias_and_gravity
-from drake_flight.math.quaternion import skew
-from drake_flight.models import MODELS_DIR
-from drake_flight.models.humanoid import add_robot, load_robot
-from drake_flight.models.humanoid_sdf import humanoid_sdf, robot_yaml
+from drake_flight.balancing.model import BalancingModel
+from drake_flight.humanoid.centroidal import bias_and_gravity
+from drake_flight.core.quaternion import skew
+from drake_flight.core.resources import MODELS_DIR
+from drake_flight.humanoid.plant import add_robot
+from drake_flight.humanoid.robot import load_robot
+from drake_flight.humanoid.sdf import humanoid_sdf, robot_yaml
 
 GENOVA = Path(__file__).resolve().parents[2] / "shared" / "models" / "icub" / \
     "iCubGenova04.urdf"
@@ -139,8 +140,8 @@ def test_transformed_equations_of_motion(name, model_file, rng):
 
 
 def balancer(variant, feet=("left",)):
-    from drake_flight.scenarios.balancing import build_balancing_diagram
-    from drake_flight.scenarios.config import load_scenario
+    from drake_flight.balancing.diagram import build_balancing_diagram
+    from drake_flight.core.config import load_scenario
 
     scenario = load_scenario(f"balancing_one_foot_{variant}").balancing
     return scenario, build_balancing_diagram(scenario)
@@ -161,7 +162,7 @@ def test_one_foot_torques_realise_the_commanded_wrench(variant, rng):
     B[6:] = np.eye(c.n)
     nu_dot = np.linalg.solve(q.M, B @ tau + q.J.T @ f - q.h)
     assert_allclose(q.J @ nu_dot + q.J_dot_nu, 0, atol=1e-8)  # (9)
-    from drake_flight.dynamics.centroidal import centroidal_momentum_matrix
+    from drake_flight.humanoid.centroidal import centroidal_momentum_matrix
 
     plant = m.plant
     plant.SetPositionsAndVelocities(m.context, x)
@@ -177,7 +178,7 @@ def test_one_foot_linearisation_classical_vs_lemma_2():
     [[0, 1], [A_1, A_2]]; the classical law (K_i^omega = 0, (12)) leaves three zero
     eigenvalues (the zero dynamics are not asymptotically stable), the stable law has
     every eigenvalue in the open left half-plane."""
-    from drake_flight.analysis.balancing_stability import (
+    from drake_flight.balancing.stability import (
         FixedFootClosedLoop, closed_loop_jacobian, paper_jacobian)
 
     results = {}
@@ -198,8 +199,8 @@ def test_one_foot_linearisation_classical_vs_lemma_2():
 
 
 def two_feet_balancer(variant="stable"):
-    from drake_flight.scenarios.balancing import build_balancing_diagram
-    from drake_flight.scenarios.config import load_scenario
+    from drake_flight.balancing.diagram import build_balancing_diagram
+    from drake_flight.core.config import load_scenario
 
     scenario = load_scenario(f"balancing_two_feet_{variant}").balancing
     return scenario, build_balancing_diagram(scenario)
@@ -211,7 +212,7 @@ def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
     of the same problem built here from the model quantities."""
     from scipy.optimize import minimize
 
-    from drake_flight.systems.momentum_balancer import GRAVITY, E3
+    from drake_flight.balancing.balancer import GRAVITY, E3
 
     scenario, built = two_feet_balancer()
     c, m = built.controller, built.model
@@ -284,8 +285,8 @@ def test_two_feet_qp_failure_keeps_the_previous_wrenches():
      "balancing.contact.center_of_pressure_fraction"),
 ])
 def test_bad_balancing_settings_are_rejected(override, field):
-    from drake_flight.errors import ConfigError
-    from drake_flight.scenarios.config import load_scenario
+    from drake_flight.core.errors import ConfigError
+    from drake_flight.core.config import load_scenario
 
     with pytest.raises(ConfigError) as err:
         load_scenario("balancing_two_feet_stable", [override])
@@ -295,9 +296,9 @@ def test_bad_balancing_settings_are_rejected(override, field):
 def test_ground_friction_the_feet_cannot_reach_is_rejected_before_the_run():
     """The ground's coefficient is chosen so that Drake's combination with the feet's
     (1.0) gives the requested one; 2.0 or more cannot be reached."""
-    from drake_flight.errors import ConfigError
-    from drake_flight.scenarios.balancing import build_balancing_diagram
-    from drake_flight.scenarios.config import load_scenario
+    from drake_flight.core.errors import ConfigError
+    from drake_flight.balancing.diagram import build_balancing_diagram
+    from drake_flight.core.config import load_scenario
 
     scenario = load_scenario("balancing_two_feet_contact_stable",
                              ["balancing.ground_friction_coefficient=2.0"]).balancing
@@ -332,9 +333,9 @@ def test_icub_genova04_runs_the_balancing_scenarios():
     """The real iCub (23 joints controlled, the other 9 locked): the scenarios build and
     run (rigid and on the ground), and the stability report shows the same contrast as on
     the shipped model."""
-    from drake_flight.analysis.balancing_report import stability_report
-    from drake_flight.scenarios.balancing import simulate_balancing
-    from drake_flight.scenarios.config import load_scenario
+    from drake_flight.balancing.report import stability_report
+    from drake_flight.balancing.diagram import simulate_balancing
+    from drake_flight.core.config import load_scenario
 
     overrides = ["balancing.robot=icub_genova04", f"balancing.robot_model_file={GENOVA}",
                  f"balancing.initial_joint_positions_rad={GENOVA_POSTURE}"]

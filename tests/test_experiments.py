@@ -8,11 +8,11 @@ phase 3 orientation error (q vs q_r) < 2 deg within 10 s; every grid run within 
 import numpy as np
 import pytest
 
-from drake_flight.analysis.metrics import attitude_error_angle
-from drake_flight.analysis.multirotor_report import multirotor_metrics
-from drake_flight.math.quaternion import quat_to_rpy, rpy_to_quat
-from drake_flight.scenarios.config import load_scenario
-from drake_flight.scenarios.multirotor import simulate_multirotor
+from drake_flight.core.metrics import attitude_error_angle
+from drake_flight.multirotor.report import multirotor_metrics
+from drake_flight.core.quaternion import quat_to_rpy, rpy_to_quat
+from drake_flight.core.config import load_scenario
+from drake_flight.multirotor.diagram import simulate_multirotor
 
 
 @pytest.fixture(scope="module")

@@ -14,12 +14,13 @@ import pytest
 from numpy.testing import assert_allclose
 from pydrake.multibody.plant import MultibodyPlant, Propeller, PropellerInfo
 
-from drake_flight.dynamics.flying_humanoid import FlyingHumanoidModel
-from drake_flight.errors import ConfigError
-from drake_flight.models.humanoid import add_robot, load_robot, thruster_frame_pose
-from drake_flight.models import MODELS_DIR
-from drake_flight.models.humanoid_sdf import humanoid_sdf, robot_yaml
-from drake_flight.scenarios.config import load_scenario
+from drake_flight.flying_humanoid.model import FlyingHumanoidModel
+from drake_flight.core.errors import ConfigError
+from drake_flight.humanoid.plant import add_robot, thruster_frame_pose
+from drake_flight.humanoid.robot import load_robot
+from drake_flight.core.resources import MODELS_DIR
+from drake_flight.humanoid.sdf import humanoid_sdf, robot_yaml
+from drake_flight.core.config import load_scenario
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "models" / "icub"
 IRONCUB = SHARED / "iRonCub-Mk1.urdf"
@@ -127,7 +128,7 @@ def test_theorem_1_lyapunov_derivative(rng):
     Assumption 1 prescribes (s_dot = u2, T_dot = u1, base velocity as given, momentum
     rate A T - m g e3 from the Newton-Euler equations).
     """
-    from drake_flight.systems.flying_humanoid import GRAVITY, FlightGains, \
+    from drake_flight.flying_humanoid.systems import GRAVITY, FlightGains, \
         MomentumFlightController
 
     plant, instance, robot, model = make_model()
@@ -143,7 +144,7 @@ def test_theorem_1_lyapunov_derivative(rng):
         T = rng.uniform(60, 95, 4)
         integral = rng.normal(size=6) * 0.1
         terms = ctrl.terms(x, T, ref(0.0), np.array([1.0, 0, 0, 0]), integral)
-        u1, u2, _, _ = ctrl.solve(0.0, terms, T, None)
+        u1, u2, _ = ctrl.solve(0.0, terms, T, None)
         x_star = x.copy()
         x_star[nq:][jv] = u2  # Assumption 1: s_dot = u2
         terms = ctrl.terms(x_star, T, ref(0.0), np.array([1.0, 0, 0, 0]), integral)
@@ -203,7 +204,7 @@ def robot_variant(tmp_path, edit):
 
 
 def test_missing_thruster_frame_and_bad_limits_are_rejected(tmp_path):
-    from drake_flight.scenarios.flying_humanoid import build_flying_humanoid_diagram
+    from drake_flight.flying_humanoid.diagram import build_flying_humanoid_diagram
 
     bad_frame = robot_variant(tmp_path, lambda t: t.replace("l_hand_jet", "l_hand_jat", 1))
     scenario = load_scenario("flying_humanoid_sim1", [f"flying_humanoid.robot={bad_frame}"])
@@ -229,7 +230,7 @@ def test_ironcub_mk1_loads_with_its_real_jets():
 
 @pytest.mark.slow
 def test_simulation_1_converges():
-    from drake_flight.scenarios.flying_humanoid import simulate_flying_humanoid
+    from drake_flight.flying_humanoid.diagram import simulate_flying_humanoid
 
     scenario = load_scenario("flying_humanoid_sim1").flying_humanoid
     result = simulate_flying_humanoid(scenario=scenario)
@@ -249,8 +250,8 @@ def test_simulation_1_converges():
 @pytest.mark.slow
 def test_simulation_2_errors_stay_bounded():
     """Helix, I of (21), R_d 60 deg away, 10 % model error: bounded (not zero) errors."""
-    from drake_flight.analysis.flying_humanoid_report import orientation_error_angle
-    from drake_flight.scenarios.flying_humanoid import simulate_flying_humanoid
+    from drake_flight.flying_humanoid.report import orientation_error_angle
+    from drake_flight.flying_humanoid.diagram import simulate_flying_humanoid
 
     scenario = load_scenario("flying_humanoid_sim2").flying_humanoid
     result = simulate_flying_humanoid(scenario=scenario)
@@ -268,7 +269,7 @@ def test_simulation_2_errors_stay_bounded():
 def test_ironcub_mk1_hovers_and_translates():
     """The real iRonCub-Mk1 (jets 100/100/220/220 N along -z) from its hover posture:
     climbs 0.5 m/s for 3 s, then flies 0.5 m/s along x."""
-    from drake_flight.scenarios.flying_humanoid import simulate_flying_humanoid
+    from drake_flight.flying_humanoid.diagram import simulate_flying_humanoid
 
     scenario = load_scenario("ironcub_mk1_hover_translate", [
         f"flying_humanoid.robot_model_file={IRONCUB}"]).flying_humanoid

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_flight.math.linalg import solve_spd
+from drake_flight.core.linalg import solve_spd
 
 
 def test_solve_spd_matches_numpy_and_rejects_indefinite(rng):

@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_flight.analysis.linearization import split_spectrum
-from drake_flight.analysis.multirotor_stability import hover_linearization
-from drake_flight.scenarios.config import load_scenario
+from drake_flight.core.linearization import split_spectrum
+from drake_flight.multirotor.stability import hover_linearization
+from drake_flight.core.config import load_scenario
 
 
 def closed_form_spectrum(m, J, gains, k_q):
@@ -57,7 +57,7 @@ def test_hover_spectrum(phase):
     assert split.max_real_part < -0.4
     # ... and equals the cascade's closed forms.
     vehicle = load_scenario("hexarotor_three_phase").multirotor.resolved_vehicle()
-    from drake_flight.models.multirotor import inertia_matrix
+    from drake_flight.multirotor.vehicle import inertia_matrix
 
     expected = closed_form_spectrum(vehicle.mass_kg, inertia_matrix(vehicle),
                                     scenario.controller.gains, k_q)

@@ -7,9 +7,9 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant, Propeller, PropellerInfo
 from pydrake.multibody.tree import SpatialInertia
 
-from drake_flight.errors import ConfigError
-from drake_flight.math.quaternion import axis_angle, quat_mul, rotation
-from drake_flight.models.multirotor import (
+from drake_flight.core.errors import ConfigError
+from drake_flight.core.quaternion import axis_angle, quat_mul, rotation
+from drake_flight.multirotor.vehicle import (
     RotorConfig, VehicleConfig, assumption_1_rank, check_assumption_1, control_matrices,
     corollary_1_holds, null_space, rotor_arrays, star_vehicle, validate_vehicle,
     zero_moment_allocation, zero_moment_directions)

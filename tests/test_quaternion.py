@@ -5,7 +5,7 @@ from numpy.testing import assert_allclose
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from drake_flight.math.quaternion import (
+from drake_flight.core.quaternion import (
     quat_derivative, quat_exp, quat_inv, quat_mul, quat_to_rpy, rotation, rpy_to_quat)
 
 

@@ -4,11 +4,11 @@ import textwrap
 
 import pytest
 
-from drake_flight.errors import ConfigError
-from drake_flight.models import MODELS_DIR
-from drake_flight.models.multirotor import load_vehicle, star_vehicle, vehicle_to_yaml
-from drake_flight.models.multirotor_sdf import tilted_hexarotor, vehicle_sdf
-from drake_flight.scenarios.config import builtin_scenarios, load_scenario
+from drake_flight.core.errors import ConfigError
+from drake_flight.core.resources import MODELS_DIR
+from drake_flight.multirotor.vehicle import load_vehicle, star_vehicle, vehicle_to_yaml
+from drake_flight.multirotor.sdf import tilted_hexarotor, vehicle_sdf
+from drake_flight.core.config import builtin_scenarios, load_scenario
 
 
 NEEDS_MODEL_FILE = {"ironcub_mk1_hover_translate"}  # the URDF is not shipped
@@ -104,7 +104,7 @@ def test_user_quadrotor_needs_a_reachable_zero_moment_direction(tmp_path):
 def test_user_vehicle_with_tilted_axes_as_unit_vectors(tmp_path):
     """Rotors given by axis instead of tilt angles, any n >= 4 (here 8)."""
     v = star_vehicle(n=8, alpha_rad=0.2, beta_rad=0.1, name="octo")
-    from drake_flight.models.multirotor import rotor_spin_axis
+    from drake_flight.multirotor.vehicle import rotor_spin_axis
 
     for r in v.rotors:
         r.axis = [float(a) for a in rotor_spin_axis(r)]

@@ -10,7 +10,7 @@ import time
 import pytest
 
 from drake_flight.cli import main
-from drake_flight.scenarios.sweep import flatten_metrics, parse_grid, sweep_points
+from drake_flight.core.sweep import flatten_metrics, parse_grid, sweep_points
 
 BASE = ["--set", "multirotor.duration_s=2.0"]
 

@@ -6,11 +6,11 @@ from numpy.testing import assert_allclose
 from pydrake.systems.analysis import Simulator, SimulatorConfig, ApplySimulatorConfig
 from scipy.integrate import solve_ivp
 
-from drake_flight.math.quaternion import quat_derivative, rotation, rpy_to_quat
-from drake_flight.models.floating_base import join_free_body_state
-from drake_flight.models.multirotor import inertia_matrix
-from drake_flight.scenarios.config import load_scenario
-from drake_flight.systems.zero_moment_controller import ZeroMomentGains, ZeroMomentLaw
+from drake_flight.core.quaternion import quat_derivative, rotation, rpy_to_quat
+from drake_flight.core.state import join_free_body_state
+from drake_flight.multirotor.vehicle import inertia_matrix
+from drake_flight.core.config import load_scenario
+from drake_flight.multirotor.controller import ZeroMomentGains, ZeroMomentLaw
 
 D_TILT = np.array([0.0, np.sin(np.pi / 18), np.cos(np.pi / 18)])
 
@@ -81,8 +81,8 @@ def test_omega_dd_as_printed_in_the_paper_is_not_the_derivative(hexarotor):
 
 
 def ideal_continuous_diagram():
-    from drake_flight.analysis.multirotor_stability import ideal_continuous
-    from drake_flight.scenarios.multirotor import build_multirotor_diagram
+    from drake_flight.multirotor.stability import ideal_continuous
+    from drake_flight.multirotor.diagram import build_multirotor_diagram
 
     scenario = ideal_continuous(load_scenario("hexarotor_three_phase_ideal").multirotor)
     scenario.phases = scenario.phases[1:2]

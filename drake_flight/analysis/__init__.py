@@ -1,1 +1,0 @@
-"""Logs, figures, metrics and linearisation of runs."""

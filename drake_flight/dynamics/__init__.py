@@ -1,1 +1,0 @@
-"""Model quantities computed from a MultibodyPlant (momentum matrices, thrust maps)."""

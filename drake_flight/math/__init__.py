@@ -1,1 +1,0 @@
-"""Quaternion and rotation helpers in the papers' conventions."""

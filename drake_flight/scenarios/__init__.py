@@ -1,1 +1,0 @@
-"""Scenario files (YAML under ``diagrams/``), their typed configs, builders and runs."""
