@@ -43,11 +43,11 @@ def main():
     parser.add_argument("--duration", type=float, default=5.0)
     args = parser.parse_args()
     for name in ("balancing_one_foot_stable", "balancing_two_feet_stable"):
-        built = build_balancing_diagram(load_scenario(name).balancing)
+        built = build_balancing_diagram(load_scenario(name))
         us = ticks(built)
         print(f"{name} tick: median {np.median(us):.0f} us, p99 {np.percentile(us, 99):.0f} us")
     for name in ("balancing_one_foot_stable", "balancing_two_feet_contact_stable"):
-        scenario = load_scenario(name, [f"balancing.duration_s={args.duration}"]).balancing
+        scenario = load_scenario(name, [f"run.duration_s={args.duration}"])
         result = simulate_balancing(scenario=scenario)
         note = "" if result.failure is None else f" (stopped at {result.failure.time:.2f} s)"
         print(f"{name}: {result.sim_time_s:.2f} s simulated in {result.wall_time_s:.2f} s, "

@@ -77,7 +77,7 @@ def main():
     parser.add_argument("--duration", type=float, default=20.0)
     args = parser.parse_args()
     scenario = load_scenario("flying_humanoid_sim1",
-                             [f"flying_humanoid.duration_s={args.duration}"]).flying_humanoid
+                             [f"run.duration_s={args.duration}"])
     built = build_flying_humanoid_diagram(scenario)
     for name, us in ticks(built, scenario).items():
         print(f"{name} tick: median {np.median(us):.0f} us, p99 {np.percentile(us, 99):.0f} us")

@@ -60,11 +60,11 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=3, help="simulations per figure")
     args = parser.parse_args()
-    scenario = load_scenario("hexarotor_three_phase").multirotor
+    scenario = load_scenario("hexarotor_three_phase")
     ticks = controller_ticks(scenario)
     print(f"controller tick: median {np.median(ticks):.1f} us, p99 "
           f"{np.percentile(ticks, 99):.1f} us ({len(ticks)} ticks)")
-    no_ground = load_scenario("hexarotor_three_phase", ["multirotor.ground=false"]).multirotor
+    no_ground = load_scenario("hexarotor_three_phase", ["multirotor.ground=false"])
     for label, s, constant in [
             ("full experiment", scenario, False),
             ("floor (same diagram, constant C++ command)", scenario, True),

@@ -26,7 +26,7 @@ from drake_flight.core.config import load_scenario
 
 
 def run(name):
-    result = simulate_balancing(scenario=load_scenario(name).balancing)
+    result = simulate_balancing(scenario=load_scenario(name))
     assert result.failure is None, result.failure
     logs = result.logs
     t = logs["time"]
@@ -98,7 +98,7 @@ def test_after_a_kick_lemma_2_returns_to_the_posture_the_classical_law_does_not(
     (below 2 % of the peak)."""
     errors = {}
     for variant in ("classical", "stable"):
-        scenario = load_scenario(f"balancing_one_foot_kick_{variant}").balancing
+        scenario = load_scenario(f"balancing_one_foot_kick_{variant}")
         result = simulate_balancing(scenario=scenario, duration_s=6.0)
         assert result.failure is None, result.failure
         t, e = result.logs["time"], result.logs["joint_error_norm"][:, 0]

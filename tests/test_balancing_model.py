@@ -143,7 +143,7 @@ def balancer(variant, feet=("left",)):
     from drake_flight.balancing.diagram import build_balancing_diagram
     from drake_flight.core.config import load_scenario
 
-    scenario = load_scenario(f"balancing_one_foot_{variant}").balancing
+    scenario = load_scenario(f"balancing_one_foot_{variant}")
     return scenario, build_balancing_diagram(scenario)
 
 
@@ -184,7 +184,7 @@ def test_one_foot_linearisation_classical_vs_lemma_2():
     results = {}
     for variant in ("classical", "stable"):
         scenario, built = balancer(variant)
-        robot, path = load_robot(scenario.robot)
+        robot, path = load_robot(scenario.section.robot)
         loop = FixedFootClosedLoop(built.controller, robot, path, "left")
         x0 = built.initial_state
         A = closed_loop_jacobian(loop, x0[built.model.joint_q],
@@ -202,7 +202,7 @@ def two_feet_balancer(variant="stable"):
     from drake_flight.balancing.diagram import build_balancing_diagram
     from drake_flight.core.config import load_scenario
 
-    scenario = load_scenario(f"balancing_two_feet_{variant}").balancing
+    scenario = load_scenario(f"balancing_two_feet_{variant}")
     return scenario, build_balancing_diagram(scenario)
 
 
@@ -228,10 +228,10 @@ def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
     assert np.abs(H_star).max() > 1.0
     A_eq = np.hstack([contact_jacobian_base(p, q.com).T for p in q.sole_positions])
     assert_allclose(A_eq @ f, H_star + q.mass * GRAVITY * E3, atol=1e-5)  # (16c)
-    mu, cop = scenario.contact.friction_coefficient, scenario.contact.center_of_pressure_fraction
+    mu, cop = scenario.section.contact.friction_coefficient, scenario.section.contact.center_of_pressure_fraction
     for k, (R, (length, width)) in enumerate(zip(q.sole_rotations, c.sole_sizes)):
         force, torque = R.T @ f[6 * k:6 * k + 3], R.T @ f[6 * k + 3:6 * k + 6]
-        assert force[2] >= scenario.contact.min_normal_force_N - 1e-5
+        assert force[2] >= scenario.section.contact.min_normal_force_N - 1e-5
         assert np.hypot(force[0], force[1]) <= mu * force[2] + 1e-5  # inside the cone
         assert abs(torque[0]) <= cop * width / 2 * force[2] + 1e-5  # CoP along y
         assert abs(torque[1]) <= cop * length / 2 * force[2] + 1e-5  # CoP along x
@@ -248,7 +248,7 @@ def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
     T_f = -Lam_pinv @ q.J @ np.linalg.solve(q.M, q.J.T) - N @ J_bar_j.T
     assert_allclose(a + T_f @ f, tau, atol=1e-8)
     C, d = c.wrench_constraints(q.sole_rotations)
-    reg = scenario.contact.regularisation
+    reg = scenario.section.contact.regularisation
     objective = lambda g: np.sum((a + T_f @ g) ** 2) + reg * g @ g
     solution = minimize(objective, f + rng.normal(size=12), jac=lambda g: 2 * T_f.T @ (
         a + T_f @ g) + 2 * reg * g, method="SLSQP", constraints=[
@@ -301,12 +301,12 @@ def test_ground_friction_the_feet_cannot_reach_is_rejected_before_the_run():
     from drake_flight.core.config import load_scenario
 
     scenario = load_scenario("balancing_two_feet_contact_stable",
-                             ["balancing.ground_friction_coefficient=2.0"]).balancing
+                             ["balancing.ground_friction_coefficient=2.0"])
     with pytest.raises(ConfigError) as err:
         build_balancing_diagram(scenario)
     assert err.value.field == "balancing.ground_friction_coefficient"
     assert "2 x the feet's coefficient 1" in str(err.value)
-    scenario.ground_friction_coefficient = 0.6
+    scenario.section.ground_friction_coefficient = 0.6
     built = build_balancing_diagram(scenario)
     plant = built.plant
     context = built.diagram.CreateDefaultContext()
@@ -342,7 +342,7 @@ def test_icub_genova04_runs_the_balancing_scenarios():
     for name, duration_s in (("balancing_one_foot_stable", 0.2),
                              ("balancing_two_feet_classical", 0.2),
                              ("balancing_two_feet_contact_stable", 1.0)):
-        scenario = load_scenario(name, overrides).balancing
+        scenario = load_scenario(name, overrides)
         result = simulate_balancing(scenario=scenario, duration_s=duration_s)
         assert result.failure is None
         assert len(result.logs["time"]) > 10
@@ -350,7 +350,7 @@ def test_icub_genova04_runs_the_balancing_scenarios():
     # The URDF's soles have no collision geometry: the contact setup gave them boxes, and
     # the robot stands on them.
     assert result.logs["sole_motion"][:, 0::2].max() < 1e-3
-    report = stability_report(load_scenario("balancing_one_foot_stable", overrides).balancing)
+    report = stability_report(load_scenario("balancing_one_foot_stable", overrides))
     assert report["stable"]["max_real_part"] < 0
     assert report["classical"]["zero_eigenvalues"] == 3
     assert report["stable"]["jacobian_vs_paper_A1_A2"] < 1e-6

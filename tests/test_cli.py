@@ -27,7 +27,7 @@ def test_run_with_overrides_writes_the_run_folder(tmp_path):
     out = tmp_path / "run"
     code = main(["run", "hexarotor_three_phase", "--out", str(out), "--duration", "3",
                  "--set", "multirotor.controller.gains.k_pp=10",
-                 "--set", "multirotor.random_seed=7", "--quiet"])
+                 "--set", "run.random_seed=7", "--quiet"])
     assert code == 0
     assert {"log.npz", "summary.json", "fig4.png", "replay.html"} <= {
         p.name for p in out.iterdir()}
@@ -41,7 +41,8 @@ def test_run_with_overrides_writes_the_run_folder(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok"
     assert summary["configuration"]["multirotor"]["controller"]["gains"]["k_pp"] == 10
-    assert summary["configuration"]["multirotor"]["random_seed"] == 7
+    assert summary["configuration"]["run"]["random_seed"] == 7
+    assert summary["configuration"]["run"]["duration_s"] == 3
     assert "take_off_time_s" in summary["results"]
     html = (out / "replay.html").read_text()
     assert "meshcat" in html.lower() and len(html) > 10_000
@@ -54,7 +55,7 @@ def test_run_with_overrides_writes_the_run_folder(tmp_path):
     ("multirotor:\n  controller: {gains: {k_pp: -2}}\n", "multirotor.controller.gains.k_pp"),
     ("multirotor:\n  phases: [{zero_moment_direction: [0, 1]}]\n",
      "multirotor.phases[0].zero_moment_direction"),
-    ("multirotor: [\n", "valid YAML"),
+    ("multirotor: [\n", "a scenario YAML file"),
 ])
 def test_bad_yaml_exits_2_with_the_field(tmp_path, yaml_text, message):
     path = tmp_path / "bad.yaml"
@@ -79,11 +80,11 @@ def test_help_lists_the_options():
     ("flying_humanoid_sim1", {"fig2.png", "fig3.png", "fig4.png"},
      {"com_position", "com_reference", "momentum", "momentum_reference", "thrust",
       "thrust_rate", "joint_velocity", "joint_velocity_reference", "joint_torque",
-      "base_quaternion", "qp_solve_time", "qp_status"}),
+      "base_quaternion", "qp_iterations", "qp_status"}),
     ("balancing_two_feet_stable", {"balancing.png", "stability.png"},
      {"com_position", "com_reference", "momentum_error", "joint_position",
       "joint_position_reference", "joint_error_norm", "joint_torque", "contact_wrench",
-      "qp_solve_time", "qp_status"}),
+      "qp_status"}),
 ])
 def test_humanoid_runs_write_their_folders(tmp_path, scenario, files, keys):
     out = tmp_path / "run"
@@ -96,5 +97,5 @@ def test_humanoid_runs_write_their_folders(tmp_path, scenario, files, keys):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok" and summary["results"]
     if scenario.startswith("balancing"):
-        assert summary["stability"]["stable"]["max_real_part"] < 0
-        assert summary["stability"]["classical"]["zero_eigenvalues"] == 3
+        assert summary["results"]["stability"]["stable"]["max_real_part"] < 0
+        assert summary["results"]["stability"]["classical"]["zero_eigenvalues"] == 3

@@ -17,10 +17,10 @@ from drake_flight.multirotor.diagram import simulate_multirotor
 
 @pytest.fixture(scope="module")
 def three_phase():
-    scenario = load_scenario("hexarotor_three_phase").multirotor
+    scenario = load_scenario("hexarotor_three_phase")
     result = simulate_multirotor(scenario=scenario)
     assert result.failure is None, result.failure
-    return scenario, result, multirotor_metrics(result.logs, scenario, result.built.vehicle)
+    return scenario, result, multirotor_metrics(result.logs, scenario.section, result.built.vehicle)
 
 
 def test_position_converges_in_every_phase(three_phase):
@@ -55,7 +55,7 @@ def test_phase_3_restricted_orientation_converges(three_phase):
     phase = metrics["phases"][2]
     assert phase["orientation_settling_time_s"] < 10.0
     assert phase["final_orientation_error_deg"] < 2.0
-    q_r = rpy_to_quat(scenario.phases[2].reference_rpy_rad)
+    q_r = rpy_to_quat(scenario.section.phases[2].reference_rpy_rad)
     err = attitude_error_angle(result.logs["quaternion"], q_r[None])
     t = result.logs["time"]
     assert err[np.searchsorted(t, 20.0)] > np.deg2rad(30)  # it did have to rotate
@@ -79,7 +79,7 @@ def test_steady_rotor_speeds_are_the_zero_moment_allocation(three_phase):
     law, logs = result.built.controller.law, result.logs
     t = logs["time"]
     for start, end, phase in [(8, 10, 0), (18, 20, 1), (28, 30, 2)]:
-        u_bar = law.allocation(np.asarray(scenario.phases[phase].zero_moment_direction)).u_bar
+        u_bar = law.allocation(np.asarray(scenario.section.phases[phase].zero_moment_direction)).u_bar
         expected = np.sqrt(u_bar * law.m * law.g)
         window = (t > start) & (t < end)
         measured = logs["rotor_speed"][window].mean(axis=0)
@@ -87,9 +87,9 @@ def test_steady_rotor_speeds_are_the_zero_moment_allocation(three_phase):
 
 
 def test_ideal_variant_converges_tighter():
-    scenario = load_scenario("hexarotor_three_phase_ideal").multirotor
+    scenario = load_scenario("hexarotor_three_phase_ideal")
     result = simulate_multirotor(scenario=scenario)
-    metrics = multirotor_metrics(result.logs, scenario, result.built.vehicle)
+    metrics = multirotor_metrics(result.logs, scenario.section, result.built.vehicle)
     assert result.failure is None
     for phase in metrics["phases"]:
         assert phase["final_position_error_m"] < 2e-3
@@ -98,8 +98,8 @@ def test_ideal_variant_converges_tighter():
 
 @pytest.mark.slow
 def test_attitude_grid_all_converge_within_10_s():
-    scenario = load_scenario("hexarotor_attitude_grid").multirotor
-    for rpy in scenario.initial_attitude_grid_rpy_rad:
+    scenario = load_scenario("hexarotor_attitude_grid")
+    for rpy in scenario.section.initial_attitude_grid_rpy_rad:
         result = simulate_multirotor(scenario=scenario, initial_rpy_rad=rpy)
         assert result.failure is None
         logs, t = result.logs, result.logs["time"]

@@ -134,7 +134,8 @@ def test_theorem_1_lyapunov_derivative(rng):
     plant, instance, robot, model = make_model()
     nq, jv = plant.num_positions(), model.joint_v
     ctrl = MomentumFlightController(
-        model=model, gains=FlightGains(), period_s=1e-3, integral_form="18",
+        model=model, gains=FlightGains(posture=robot.posture_gains), period_s=1e-3,
+        integral_form="18",
         posture_reference=np.zeros(25), min_thrust_N=[0] * 4, max_thrust_N=[100] * 4,
         solver="exact")
     K_P, K_D, K_O = ctrl.K_P, ctrl.K_D, ctrl.K_O
@@ -209,7 +210,7 @@ def test_missing_thruster_frame_and_bad_limits_are_rejected(tmp_path):
     bad_frame = robot_variant(tmp_path, lambda t: t.replace("l_hand_jet", "l_hand_jat", 1))
     scenario = load_scenario("flying_humanoid_sim1", [f"flying_humanoid.robot={bad_frame}"])
     with pytest.raises(ConfigError, match=r"thrusters\[0\].frame.*l_hand_jat"):
-        build_flying_humanoid_diagram(scenario.flying_humanoid)
+        build_flying_humanoid_diagram(scenario)
     bad_limits = robot_variant(tmp_path, lambda t: t.replace("min_thrust_N: 0.0",
                                                              "min_thrust_N: 150.0", 1))
     with pytest.raises(ConfigError, match=r"thrusters\[0\].*min_thrust_N < max_thrust_N"):
@@ -218,7 +219,7 @@ def test_missing_thruster_frame_and_bad_limits_are_rejected(tmp_path):
                                                        "max_thrust_N: 50.0"))
     scenario = load_scenario("flying_humanoid_sim1", [f"flying_humanoid.robot={weak}"])
     with pytest.raises(ConfigError, match="total max thrust above the weight"):
-        build_flying_humanoid_diagram(scenario.flying_humanoid)
+        build_flying_humanoid_diagram(scenario)
 
 
 @needs_shared
@@ -232,7 +233,7 @@ def test_ironcub_mk1_loads_with_its_real_jets():
 def test_simulation_1_converges():
     from drake_flight.flying_humanoid.diagram import simulate_flying_humanoid
 
-    scenario = load_scenario("flying_humanoid_sim1").flying_humanoid
+    scenario = load_scenario("flying_humanoid_sim1")
     result = simulate_flying_humanoid(scenario=scenario)
     assert result.failure is None
     logs, t = result.logs, result.logs["time"]
@@ -253,7 +254,7 @@ def test_simulation_2_errors_stay_bounded():
     from drake_flight.flying_humanoid.report import orientation_error_angle
     from drake_flight.flying_humanoid.diagram import simulate_flying_humanoid
 
-    scenario = load_scenario("flying_humanoid_sim2").flying_humanoid
+    scenario = load_scenario("flying_humanoid_sim2")
     result = simulate_flying_humanoid(scenario=scenario)
     assert result.failure is None
     logs, t = result.logs, result.logs["time"]
@@ -272,7 +273,7 @@ def test_ironcub_mk1_hovers_and_translates():
     from drake_flight.flying_humanoid.diagram import simulate_flying_humanoid
 
     scenario = load_scenario("ironcub_mk1_hover_translate", [
-        f"flying_humanoid.robot_model_file={IRONCUB}"]).flying_humanoid
+        f"flying_humanoid.robot_model_file={IRONCUB}"])
     result = simulate_flying_humanoid(scenario=scenario)
     assert result.failure is None
     logs, t = result.logs, result.logs["time"]

@@ -43,29 +43,29 @@ def assert_same_spectrum(got, expected, atol):
 
 @pytest.mark.parametrize("phase", [0, 1, 2])
 def test_hover_spectrum(phase):
-    scenario = load_scenario("hexarotor_three_phase").multirotor
+    scenario = load_scenario("hexarotor_three_phase")
     yaw = np.pi / 4 if phase == 2 else 0.3  # on q_r's point of the circle for Remark 3
     A, split, info = hover_linearization(scenario, phase=phase, yaw=yaw)
     assert A.shape == (18, 18)
     assert info["equilibrium_residual"] < 1e-6
     assert_allclose(info["thrust_direction_world"], [0, 0, 1], atol=1e-12)
-    k_q = scenario.phases[phase].k_q
+    k_q = scenario.section.phases[phase].k_q
     assert len(info["free_directions"]) == (2 if k_q > 0 else 3)
     # The free directions really are free: A n = 0.
     assert split.free_residual < 1e-8
     # Everything else is strictly stable ...
     assert split.max_real_part < -0.4
     # ... and equals the cascade's closed forms.
-    vehicle = load_scenario("hexarotor_three_phase").multirotor.resolved_vehicle()
+    vehicle = load_scenario("hexarotor_three_phase").section.resolved_vehicle()
     from drake_flight.multirotor.vehicle import inertia_matrix
 
     expected = closed_form_spectrum(vehicle.mass_kg, inertia_matrix(vehicle),
-                                    scenario.controller.gains, k_q)
+                                    scenario.section.controller.gains, k_q)
     assert_same_spectrum(split.quotient_eigenvalues, expected, atol=1e-4)
 
 
 def test_the_rotation_about_d_star_is_free_without_remark_3():
-    scenario = load_scenario("hexarotor_three_phase").multirotor
+    scenario = load_scenario("hexarotor_three_phase")
     A, split, info = hover_linearization(scenario, phase=1)
     n_zero = np.sum(np.abs(split.all_eigenvalues) < 1e-6)
     assert n_zero == 3

@@ -35,8 +35,8 @@ def test_shipped_model_files_match_their_generator():
 def test_overrides_apply_with_the_same_checks():
     s = load_scenario("hexarotor_three_phase", ["multirotor.controller.gains.k_pp=10",
                                                  "multirotor.phases.1.reference_position_m=[2, 0, 1]"])
-    assert s.multirotor.controller.gains.k_pp == 10
-    assert s.multirotor.phases[1].reference_position_m == [2, 0, 1]
+    assert s.section.controller.gains.k_pp == 10
+    assert s.section.phases[1].reference_position_m == [2, 0, 1]
     with pytest.raises(ConfigError, match="k_pd.*positive gain"):
         load_scenario("hexarotor_three_phase", ["multirotor.controller.gains.k_pd=-1"])
 
@@ -55,7 +55,15 @@ def write(tmp_path, text, name="s.yaml"):
     ("multirotor.phases.1.start_s=0", "multirotor.phases[1].start_s", "increasing"),
     ("multirotor.nonidealities.feedback_delay.delay_s=0.013",
      "multirotor.nonidealities.feedback_delay.delay_s", "multiple of controller.period_s"),
-    ("multirotor.duration_s=-3", "multirotor.duration_s", "positive duration"),
+    ("run.duration_s=-3", "run.duration_s", "positive, finite duration"),
+    ("run.duration_s=.inf", "run.duration_s", "positive, finite duration"),
+    ("run.log_period_s=0", "run.log_period_s", "positive period"),
+    ("run.random_seed=-1", "run.random_seed", "integer in [0, 2^32)"),
+    ("run.plant.time_step=-1", "run.plant.time_step", "time step"),
+    ("run.simulator.integration_scheme=bogus", "run.simulator.integration_scheme",
+     "runge_kutta3"),
+    ("run.visualization.publish_period=0", "run.visualization.publish_period",
+     "positive period"),
     ("multirotor.nonidealities.esc_quantization.bits=0",
      "multirotor.nonidealities.esc_quantization.bits", "integer in [1, 24]"),
 ])
@@ -68,17 +76,33 @@ def test_bad_values_name_the_field(override, field, expected):
 
 def test_unknown_key_is_an_error(tmp_path):
     path = write(tmp_path, """
+        run: {duration_s: 3}
         multirotor:
-          duration_s: 3
           controller: {gains: {k_pp: 1, kpd_typo: 2}}
         """)
     with pytest.raises(ConfigError, match="kpd_typo"):
         load_scenario(path)
+    path = write(tmp_path, """
+        multirotor:
+          duration_s: 3
+        """)  # the run block's keys belong under run:
+    with pytest.raises(ConfigError) as err:
+        load_scenario(path)
+    assert err.value.field == "multirotor.duration_s"
+    path = write(tmp_path, """
+        run: {duration: 3}
+        multirotor: {}
+        """)
+    with pytest.raises(ConfigError) as err:
+        load_scenario(path)
+    assert err.value.field == "run.duration" and "duration_s" in str(err.value)
 
 
 def test_exactly_one_paper_section(tmp_path):
-    with pytest.raises(ConfigError, match="exactly one of"):
+    with pytest.raises(ConfigError, match="exactly one paper section of: .*multirotor"):
         load_scenario(write(tmp_path, "name: empty\n"))
+    with pytest.raises(ConfigError, match="exactly one paper section"):
+        load_scenario(write(tmp_path, "multirotor: {}\nbalancing: {}\n", "two.yaml"))
 
 
 def test_user_vehicle_yaml_with_rejected_geometry(tmp_path):
@@ -111,4 +135,4 @@ def test_user_vehicle_with_tilted_axes_as_unit_vectors(tmp_path):
         r.tilt_rad = []
     path = write(tmp_path, vehicle_to_yaml(v), "octo.yaml")
     s = load_scenario("hexarotor_three_phase", [f"multirotor.vehicle={path}"])
-    assert len(s.multirotor.resolved_vehicle().rotors) == 8
+    assert len(s.section.resolved_vehicle().rotors) == 8

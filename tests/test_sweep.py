@@ -12,7 +12,7 @@ import pytest
 from drake_flight.cli import main
 from drake_flight.core.sweep import flatten_metrics, parse_grid, sweep_points
 
-BASE = ["--set", "multirotor.duration_s=2.0"]
+BASE = ["--set", "run.duration_s=2.0"]
 
 
 def read_rows(path):

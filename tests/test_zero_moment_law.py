@@ -84,10 +84,10 @@ def ideal_continuous_diagram():
     from drake_flight.multirotor.stability import ideal_continuous
     from drake_flight.multirotor.diagram import build_multirotor_diagram
 
-    scenario = ideal_continuous(load_scenario("hexarotor_three_phase_ideal").multirotor)
-    scenario.phases = scenario.phases[1:2]
-    scenario.phases[0].start_s = 0.0
-    scenario.phases[0].reference_position_m = [0.5, -0.3, 1.4]
+    scenario = ideal_continuous(load_scenario("hexarotor_three_phase_ideal"))
+    scenario.section.phases = scenario.section.phases[1:2]
+    scenario.section.phases[0].start_s = 0.0
+    scenario.section.phases[0].reference_position_m = [0.5, -0.3, 1.4]
     return scenario, build_multirotor_diagram(scenario)
 
 
@@ -99,7 +99,7 @@ def test_fact_1_force_mismatch_decays_exponentially_in_drake_loop():
     q0 = rpy_to_quat([0.05, -0.03, 0.3])
     p0, f0 = np.array([0.0, 0.0, 1.0]), 0.8 * law.m * law.g
     out0 = law.evaluate(q_d=q0, f=f0, p=p0, q=q0, v=np.zeros(3), omega=np.zeros(3),
-                        p_r=np.asarray(scenario.phases[0].reference_position_m),
+                        p_r=np.asarray(scenario.section.phases[0].reference_position_m),
                         d_star=D_TILT)
     simulator = Simulator(built.diagram)
     ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta5", accuracy=1e-11),

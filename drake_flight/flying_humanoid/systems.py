@@ -121,7 +121,7 @@ class MomentumFlightController(LeafSystem):
         self.K_P, self.K_D, self.K_O = (np.diag(g.k_p), np.diag(g.k_d_diag()),
                                         np.diag(g.k_o))
         self.K_tilde = self.K_P + self.K_D + np.linalg.inv(self.K_O)  # (14c)
-        posture = np.asarray(g.posture, float)
+        posture = np.asarray(g.posture or [1.0], float)  # empty: 1 for every joint
         if len(posture) == 1:  # one value for every joint
             posture = np.full(self.n, posture[0])
         if len(posture) != self.n:
