@@ -30,6 +30,7 @@ updated in place and solved by OSQP each tick (warm-started, status checked); if
 """
 
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram
@@ -39,6 +40,7 @@ from drake_flight.core.linalg import solve_spd
 from drake_flight.core.quaternion import skew
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.osqp import osqp
+from drake_flight.core.scratch import declare_scratch
 
 E3 = np.array([0, 0, 1.0, 0, 0, 0])
 PSEUDO_INVERSES = ("inertia_weighted", "moore_penrose")
@@ -96,7 +98,7 @@ class MomentumBalancer(LeafSystem):
         if len(feet) not in (1, 2):
             raise ValueError("one foot (closed form) or two feet (QP (16)-(19))")
         self.model, self.gains, self.variant, self.feet = model, gains, variant, list(feet)
-        self.h = float(period_s)
+        self.period_s = float(period_s)
         self.n = len(model.joint_v)
         self.K_p = np.diag(gains.k_p)
         k_i = np.asarray(gains.k_i, float).copy()
@@ -116,7 +118,7 @@ class MomentumBalancer(LeafSystem):
         self._tau = self.DeclareDiscreteState(self.n)
         self._wrench = self.DeclareDiscreteState(6 * len(self.feet))
         self._out = {name: self.DeclareDiscreteState(size) for name, size in self.OUTPUTS}
-        self.DeclarePeriodicDiscreteUpdateEvent(self.h, 0.0, self._update)
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("joint_torque", self._tau)
         self.DeclareStateOutputPort("contact_wrench", self._wrench)
         for name, _ in self.OUTPUTS:
@@ -125,25 +127,29 @@ class MomentumBalancer(LeafSystem):
         self.sole_sizes = [(f.length_m, f.width_m) for name in self.feet
                            for f in model.robot.feet if f.name == name]
         if len(self.feet) == 2:
-            self._build_qp()
+            self.sole_rows = [self._sole_rows(k) for k in range(2)]  # constant per foot
+            self.sole_bounds = np.concatenate([d for _, d in self.sole_rows])
+            self.no_lower_bounds = np.full(len(self.sole_bounds), -np.inf)
+            # 1e-6: the wrenches to ~1e-4 N; the active CoP limits make ADMM slow to
+            # settle, re-tuning rho every 5 iterations halves the iterations (~450 -> ~125)
+            self.osqp, self.options = osqp(eps=1e-6, adaptive_rho_interval=5)
+        self._scratch = declare_scratch(self, self.new_workspace)
+        self._offline = self.new_workspace()  # for calls outside a simulation
 
-    def _build_qp(self):
-        """The QP (16) over the 12 contact-wrench components, built once."""
-        self.prog = MathematicalProgram()
-        self.f = self.prog.NewContinuousVariables(12, "f")
-        self.cost = self.prog.AddQuadraticCost(np.eye(12), np.zeros(12), self.f,
-                                               is_convex=True)
-        self.equality = self.prog.AddLinearEqualityConstraint(np.zeros((6, 12)), np.zeros(6),
-                                                              self.f)
-        self.sole_rows = [self._sole_rows(k) for k in range(2)]  # constant per foot
-        self.sole_bounds = np.concatenate([d for _, d in self.sole_rows])
-        self.no_lower_bounds = np.full(len(self.sole_bounds), -np.inf)
-        rows = len(self.sole_bounds)
-        self.inequality = self.prog.AddLinearConstraint(
-            np.zeros((rows, 12)), self.no_lower_bounds, np.zeros(rows), self.f)
-        # 1e-6: the wrenches to ~1e-4 N; the active CoP limits make ADMM slow to settle,
-        # re-tuning rho every 5 iterations halves the iterations (~450 -> ~125)
-        self.osqp, self.options = osqp(eps=1e-6, adaptive_rho_interval=5)
+    def new_workspace(self):
+        """Scratch of one context: the model's plant scratch and, on two feet, the QP (16)
+        over the 12 contact-wrench components (built once, updated in place)."""
+        ws = SimpleNamespace(plant=self.model.new_scratch(), prog=None)
+        if len(self.feet) == 2:
+            ws.prog = MathematicalProgram()
+            ws.f = ws.prog.NewContinuousVariables(12, "f")
+            ws.cost = ws.prog.AddQuadraticCost(np.eye(12), np.zeros(12), ws.f, is_convex=True)
+            ws.equality = ws.prog.AddLinearEqualityConstraint(np.zeros((6, 12)), np.zeros(6),
+                                                              ws.f)
+            rows = len(self.sole_bounds)
+            ws.inequality = ws.prog.AddLinearConstraint(
+                np.zeros((rows, 12)), self.no_lower_bounds, np.zeros(rows), ws.f)
+        return ws
 
     def _sole_rows(self, k):
         """(C, d): C w <= d for one foot's wrench w = (force, torque) in its sole frame."""
@@ -171,17 +177,19 @@ class MomentumBalancer(LeafSystem):
             row += len(C_k)
         return C, self.sole_bounds
 
-    def solve_wrenches(self, t, a, T_f, A_eq, b_eq, sole_rotations, warm_start):
+    def solve_wrenches(self, t, a, T_f, A_eq, b_eq, sole_rotations, warm_start,
+                       workspace=None):
         """f* of (16) (and its status, 1 solved / 0 failed) for tau*(f) = a + T_f f."""
+        ws = workspace or self._offline
         H = 2 * (T_f.T @ T_f + self.contact.regularisation * np.eye(12))
-        self.cost.evaluator().UpdateCoefficients(H, 2 * T_f.T @ a, 0.0, True)
-        self.equality.evaluator().UpdateCoefficients(A_eq, b_eq)
+        ws.cost.evaluator().UpdateCoefficients(H, 2 * T_f.T @ a, 0.0, True)
+        ws.equality.evaluator().UpdateCoefficients(A_eq, b_eq)
         C, d = self.wrench_constraints(sole_rotations)
-        self.inequality.evaluator().UpdateCoefficients(C, self.no_lower_bounds, d)
-        result = self.osqp.Solve(self.prog, warm_start, self.options)
+        ws.inequality.evaluator().UpdateCoefficients(C, self.no_lower_bounds, d)
+        result = self.osqp.Solve(ws.prog, warm_start, self.options)
         if not result.is_success():
             return warm_start, 0.0
-        return result.GetSolution(self.f), 1.0
+        return result.GetSolution(ws.f), 1.0
 
     def task_inverse(self, Lam, M_j):
         """Lambda^+ of (14) and the projector N_Lambda = 1 - Lambda^+ Lambda.
@@ -207,9 +215,11 @@ class MomentumBalancer(LeafSystem):
         shape = self.postural_shape(N, M_j)
         return self.gains.posture_kp * shape, self.gains.posture_kd * shape
 
-    def control(self, x, ref, integral_omega, t=0.0, warm_start=None):
-        """(tau, f, H~, H_dot*, quantities, status) at plant state ``x``."""
-        q = self.model.compute(x, self.feet)
+    def control(self, x, ref, integral_omega, t=0.0, warm_start=None, workspace=None):
+        """(tau, f, H~, H_dot*, quantities, status) at plant state ``x`` (``workspace``: a
+        ``new_workspace()``; default the balancer's own offline one)."""
+        ws = workspace or self._offline
+        q = self.model.compute(x, self.feet, scratch=ws.plant)
         L, m = q.lemma1, q.mass
         x_d, xd_dot, xd_ddot = ref[0:3], ref[3:6], ref[6:9]
         H_d = np.concatenate([m * xd_dot, np.zeros(3)])
@@ -241,15 +251,15 @@ class MomentumBalancer(LeafSystem):
         else:
             warm = np.zeros(12) if warm_start is None else warm_start
             f, status = self.solve_wrenches(t, a, T_f, J_bar[:, 0:6].T, b_eq, q.sole_rotations,
-                                            warm)
+                                            warm, ws)
         return a + T_f @ f, f, H_tilde, H_star, q, status
 
     def _update(self, context, state):
         integral = context.get_discrete_state(self._integral).get_value()
         tau, f, H_tilde, _, q, status = self.control(
             self._state.Eval(context), self._ref.Eval(context), integral, context.get_time(),
-            context.get_discrete_state(self._wrench).get_value())
-        state.set_value(self._integral, integral + self.h * H_tilde[3:6])
+            context.get_discrete_state(self._wrench).get_value(), self._scratch(context))
+        state.set_value(self._integral, integral + self.period_s * H_tilde[3:6])
         state.set_value(self._tau, tau)
         state.set_value(self._wrench, f)
         for name, value in (("momentum_error", H_tilde),

@@ -17,6 +17,7 @@ from drake_flight.core.quaternion import skew
 from drake_flight.humanoid.centroidal import (
     bias_and_gravity, block_diagonalize)
 from drake_flight.core.state import paper_order, spatial_jacobian_to_paper
+from drake_flight.humanoid.plant import PlantScratch
 
 
 @dataclass
@@ -38,7 +39,9 @@ class BalancingQuantities:
 
 
 class BalancingModel:
-    """Evaluates ``BalancingQuantities`` on its own scratch plant context."""
+    """Evaluates ``BalancingQuantities`` on a scratch plant context: ``scratch`` from
+    ``new_scratch()`` (one per Drake context in the balancer), or its own default one for
+    offline use."""
 
     def __init__(self, plant, model, robot):
         self.plant, self.model, self.robot = plant, model, robot
@@ -58,9 +61,13 @@ class BalancingModel:
         self.mass = plant.CalcTotalMass(self.context, [model])
         self.forces = MultibodyForces(plant)
 
-    def _paper_mass_matrix(self, x):
+    def new_scratch(self):
+        """A ``PlantScratch`` of its own for ``compute``."""
+        return PlantScratch(self.plant.CreateDefaultContext(), MultibodyForces(self.plant))
+
+    def _paper_mass_matrix(self, x, ctx):
         """(M in the paper's order, CoM, base origin) at Drake state ``x``."""
-        plant, ctx = self.plant, self.context
+        plant = self.plant
         plant.SetPositionsAndVelocities(ctx, x)
         M = plant.CalcMassMatrix(ctx)[self._paper_rows_cols]
         com = plant.CalcCenterOfMassPositionInWorld(ctx, [self.model])
@@ -73,9 +80,12 @@ class BalancingModel:
         v[0:3] -= skew(com - p_B) @ v[3:6]  # X of (4b)
         return v
 
-    def compute(self, x, feet, eps=1e-7):
-        """Quantities at Drake state ``x`` for the contact feet named in ``feet``."""
-        plant, ctx, W = self.plant, self.context, self.plant.world_frame()
+    def compute(self, x, feet, eps=1e-7, scratch=None):
+        """Quantities at Drake state ``x`` for the contact feet named in ``feet``
+        (``scratch``: a ``new_scratch()`` to evaluate on; default the model's own)."""
+        ctx, forces = (self.context, self.forces) if scratch is None \
+            else (scratch.context, scratch.forces)
+        plant, W = self.plant, self.plant.world_frame()
         nq = self.nq
         v = x[nq:]
         nu = v[self.order]
@@ -85,12 +95,12 @@ class BalancingModel:
         xs = x.copy()
         xs[:nq] += eps * plant.MapVelocityToQDot(ctx, v)
         xs[:4] /= np.linalg.norm(xs[:4])
-        ahead = self._centroidal_velocity(*self._paper_mass_matrix(xs), nu)
-        M, com, p_B = self._paper_mass_matrix(x)
+        ahead = self._centroidal_velocity(*self._paper_mass_matrix(xs, ctx), nu)
+        M, com, p_B = self._paper_mass_matrix(x, ctx)
         T_dot_nu = np.zeros(self.nv)
         lemma1 = block_diagonalize(M, p_B, com)
         T_dot_nu[0:6] = (ahead - lemma1.T[0:6] @ nu) / eps
-        h = bias_and_gravity(plant, ctx, self.forces)[self.order]
+        h = bias_and_gravity(plant, ctx, forces)[self.order]
         h_bar = lemma1.generalized_forces(h - M @ (lemma1.T_inv @ T_dot_nu))
         H = M[0:6] @ nu  # spatial momentum about the base origin, (linear, angular) ...
         H[3:6] -= skew(com - p_B) @ H[0:3]  # ... shifted to the CoM

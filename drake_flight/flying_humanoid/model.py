@@ -24,7 +24,7 @@ from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 from drake_flight.humanoid.centroidal import bias_and_gravity, centroidal_momentum_matrix
 from drake_flight.core.quaternion import skew
 from drake_flight.core.constants import GRAVITY
-from drake_flight.humanoid.plant import thruster_frame_pose
+from drake_flight.humanoid.plant import PlantScratch, thruster_frame_pose
 
 
 @dataclass
@@ -44,8 +44,9 @@ class HumanoidQuantities:
 
 
 class FlyingHumanoidModel:
-    """Evaluates ``HumanoidQuantities`` on its own plant context (a scratch copy that each
-    call overwrites entirely: nothing is carried from one call to the next)."""
+    """Evaluates ``HumanoidQuantities`` on a scratch plant context: ``scratch`` from
+    ``new_scratch()`` (one per Drake context in the LeafSystems), or its own default one
+    for offline use; nothing is carried from one call to the next."""
 
     def __init__(self, plant, model, robot):
         self.plant, self.model, self.robot = plant, model, robot
@@ -68,17 +69,24 @@ class FlyingHumanoidModel:
         self.world = plant.world_frame()
         self.forces = MultibodyForces(plant)
 
-    def compute(self, x, T, *, momentum=True, dynamics=True):
+    def new_scratch(self):
+        """A ``PlantScratch`` of its own for ``compute``."""
+        return PlantScratch(self.plant.CreateDefaultContext(), MultibodyForces(self.plant))
+
+    def compute(self, x, T, *, momentum=True, dynamics=True, scratch=None):
         """Quantities at plant state ``x`` (nq + nv) with jet thrusts ``T`` (k, N).
 
         ``momentum``: J_h, A, Lambda, locked inertia (the momentum controller's needs);
         ``dynamics``: b and f (the torque loop's); skipped fields are None.
+        ``scratch``: a ``new_scratch()`` to evaluate on (default: the model's own).
         """
-        plant, ctx, W = self.plant, self.context, self.world
+        ctx, forces = (self.context, self.forces) if scratch is None \
+            else (scratch.context, scratch.forces)
+        plant, W = self.plant, self.world
         plant.SetPositionsAndVelocities(ctx, x)
         com = plant.CalcCenterOfMassPositionInWorld(ctx, [self.model])
         M = plant.CalcMassMatrix(ctx)
-        b = bias_and_gravity(plant, ctx, self.forces) if dynamics else None  # C v + G
+        b = bias_and_gravity(plant, ctx, forces) if dynamics else None  # C v + G
         X_WB = plant.EvalBodyPoseInWorld(ctx, self.base)
         k = len(self.jets)
         J_h = A = Lambda = locked = None

@@ -14,6 +14,7 @@ overwrites: nothing that matters between ticks lives outside the Drake context.
 """
 
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram
@@ -23,6 +24,7 @@ from drake_flight.core.errors import SimulationFailure
 from drake_flight.core.quaternion import rotation
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.osqp import osqp
+from drake_flight.core.scratch import declare_scratch
 
 E3 = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 
@@ -43,16 +45,17 @@ class ThrustRateIntegrator(LeafSystem):
     def __init__(self, *, min_thrust_N, max_thrust_N, period_s, initial_thrust_N):
         super().__init__()
         self.lo, self.hi = np.asarray(min_thrust_N, float), np.asarray(max_thrust_N, float)
-        self.h = float(period_s)
+        self.period_s = float(period_s)
         k = len(self.lo)
         self._u1 = self.DeclareVectorInputPort("thrust_rate", k)
         self._T = self.DeclareDiscreteState(np.clip(initial_thrust_N, self.lo, self.hi))
-        self.DeclarePeriodicDiscreteUpdateEvent(self.h, 0.0, self._update)
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("thrust", self._T)
 
     def _update(self, context, state):
         T = context.get_discrete_state(self._T).get_value()
-        state.set_value(self._T, np.clip(T + self.h * self._u1.Eval(context), self.lo, self.hi))
+        state.set_value(self._T, np.clip(T + self.period_s * self._u1.Eval(context), self.lo,
+                                         self.hi))
 
 
 @dataclass
@@ -108,7 +111,7 @@ class MomentumFlightController(LeafSystem):
         super().__init__()
         if integral_form not in ("18", "20", "21"):
             raise ValueError("integral_form must be '18', '20' or '21'")
-        self.model, self.gains, self.h = model, gains, float(period_s)
+        self.model, self.gains, self.period_s = model, gains, float(period_s)
         self.form, self.factor, self.solver = integral_form, float(model_error_factor), solver
         self.k, self.n = len(model.jets), len(model.joint_v)
         self.nq = model.nq
@@ -137,28 +140,37 @@ class MomentumFlightController(LeafSystem):
         self._u1 = self.DeclareDiscreteState(k)
         self._u2 = self.DeclareDiscreteState(self.n)
         self._out = {name: self.DeclareDiscreteState(size) for name, size in self.OUTPUTS}
-        self.DeclarePeriodicDiscreteUpdateEvent(self.h, 0.0, self._update)
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("thrust_rate", self._u1)
         self.DeclareStateOutputPort("joint_velocity_reference", self._u2)
         for name, _ in self.OUTPUTS:
             self.DeclareStateOutputPort(name, self._out[name])
-        # QP (23), built once; costs and bounds are updated in place every tick.
-        self.prog = MathematicalProgram()
-        self.x = self.prog.NewContinuousVariables(k + self.n, "u")
-        self.cost = self.prog.AddQuadraticCost(np.eye(k + self.n), np.zeros(k + self.n),
-                                               self.x, is_convex=True)
-        self.bounds = self.prog.AddBoundingBoxConstraint(
-            -np.ones(k + self.n), np.ones(k + self.n), self.x)
+        # QP (23), built once per context (scratch); costs and bounds are updated in place
+        # every tick. The solver and its options are read-only, shared.
         self.osqp, self.options = osqp(eps=1e-5)
+        self._scratch = declare_scratch(self, self.new_workspace)
+        self._offline = self.new_workspace()  # for calls outside a simulation
         # Constant parts of (23a)-(23b) and (14a).
         self.Q = np.zeros((k + self.n, k + self.n))
         self.Q[:k, :k] = self.W
         self.Q[k:, k:] = (g.lambda_p + g.lambda_s) * np.eye(self.n)
         self.K_D_plus_1 = self.K_D + np.eye(6)
 
-    def terms(self, x, T, ref, q_Rd, integral):
+    def new_workspace(self):
+        """Scratch of one context: the model's plant scratch and the QP (23) (program,
+        decision variables u = (u1, u2), cost and bounds)."""
+        n = self.k + self.n
+        prog = MathematicalProgram()
+        u = prog.NewContinuousVariables(n, "u")
+        cost = prog.AddQuadraticCost(np.eye(n), np.zeros(n), u, is_convex=True)
+        bounds = prog.AddBoundingBoxConstraint(-np.ones(n), np.ones(n), u)
+        return SimpleNamespace(plant=self.model.new_scratch(), prog=prog, u=u, cost=cost,
+                               bounds=bounds)
+
+    def terms(self, x, T, ref, q_Rd, integral, workspace=None):
         """(15)'s delta, A, B, the posture task p and the diagnostics, at one state."""
-        mq = self.model.compute(x, T, dynamics=False)
+        ws = workspace or self._offline
+        mq = self.model.compute(x, T, dynamics=False, scratch=ws.plant)
         f = self.factor
         m, J_h = f * mq.mass, f * mq.J_h
         v = x[self.nq:]
@@ -189,9 +201,10 @@ class MomentumFlightController(LeafSystem):
         return dict(delta=delta, A=A, B=B, p=p, h=h, h_d=h_d, h_tilde=h_tilde, xi=xi, I=I,
                     quantities=mq)
 
-    def solve(self, t, terms, T, warm_start, s=None):
+    def solve(self, t, terms, T, warm_start, s=None, workspace=None):
         """(u1, u2, iterations): the QP (23), or (15) exactly (0 iterations)."""
         g, k, n = self.gains, self.k, self.n
+        ws = workspace or self._offline
         G = np.hstack([terms["A"], terms["B"]])
         if self.solver == "exact":
             G_pinv = np.linalg.pinv(G)
@@ -201,7 +214,7 @@ class MomentumFlightController(LeafSystem):
         H = 2 * (g.lambda_m * G.T @ G + self.Q)
         c = 2 * (g.lambda_m * G.T @ terms["delta"]
                  - np.concatenate([np.zeros(k), g.lambda_p * terms["p"]]))
-        self.cost.evaluator().UpdateCoefficients(H, c, 0.0, True)  # convex by construction
+        ws.cost.evaluator().UpdateCoefficients(H, c, 0.0, True)  # convex by construction
         v_max = np.full(n, g.max_joint_velocity_rad_s)
         if s is not None:  # keep clear of the joint limits
             horizon = self.JOINT_LIMIT_HORIZON_S
@@ -209,25 +222,27 @@ class MomentumFlightController(LeafSystem):
             v_hi = np.minimum(v_max, np.maximum((self.s_hi - s) / horizon, 0.0))
         else:
             v_lo, v_hi = -v_max, v_max
-        lo = np.concatenate([np.maximum(-g.max_thrust_rate_N_s, (self.T_lo - T) / self.h), v_lo])
-        hi = np.concatenate([np.minimum(g.max_thrust_rate_N_s, (self.T_hi - T) / self.h), v_hi])
-        self.bounds.evaluator().set_bounds(lo, np.maximum(hi, lo))
-        result = self.osqp.Solve(self.prog, warm_start, self.options)
+        h = self.period_s
+        lo = np.concatenate([np.maximum(-g.max_thrust_rate_N_s, (self.T_lo - T) / h), v_lo])
+        hi = np.concatenate([np.minimum(g.max_thrust_rate_N_s, (self.T_hi - T) / h), v_hi])
+        ws.bounds.evaluator().set_bounds(lo, np.maximum(hi, lo))
+        result = self.osqp.Solve(ws.prog, warm_start, self.options)
         if not result.is_success():
             raise SimulationFailure(t, "the momentum QP (23) failed: "
                                        f"{result.get_solution_result()}")
-        u = result.GetSolution(self.x)
+        u = result.GetSolution(ws.u)
         return u[:k], u[k:], result.get_solver_details().iter
 
     def _update(self, context, state):
         x, T = self._state.Eval(context), self._thrust.Eval(context)
+        ws = self._scratch(context)
         integral = context.get_discrete_state(self._integral).get_value()
-        terms = self.terms(x, T, self._ref.Eval(context), self._R_d.Eval(context), integral)
+        terms = self.terms(x, T, self._ref.Eval(context), self._R_d.Eval(context), integral, ws)
         warm = np.concatenate([context.get_discrete_state(self._u1).get_value(),
                                context.get_discrete_state(self._u2).get_value()])
         u1, u2, iterations = self.solve(context.get_time(), terms, T, warm,
-                                                    x[self.model.joint_q])
-        state.set_value(self._integral, integral + self.h * terms["h_tilde"])
+                                        x[self.model.joint_q], ws)
+        state.set_value(self._integral, integral + self.period_s * terms["h_tilde"])
         state.set_value(self._u1, u1)
         state.set_value(self._u2, u2)
         for name, value in (("momentum", terms["h"]), ("momentum_reference", terms["h_d"]),
@@ -248,7 +263,7 @@ class JointVelocityTorqueLoop(LeafSystem):
 
     def __init__(self, *, model, period_s=0.001, k_i=1e3, k_p=None, model_error_factor=1.0):
         super().__init__()
-        self.model, self.h, self.factor = model, float(period_s), float(model_error_factor)
+        self.model, self.period_s, self.factor = model, float(period_s), float(model_error_factor)
         self.k_i, self.k_p = float(k_i), 2 * np.sqrt(k_i) if k_p is None else float(k_p)
         n, k = len(model.joint_v), len(model.jets)
         self._state = self.DeclareVectorInputPort("state", model.nq + model.nv)
@@ -256,11 +271,12 @@ class JointVelocityTorqueLoop(LeafSystem):
         self._u2 = self.DeclareVectorInputPort("joint_velocity_reference", n)
         self._integral = self.DeclareDiscreteState(n)
         self._tau = self.DeclareDiscreteState(n)
-        self.DeclarePeriodicDiscreteUpdateEvent(self.h, 0.0, self._update)
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("joint_torque", self._tau)
+        self._scratch = declare_scratch(self, model.new_scratch)
 
-    def torque(self, x, T, u2, integral):
-        mq = self.model.compute(x, T, momentum=False)
+    def torque(self, x, T, u2, integral, scratch=None):
+        mq = self.model.compute(x, T, momentum=False, scratch=scratch)
         M, b = self.factor * mq.M, self.factor * mq.b
         base, jv = slice(0, 6), self.model.joint_v
         I_bb, F_bs, H_ss = M[base, base], M[base][:, jv], M[np.ix_(jv, jv)]
@@ -273,8 +289,8 @@ class JointVelocityTorqueLoop(LeafSystem):
     def _update(self, context, state):
         integral = context.get_discrete_state(self._integral).get_value()
         tau, error = self.torque(self._state.Eval(context), self._thrust.Eval(context),
-                                 self._u2.Eval(context), integral)
-        state.set_value(self._integral, integral + self.h * error)
+                                 self._u2.Eval(context), integral, self._scratch(context))
+        state.set_value(self._integral, integral + self.period_s * error)
         state.set_value(self._tau, tau)
 
 

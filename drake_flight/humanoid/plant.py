@@ -2,6 +2,7 @@
 locking, joint actuators, thruster frames, and the plant-side helpers both humanoid
 papers use (posed states, CoM of logged states, the joint-torque input)."""
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +12,15 @@ from pydrake.systems.primitives import MatrixGain
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.model_files import add_model_file
 from drake_flight.core.quaternion import frame_with_z_axis
+
+
+@dataclass
+class PlantScratch:
+    """A plant context and force buffer that a model evaluation overwrites entirely (the
+    humanoid models' ``new_scratch()``; one per Drake context in the controllers)."""
+
+    context: object
+    forces: object
 
 
 def add_robot(plant, config, model_path, prefix="robot"):

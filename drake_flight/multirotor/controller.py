@@ -24,7 +24,8 @@ that omega_d' contributes to d(omega_d)/dt (the paper's (33) covers k_q = 0 only
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_flight.core.errors import SimulationFailure
 from drake_flight.core.quaternion import IDENTITY, quat_exp
@@ -206,8 +207,18 @@ class ZeroMomentController(LeafSystem):
                 self.DeclareStateOutputPort(name, self._diag[name])
         else:
             self._xc = self.DeclareContinuousState(BasicVector(x_c0))
+            # One evaluation of the law per context change, shared by the derivatives
+            # and every output port (a cache entry on the inputs and x_c).
+            self._law_output = self.DeclareCacheEntry(
+                description="zero-moment law", value_producer=ValueProducer(
+                    allocate=lambda: AbstractValue.Make(None),
+                    calc=lambda c, value: value.set_value(self._law(c))),
+                prerequisites_of_calc={self.all_input_ports_ticket(), self.xc_ticket()})
+            law_ticket = {self._law_output.ticket()}
             self._u_out = self.DeclareVectorOutputPort(
-                "rotor_command", self.n, lambda c, out: out.SetFromVector(self._law(c).u))
+                "rotor_command", self.n,
+                lambda c, out: out.SetFromVector(self._law_output.Eval(c).u),
+                prerequisites_of_calc=law_ticket)
             self._xc_out = self.DeclareVectorOutputPort(
                 "controller_state", 5,
                 lambda c, out: out.SetFromVector(c.get_continuous_state_vector().value()),
@@ -215,7 +226,8 @@ class ZeroMomentController(LeafSystem):
             for name, size, attr in self.DIAGNOSTICS:
                 self.DeclareVectorOutputPort(
                     name, size, lambda c, out, attr=attr: out.SetFromVector(
-                        getattr(self._law(c), attr)))
+                        getattr(self._law_output.Eval(c), attr)),
+                    prerequisites_of_calc=law_ticket)
 
     # -- helpers -------------------------------------------------------------------------
     def _controller_state(self, context):
@@ -261,7 +273,7 @@ class ZeroMomentController(LeafSystem):
             discrete_state.set_value(self._diag[name], getattr(out, attr))
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        out = self._law(context)
+        out = self._law_output.Eval(context)
         derivatives.get_mutable_vector().SetFromVector(
             np.concatenate([out.q_d_dot, [out.f_dot]]))
 
