@@ -133,3 +133,28 @@ def test_controller_law_matches_the_numpy_reference(hexarotor, rng):
             ref = reference_evaluate(law, **kw)
             for name, value in ref.items():
                 assert_allclose(getattr(out, name), value, rtol=1e-11, atol=1e-9, err_msg=name)
+
+
+def test_continuous_law_is_evaluated_once_per_context_change():
+    """Continuous mode: the time derivatives and every output port read one cached
+    evaluation of the law; a new state means one new evaluation."""
+    _, built = ideal_continuous_diagram()
+    controller = built.controller
+    calls = []
+    evaluate = controller.law.evaluate
+    controller.law.evaluate = lambda **kw: calls.append(1) or evaluate(**kw)
+    context = built.diagram.CreateDefaultContext()
+    built.plant.SetPositionsAndVelocities(
+        built.plant.GetMyMutableContextFromRoot(context), built.model_instance,
+        join_free_body_state(np.array([0, 0, 1.0]), rpy_to_quat([0.1, 0, 0]), np.zeros(3),
+                             np.zeros(3)))
+    controller_context = controller.GetMyContextFromRoot(context)
+    built.diagram.EvalTimeDerivatives(context)
+    for port in range(controller.num_output_ports()):
+        controller.get_output_port(port).Eval(controller_context)
+    assert len(calls) == 1
+    controller.set_controller_state(controller.GetMyMutableContextFromRoot(context),
+                                    q_d=rpy_to_quat([0.1, 0, 0]), f=10.0)
+    built.diagram.EvalTimeDerivatives(context)
+    controller.get_rotor_command_output_port().Eval(controller_context)
+    assert len(calls) == 2

@@ -47,8 +47,7 @@ def add_robot(plant, config, model_path, prefix="robot"):
     if not plant.HasBodyNamed(config.base_link, model):
         raise ConfigError(f"{prefix}.base_link", f"a link of {model_path.name}",
                           config.base_link)
-    actuated = {plant.get_joint_actuator(i).joint().name()
-                for i in plant.GetJointActuatorIndices(model)}
+    actuated = {a.joint().name() for a in model_actuators(plant, model)}
     for name in config.joint_names():
         if name not in actuated:
             plant.AddJointActuator(f"{name}_actuator", plant.GetJointByName(name, model),
@@ -56,13 +55,19 @@ def add_robot(plant, config, model_path, prefix="robot"):
     return model
 
 
+def model_actuators(plant, model):
+    """The joint actuators of ``model`` in actuation-input order (works before Finalize,
+    where ``GetJointActuatorIndices(model)`` is still empty)."""
+    actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
+    return [a for a in actuators if a.joint().model_instance() == model]
+
+
 def connect_joint_torques(builder, plant, model, robot, torque_port):
     """Connect ``torque_port`` (one torque per controlled joint, N m, in
     ``robot.joint_names()`` order) to the plant's actuation input of ``model``; a
     permutation gain is inserted only if the actuators are in another order."""
     names = robot.joint_names()
-    actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices(model)]
-    order = [a.joint().name() for a in actuators]
+    order = [a.joint().name() for a in model_actuators(plant, model)]
     port = plant.get_actuation_input_port(model)
     if order == names:
         builder.Connect(torque_port, port)

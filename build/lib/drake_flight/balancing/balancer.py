@@ -1,0 +1,303 @@
+"""Momentum-based balancing of Nava et al. 2016: the classical law (11)-(15) with K_i as
+(12), and the stable variant of Lemma 2 ((22) and the postural gains (23)).
+
+One foot (Assumption 1), closed form: f = J_b^-T (H_dot* + m g e3) (13) and
+tau = Lambda^+ (J M^-1 (h - J^T f) - J_dot nu) + N_Lambda tau_0 (14)-(15), with Lambda =
+J_bar_j M_bar_j^-1 (Lemma 1 coordinates; Lambda and the first term are the same in the
+original coordinates, where they are evaluated) and
+tau_0 = h_bar_j - J_bar_j^T f - K_p^j (q_j - q_j^d) - K_d^j q_dot_j (15c).
+
+Integral terms: I^L = m (x_c - x_c^d) for both (the integral of H~^L with a matching
+initial value); I^omega: classical integrates H~^omega but K_i^omega = 0 (12); stable
+uses (22), whose integral is J_bar_G^omega(q_j^d) (q_j - q_j^d) (24)-(25).
+
+Deviation (default, switchable): the paper's Lambda^+ is Moore-Penrose, i.e. the torques
+of least norm; on the shipped model (and on iCubGenova04) that solution moves the light
+links (arms, the free foot) radians away and the paper's 5 cm sinusoid diverges within
+2-4 s under both laws. ``pseudo_inverse="inertia_weighted"`` uses
+M_j Lambda^T (Lambda M_j Lambda^T)^-1 (least tau^T M_j^-1 tau) and the matching projector;
+the equilibrium, (13)-(15)'s wrench and the constraint are unchanged.
+
+Two feet: the torques (17)-(18) are affine in the contact wrenches, tau*(f) = a + T_f f
+(the same expression with the stacked Jacobian); the QP (16) minimises |tau*(f)|^2 (plus
+a small regularisation of f) subject to (16c) sum_k J_bar_b,k^T f_k = H_dot* + m g e3 and,
+per foot in its sole frame, a minimum normal force, the friction pyramid inscribed in the
+cone of coefficient mu, the centre-of-pressure rectangle of the sole (scaled by
+``center_of_pressure_fraction``, default 0.5: a margin from the edges, without which the
+compliant feet of the contact setup roll over) and a torsional limit. It is built once,
+updated in place and solved by OSQP each tick (warm-started, status checked); if a solve fails, the previous wrenches are kept for that tick and
+``qp_status`` reads 0.
+"""
+
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+
+import numpy as np
+from pydrake.solvers import MathematicalProgram
+from pydrake.systems.framework import LeafSystem
+
+from drake_flight.core.linalg import solve_spd
+from drake_flight.core.quaternion import skew
+from drake_flight.core.constants import GRAVITY
+from drake_flight.core.osqp import osqp
+from drake_flight.core.scratch import declare_scratch
+
+E3 = np.array([0, 0, 1.0, 0, 0, 0])
+PSEUDO_INVERSES = ("inertia_weighted", "moore_penrose")
+
+
+@dataclass
+class BalancingGains:
+    """Gains of (11), (12), (15c), (23); diagonal entries."""
+
+    k_p: list[float] = field(default_factory=lambda: [10.0] * 6)  # K_p of (11a), 1/s
+    k_i: list[float] = field(default_factory=lambda: [30.0] * 3 + [10.0] * 3)  # 1/s^2
+    # Postural task (1/s^2, 1/s): classical K_p^j = posture_kp M_j(q_j^d), K_d^j =
+    # posture_kd M_j(q_j^d); stable (23) K_p^j = posture_kp N_Lambda M_j, likewise K_d^j.
+    posture_kp: float = 10.0
+    posture_kd: float = 6.3
+
+
+@dataclass
+class ContactLimits:
+    """Per-foot wrench limits of the two-feet QP (16b)."""
+
+    friction_coefficient: float = 0.5
+    min_normal_force_N: float = 10.0
+    torsional_friction_m: float = 0.01  # |tau_z| <= this * f_z
+    # The CoP stays inside the sole rectangle scaled by this (1: the whole sole). A CoP on
+    # the sole's edge leaves a compliant foot on the verge of tilting; 0.5 keeps a margin.
+    center_of_pressure_fraction: float = 0.5
+    regularisation: float = 1e-6  # weight of |f|^2 next to |tau|^2
+
+
+class MomentumBalancer(LeafSystem):
+    """Momentum-based balancer: one foot (closed form (13)-(15)) or two feet (QP (16)-(19)).
+
+    Input ports: ``state`` (Drake plant state), ``com_reference`` (9: x_c^d, its first
+    and second derivatives). Output ports (held discrete state): ``joint_torque`` (n,
+    N m), ``momentum_error`` (6), ``joint_error_norm`` (1, rad), ``contact_wrench`` (6 per
+    foot, force then torque, world axes at the sole), ``qp_status`` (1; 1 = closed form
+    solved). (No wall-clock values: tick times are the benchmarks' to measure.)
+
+    ``variant``: "classical" or "stable"; ``feet``: names of the contact feet (1 or 2);
+    ``contact``: ``ContactLimits`` of the two-feet QP;
+    ``initial_state``: the plant state at q_j^d (for J_bar_G^omega(q_j^d) of (22)).
+    """
+
+    OUTPUTS = (("momentum_error", 6), ("joint_error_norm", 1), ("qp_status", 1))
+
+    def __init__(self, *, model, gains, variant, feet, initial_state, period_s=0.001,
+                 contact=None, pseudo_inverse="inertia_weighted"):
+        super().__init__()
+        if variant not in ("classical", "stable"):
+            raise ValueError("variant must be 'classical' or 'stable'")
+        if pseudo_inverse not in PSEUDO_INVERSES:
+            raise ValueError(f"pseudo_inverse must be one of {PSEUDO_INVERSES}")
+        self.pseudo_inverse = pseudo_inverse
+        if len(feet) not in (1, 2):
+            raise ValueError("one foot (closed form) or two feet (QP (16)-(19))")
+        self.model, self.gains, self.variant, self.feet = model, gains, variant, list(feet)
+        self.period_s = float(period_s)
+        self.n = len(model.joint_v)
+        self.K_p = np.diag(gains.k_p)
+        k_i = np.asarray(gains.k_i, float).copy()
+        if variant == "classical":
+            k_i[3:6] = 0.0  # (12)
+        self.K_i = np.diag(k_i)
+        x0 = np.asarray(initial_state, float)
+        self.q_d = x0[model.joint_q]
+        q0 = model.compute(x0, self.feet)
+        J_bar = q0.lemma1.jacobian(q0.J)
+        J_G = -q0.lemma1.M_b @ np.linalg.solve(J_bar[0:6, 0:6], J_bar[0:6, 6:])  # (20)
+        self.J_G_omega_d = J_G[3:6]
+        self.M_j_d = q0.lemma1.M_j
+        self._state = self.DeclareVectorInputPort("state", model.nq + model.nv)
+        self._ref = self.DeclareVectorInputPort("com_reference", 9)
+        self._integral = self.DeclareDiscreteState(3)  # int H~^omega (classical)
+        self._tau = self.DeclareDiscreteState(self.n)
+        self._wrench = self.DeclareDiscreteState(6 * len(self.feet))
+        self._out = {name: self.DeclareDiscreteState(size) for name, size in self.OUTPUTS}
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
+        self.DeclareStateOutputPort("joint_torque", self._tau)
+        self.DeclareStateOutputPort("contact_wrench", self._wrench)
+        for name, _ in self.OUTPUTS:
+            self.DeclareStateOutputPort(name, self._out[name])
+        self.contact = contact or ContactLimits()
+        self.sole_sizes = [(f.length_m, f.width_m) for name in self.feet
+                           for f in model.robot.feet if f.name == name]
+        if len(self.feet) == 2:
+            self.sole_rows = [self._sole_rows(k) for k in range(2)]  # constant per foot
+            self.sole_bounds = np.concatenate([d for _, d in self.sole_rows])
+            self.no_lower_bounds = np.full(len(self.sole_bounds), -np.inf)
+            # 1e-6: the wrenches to ~1e-4 N; the active CoP limits make ADMM slow to
+            # settle, re-tuning rho every 5 iterations halves the iterations (~450 -> ~125)
+            self.osqp, self.options = osqp(eps=1e-6, adaptive_rho_interval=5)
+        self._scratch = declare_scratch(self, self.new_workspace)
+        self._offline = self.new_workspace()  # for calls outside a simulation
+
+    def new_workspace(self):
+        """Scratch of one context: the model's plant scratch and, on two feet, the QP (16)
+        over the 12 contact-wrench components (built once, updated in place)."""
+        ws = SimpleNamespace(plant=self.model.new_scratch(), prog=None)
+        if len(self.feet) == 2:
+            ws.prog = MathematicalProgram()
+            ws.f = ws.prog.NewContinuousVariables(12, "f")
+            ws.cost = ws.prog.AddQuadraticCost(np.eye(12), np.zeros(12), ws.f, is_convex=True)
+            ws.equality = ws.prog.AddLinearEqualityConstraint(np.zeros((6, 12)), np.zeros(6),
+                                                              ws.f)
+            rows = len(self.sole_bounds)
+            ws.inequality = ws.prog.AddLinearConstraint(
+                np.zeros((rows, 12)), self.no_lower_bounds, np.zeros(rows), ws.f)
+        return ws
+
+    def _sole_rows(self, k):
+        """(C, d): C w <= d for one foot's wrench w = (force, torque) in its sole frame."""
+        c, (length, width) = self.contact, self.sole_sizes[k]
+        length, width = (c.center_of_pressure_fraction * size for size in (length, width))
+        mu = c.friction_coefficient / np.sqrt(2)  # pyramid inscribed in the cone
+        C = [[0, 0, -1, 0, 0, 0],  # f_z >= f_min
+             [1, 0, -mu, 0, 0, 0], [-1, 0, -mu, 0, 0, 0],
+             [0, 1, -mu, 0, 0, 0], [0, -1, -mu, 0, 0, 0],
+             [0, 0, -width / 2, 1, 0, 0], [0, 0, -width / 2, -1, 0, 0],  # CoP along y
+             [0, 0, -length / 2, 0, 1, 0], [0, 0, -length / 2, 0, -1, 0],  # CoP along x
+             [0, 0, -c.torsional_friction_m, 0, 0, 1], [0, 0, -c.torsional_friction_m, 0, 0, -1]]
+        d = np.zeros(len(C))
+        d[0] = -c.min_normal_force_N
+        return np.array(C, float), d
+
+    def wrench_constraints(self, sole_rotations):
+        """(C, d) over both feet's world-axis wrenches: C f <= d (16b)."""
+        C = np.zeros((len(self.sole_bounds), 12))
+        row = 0
+        for k, ((C_k, _), R) in enumerate(zip(self.sole_rows, sole_rotations)):
+            rows = slice(row, row + len(C_k))  # world axes -> sole axes, force and torque
+            C[rows, 6 * k:6 * k + 3] = C_k[:, 0:3] @ R.T
+            C[rows, 6 * k + 3:6 * k + 6] = C_k[:, 3:6] @ R.T
+            row += len(C_k)
+        return C, self.sole_bounds
+
+    def solve_wrenches(self, t, a, T_f, A_eq, b_eq, sole_rotations, warm_start,
+                       workspace=None):
+        """f* of (16) (and its status, 1 solved / 0 failed) for tau*(f) = a + T_f f."""
+        ws = workspace or self._offline
+        H = 2 * (T_f.T @ T_f + self.contact.regularisation * np.eye(12))
+        ws.cost.evaluator().UpdateCoefficients(H, 2 * T_f.T @ a, 0.0, True)
+        ws.equality.evaluator().UpdateCoefficients(A_eq, b_eq)
+        C, d = self.wrench_constraints(sole_rotations)
+        ws.inequality.evaluator().UpdateCoefficients(C, self.no_lower_bounds, d)
+        result = self.osqp.Solve(ws.prog, warm_start, self.options)
+        if not result.is_success():
+            return warm_start, 0.0
+        return result.GetSolution(ws.f), 1.0
+
+    def task_inverse(self, Lam, M_j):
+        """Lambda^+ of (14) and the projector N_Lambda = 1 - Lambda^+ Lambda.
+
+        "moore_penrose" (the paper's) minimises |tau|; "inertia_weighted"
+        (M_j Lambda^T (Lambda M_j Lambda^T)^-1) minimises tau^T M_j^-1 tau, which does not
+        favour the lightest links (see the module docstring)."""
+        if self.pseudo_inverse == "moore_penrose":
+            inverse = np.linalg.pinv(Lam)
+        else:
+            M_Lam_t = M_j @ Lam.T
+            inverse = solve_spd(Lam @ M_Lam_t, M_Lam_t.T).T  # (Lam M_j Lam^T symmetric)
+        return inverse, np.eye(self.n) - inverse @ Lam
+
+    def postural_shape(self, N, M_j):
+        """The matrix the postural gains scale: N_Lambda M_j for the stable law (23),
+        M_j(q_j^d) for the classical inertia-scaled PD."""
+        return N @ M_j if self.variant == "stable" else self.M_j_d
+
+    def postural_gains(self, N, M_j):
+        """(K_p^j, K_d^j) of (15c): ``posture_kp`` and ``posture_kd`` times
+        ``postural_shape``."""
+        shape = self.postural_shape(N, M_j)
+        return self.gains.posture_kp * shape, self.gains.posture_kd * shape
+
+    def control(self, x, ref, integral_omega, t=0.0, warm_start=None, workspace=None):
+        """(tau, f, H~, H_dot*, quantities, status) at plant state ``x`` (``workspace``: a
+        ``new_workspace()``; default the balancer's own offline one)."""
+        ws = workspace or self._offline
+        q = self.model.compute(x, self.feet, scratch=ws.plant)
+        L, m = q.lemma1, q.mass
+        x_d, xd_dot, xd_ddot = ref[0:3], ref[3:6], ref[6:9]
+        H_d = np.concatenate([m * xd_dot, np.zeros(3)])
+        H_d_dot = np.concatenate([m * xd_ddot, np.zeros(3)])
+        H_tilde = q.H - H_d
+        e_q = q.q_j - self.q_d
+        I = np.concatenate([m * (q.com - x_d), integral_omega])
+        if self.variant == "stable":
+            I[3:6] = self.J_G_omega_d @ e_q  # (22), (24)-(25)
+        H_star = H_d_dot - self.K_p @ H_tilde - self.K_i @ I  # (11a)
+        J_bar = L.jacobian(q.J)
+        J_bar_j = J_bar[:, 6:]
+        M_j = L.M_j
+        Lam = solve_spd(M_j, J_bar_j.T).T  # Lambda = J_bar_j M_j^-1 (M_j symmetric)
+        Lam_pinv, N = self.task_inverse(Lam, M_j)
+        # tau*(f) = a + T_f f, eqs. (14)-(15) / (17)-(18).
+        M_inv = solve_spd(q.M, np.column_stack([q.h, q.J.T]))  # M^-1 [h, J^T]
+        J_M_inv = q.J @ M_inv
+        a = Lam_pinv @ (J_M_inv[:, 0] - q.J_dot_nu) + N @ (
+            q.h_bar[6:] - self.postural_shape(N, M_j) @ (  # K_p^j e_q + K_d^j q_dot_j
+                self.gains.posture_kp * e_q + self.gains.posture_kd * q.q_j_dot))
+        T_f = -Lam_pinv @ J_M_inv[:, 1:] - N @ J_bar_j.T
+        b_eq = H_star + m * GRAVITY * E3  # (10), (16c): sum_k J_bar_b,k^T f_k = b_eq
+        status = 1.0
+        if len(self.feet) == 1:
+            # (13): J_bar_b^-T = [[1, 0], [-S(p_C - x_c), 1]] (J_bar_b closed form, Lemma 1)
+            f = b_eq.copy()
+            f[3:6] -= skew(q.sole_positions[0] - q.com) @ b_eq[0:3]
+        else:
+            warm = np.zeros(12) if warm_start is None else warm_start
+            f, status = self.solve_wrenches(t, a, T_f, J_bar[:, 0:6].T, b_eq, q.sole_rotations,
+                                            warm, ws)
+        return a + T_f @ f, f, H_tilde, H_star, q, status
+
+    def _update(self, context, state):
+        integral = context.get_discrete_state(self._integral).get_value()
+        tau, f, H_tilde, _, q, status = self.control(
+            self._state.Eval(context), self._ref.Eval(context), integral, context.get_time(),
+            context.get_discrete_state(self._wrench).get_value(), self._scratch(context))
+        state.set_value(self._integral, integral + self.period_s * H_tilde[3:6])
+        state.set_value(self._tau, tau)
+        state.set_value(self._wrench, f)
+        for name, value in (("momentum_error", H_tilde),
+                            ("joint_error_norm", [np.linalg.norm(q.q_j - self.q_d)]),
+                            ("qp_status", [status])):
+            state.set_value(self._out[name], np.asarray(value, float))
+
+
+class ComSinusoid(LeafSystem):
+    """x_c^d(t) = x_c(0) + A(t) sin(2 pi frequency t) e_axis and two derivatives, the
+    amplitude A(t) rising smoothly (smoothstep) from 0 to ``amplitude_m`` over ``ramp_s``
+    (0: a plain sinusoid, which starts with a velocity step).
+
+    Output ``com_reference`` (9: m, m/s, m/s^2)."""
+
+    def __init__(self, *, start, amplitude_m=0.05, frequency_hz=0.3, axis=1, ramp_s=0.0):
+        super().__init__()
+        self.start, self.a, self.w, self.axis = np.asarray(start, float), amplitude_m, \
+            2 * np.pi * frequency_hz, axis
+        self.ramp_s = float(ramp_s)
+        self.DeclareVectorOutputPort("com_reference", 9, self._calc)
+
+    def _amplitude(self, t):
+        if self.ramp_s <= 0 or t >= self.ramp_s:
+            return self.a, 0.0, 0.0
+        u = t / self.ramp_s
+        T = self.ramp_s
+        return (self.a * (3 * u * u - 2 * u ** 3), self.a * (6 * u - 6 * u * u) / T,
+                self.a * (6 - 12 * u) / T ** 2)
+
+    def at(self, t):
+        e = np.zeros(3)
+        e[self.axis] = 1.0
+        A, A1, A2 = self._amplitude(t)
+        w = self.w
+        s, c = np.sin(w * t), np.cos(w * t)
+        return np.concatenate([self.start + A * s * e, (A1 * s + A * w * c) * e,
+                               (A2 * s + 2 * A1 * w * c - A * w * w * s) * e])
+
+    def _calc(self, context, output):
+        output.SetFromVector(self.at(context.get_time()))

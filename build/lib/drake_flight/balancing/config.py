@@ -1,0 +1,101 @@
+"""Typed config of a balancing scenario (Nava et al. 2016, Secs. III and V)."""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from drake_flight.core.scenario import RunConfig
+
+from drake_flight.core.errors import ConfigError
+from drake_flight.core.validation import check_positive, check_vector
+from drake_flight.balancing.balancer import BalancingGains, ContactLimits
+
+
+@dataclass
+class ComSinusoidConfig:
+    amplitude_m: float = 0.05
+    frequency_hz: float = 0.3
+    axis: int = 1  # 0 x, 1 y, 2 z (world)
+    ramp_s: float = 0.0  # amplitude rises smoothly over this time (0: the paper's sinusoid)
+
+
+@dataclass
+class BalancingScenario:
+    """A balancing experiment (the ``balancing:`` section; the run block's defaults are
+    ``default_run``)."""
+
+    robot: str = "icub_balancer"
+    robot_model_file: str = ""
+    variant: str = "classical"  # "classical": (15) with K_i as (12); "stable": Lemma 2
+    feet: list[str] = field(default_factory=lambda: ["left"])  # one: (13)-(15); two: QP (16)
+    setup: str = "rigid"  # "rigid": soles welded (SAP weld constraints); "contact": ground
+    # foot-ground friction coefficient of the contact setup (the ground's own is chosen so
+    # that Drake's combination with the feet's gives this)
+    ground_friction_coefficient: float = 0.8
+    initial_joint_positions_rad: dict[str, float] = field(default_factory=dict)
+    # a kick: joint velocities at t = 0 (the rigid soles' constraint absorbs the part
+    # that would move them); q_j^d stays q_j(0)
+    initial_joint_velocities_rad_s: dict[str, float] = field(default_factory=dict)
+    gains: BalancingGains = field(default_factory=BalancingGains)
+    # Lambda^+ of (14): "inertia_weighted" (default, see MomentumBalancer) or the paper's
+    # "moore_penrose"
+    pseudo_inverse: str = "inertia_weighted"
+    contact: ContactLimits = field(default_factory=ContactLimits)
+    controller_period_s: float = 0.001
+    reference: ComSinusoidConfig = field(default_factory=ComSinusoidConfig)
+
+
+def default_run():
+    """Run-block defaults: 30 s (Sec. V), a 1 ms discrete plant with SAP contact (the
+    rigid setup's weld constraints need SAP)."""
+    return RunConfig(duration_s=30.0)
+
+
+def validate_balancing(s, prefix="balancing"):
+    from drake_flight.humanoid.robot import load_robot
+
+    robot, _ = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
+    if s.variant not in ("classical", "stable"):
+        raise ConfigError(f"{prefix}.variant", "'classical' or 'stable'", s.variant)
+    if s.pseudo_inverse not in ("inertia_weighted", "moore_penrose"):
+        raise ConfigError(f"{prefix}.pseudo_inverse", "'inertia_weighted' or 'moore_penrose'",
+                          s.pseudo_inverse)
+    if s.setup not in ("rigid", "contact"):
+        raise ConfigError(f"{prefix}.setup", "'rigid' or 'contact'", s.setup)
+    if not 0 < s.ground_friction_coefficient <= 2:
+        raise ConfigError(f"{prefix}.ground_friction_coefficient",
+                          "a friction coefficient in (0, 2]", s.ground_friction_coefficient)
+    names = [f.name for f in robot.feet]
+    if len(s.feet) not in (1, 2) or len(set(s.feet)) != len(s.feet) or any(
+            f not in names for f in s.feet):
+        raise ConfigError(f"{prefix}.feet", f"one or two distinct feet of {names}", s.feet)
+    c = s.contact
+    if not 0 < c.friction_coefficient <= 2:
+        raise ConfigError(f"{prefix}.contact.friction_coefficient",
+                          "a friction coefficient in (0, 2]", c.friction_coefficient)
+    if not 0 < c.center_of_pressure_fraction <= 1:
+        raise ConfigError(f"{prefix}.contact.center_of_pressure_fraction",
+                          "a fraction of the sole in (0, 1]", c.center_of_pressure_fraction)
+    for name in ("min_normal_force_N", "torsional_friction_m", "regularisation"):
+        if not getattr(c, name) >= 0:
+            raise ConfigError(f"{prefix}.contact.{name}", "a number >= 0", getattr(c, name))
+    for key in ("initial_joint_positions_rad", "initial_joint_velocities_rad_s"):
+        for name, value in getattr(s, key).items():
+            if name not in robot.joint_names():
+                raise ConfigError(f"{prefix}.{key}", "names of controlled joints", name)
+            if not np.isfinite(value):
+                raise ConfigError(f"{prefix}.{key}.{name}", "a finite number", value)
+    for name, size in (("k_p", 6), ("k_i", 6)):
+        values = check_vector(getattr(s.gains, name), size, f"{prefix}.gains.{name}",
+                              "diagonal entries")
+        if (values <= 0).any():
+            raise ConfigError(f"{prefix}.gains.{name}", "positive diagonal entries (K_i of "
+                              "the classical law has its angular block set to 0 by (12))",
+                              getattr(s.gains, name))
+    check_positive(s.gains.posture_kp, f"{prefix}.gains.posture_kp", "a positive gain")
+    check_positive(s.gains.posture_kd, f"{prefix}.gains.posture_kd", "a positive gain")
+    check_positive(s.controller_period_s, f"{prefix}.controller_period_s", "a positive period")
+    check_positive(s.reference.frequency_hz, f"{prefix}.reference.frequency_hz",
+                   "a positive frequency (Hz)")
+    if s.reference.axis not in (0, 1, 2):
+        raise ConfigError(f"{prefix}.reference.axis", "0, 1 or 2", s.reference.axis)
+    return robot

@@ -1,0 +1,79 @@
+"""Metrics, figures and the stability report of balancing runs (Nava et al. 2016)."""
+
+from pathlib import Path
+
+import numpy as np
+
+from drake_flight.balancing.stability import stability_report
+
+
+def balancing_metrics(logs):
+    t = logs["time"]
+    e_q = logs["joint_error_norm"][:, 0]
+    e_c = np.linalg.norm(logs["com_position"] - logs["com_reference"], axis=1)
+    early = e_q[(t > 0.5) & (t < 2.0)]
+    return {
+        "max_momentum_error": float(np.abs(logs["momentum_error"]).max()),
+        "final_momentum_error_norm": float(np.linalg.norm(logs["momentum_error"][-1])),
+        "joint_error_norm_final_rad": float(e_q[-1]),
+        "joint_error_norm_max_rad": float(e_q.max()),
+        "joint_error_norm_growth": float(e_q[-1] / max(early.mean(), 1e-12))
+        if len(early) else float("nan"),
+        "com_error_rms_m": float(np.sqrt(np.mean(e_c ** 2))),
+        "max_normal_force_N": float(logs["contact_wrench"][:, 2].max()),
+        "min_normal_force_N": float(logs["contact_wrench"][:, 2].min()),
+        "max_sole_displacement_m": float(logs["sole_motion"][:, 0::2].max()),
+        "max_sole_rotation_rad": float(logs["sole_motion"][:, 1::2].max()),
+        "qp_failures": int(np.sum(logs["qp_status"][1:, 0] < 0.5)),
+    }
+
+
+def plot_balancing(logs, report, out_dir, title):
+    import matplotlib.pyplot as plt
+
+    t = logs["time"]
+    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    for i, name in enumerate([r"$\tilde H_x$", r"$\tilde H_y$", r"$\tilde H_z$",
+                              r"$\tilde H_{\omega x}$", r"$\tilde H_{\omega y}$",
+                              r"$\tilde H_{\omega z}$"]):
+        axes[0].plot(t, logs["momentum_error"][:, i], lw=1, label=name)
+    axes[0].set_ylabel("momentum error\n(Figs. 1)")
+    axes[0].legend(ncol=6, fontsize=7)
+    axes[1].plot(t, logs["joint_error_norm"][:, 0])
+    axes[1].set_ylabel(r"$|q_j - q_j^d|$ [rad]" + "\n(Figs. 2, 4)")
+    for i, name in enumerate("xyz"):
+        axes[2].plot(t, logs["com_position"][:, i] - logs["com_position"][0, i], label=f"${name}_c$")
+        axes[2].plot(t, logs["com_reference"][:, i] - logs["com_position"][0, i], "--", lw=1)
+    axes[2].set_ylabel("CoM - CoM(0) [m]\n(dashed: reference)")
+    axes[2].legend(fontsize=7)
+    axes[3].plot(t, logs["contact_wrench"][:, 2], label="normal force")
+    axes[3].set_ylabel("contact normal force [N]")
+    axes[3].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(out_dir / "balancing.png", dpi=100)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for variant, marker in (("classical", "x"), ("stable", "o")):
+        eig = np.array(report[variant]["eigenvalues"])
+        ax.plot(eig[:, 0], eig[:, 1], marker, label=f"{variant}: max Re "
+                f"{report[variant]['max_real_part']:.3g}", mfc="none")
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set(xlabel="Re", ylabel="Im", title="Linearised one-foot closed loop (30) about (21)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out_dir / "stability.png", dpi=100)
+    plt.close(fig)
+
+
+def report(result, scenario, out_dir):
+    """Registry hook: ``balancing.png`` and ``stability.png``; returns the metrics and, as
+    ``stability``, the eigenvalue report of both laws."""
+    section = scenario.section
+    stability = stability_report(scenario)
+    plot_balancing(result.logs, stability, Path(out_dir),
+                   f"{scenario.name} ({section.variant} law)")
+    return {**balancing_metrics(result.logs), "stability": stability}

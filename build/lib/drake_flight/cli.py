@@ -1,0 +1,146 @@
+"""``drake-flight``: list and run the papers' scenarios.
+
+    drake-flight list
+    drake-flight run SCENARIO [--out DIR] [--duration S] [--set KEY=VALUE ...]
+                     [--meshcat] [--quiet]
+    drake-flight sweep SCENARIO --grid KEY=V1,V2,... [--grid ...] [--seeds N]
+                     [--workers K] [--scheduler ADDRESS] [--set KEY=VALUE ...] --out DIR
+
+SCENARIO is a built-in name (see ``list``) or a path to a YAML file. Bad input exits
+with status 2 and a message naming the field; a run that fails exits with status 1
+after writing what it logged.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from drake_flight.core.errors import ConfigError
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog="drake-flight", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="list the built-in scenarios")
+    r = sub.add_parser("run", help="run a scenario and write its folder",
+                       description="Run a scenario; writes log.npz, summary.json, figures "
+                       "(PNG) and replay.html into --out.")
+    r.add_argument("scenario", metavar="SCENARIO",
+                   help="built-in scenario name or path to a scenario YAML file")
+    r.add_argument("--out", type=Path, default=None,
+                   help="output folder (default: runs/<scenario name>)")
+    r.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="simulated duration in seconds (default: the scenario's "
+                   "run.duration_s)")
+    r.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY=VALUE",
+                   help="override a field, e.g. --set multirotor.controller.gains.k_pp=10 "
+                   "or --set run.random_seed=3 (VALUE is YAML; repeatable)")
+    r.add_argument("--meshcat", action="store_true",
+                   help="also serve the run live in Meshcat (prints the URL; real time)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar or messages")
+    w = sub.add_parser("sweep", help="run a grid of scenario variants in parallel (Dask)",
+                       description="Run the Cartesian product of --grid values (x --seeds) "
+                       "in parallel; writes DIR/results.csv, DIR/runs/<run>/ and summary "
+                       "plots. Re-running the same command skips completed runs.")
+    w.add_argument("scenario", metavar="SCENARIO",
+                   help="built-in scenario name or path to a scenario YAML file")
+    w.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
+                   help="a swept field and its values (comma-separated, or a YAML list); "
+                   "repeatable: the grid is their Cartesian product")
+    w.add_argument("--seeds", type=int, default=1, metavar="N",
+                   help="random seeds 0..N-1 per grid point (default 1)")
+    w.add_argument("--workers", type=int, default=2, metavar="K",
+                   help="local worker processes (default 2; ignored with --scheduler)")
+    w.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    w.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY=VALUE", help="override a field for every run")
+    w.add_argument("--out", type=Path, required=True, help="output folder")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
+    from drake_flight.core.config import builtin_scenarios, load_scenario
+
+    if args.command == "list":
+        import yaml
+
+        try:
+            for name, path in builtin_scenarios().items():
+                tree = yaml.safe_load(path.read_text()) or {}
+                paper = next((k for k in tree if k not in ("name", "description", "run")), "")
+                print(f"{name:38s} {paper:16s} {tree.get('description', '')}")
+        except BrokenPipeError:  # e.g. piped into head
+            sys.stderr.close()
+        return 0
+    say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
+    if args.command == "sweep":
+        return _sweep(args, say)
+    try:
+        if args.duration is not None and not (0 < args.duration < float("inf")):
+            raise ConfigError("--duration", "a positive, finite number of seconds",
+                              args.duration)
+        overrides = args.overrides + ([f"run.duration_s={args.duration!r}"]
+                                      if args.duration is not None else [])
+        scenario = load_scenario(args.scenario, overrides)
+    except ConfigError as e:
+        print(f"drake-flight: invalid scenario: {e}", file=sys.stderr)
+        return 2
+    from drake_flight.core.run import run
+
+    out = args.out or Path("runs") / scenario.name
+    meshcat = None
+    if args.meshcat:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+        print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    say(f"running {scenario.name} -> {out}")
+    try:
+        summary = run(scenario=scenario, out_dir=out, meshcat=meshcat,
+                      progress=not args.quiet, log=say)
+    except ConfigError as e:  # found while building the diagram, before the simulation
+        print(f"drake-flight: invalid scenario: {e}", file=sys.stderr)
+        return 2
+    if summary.get("status") != "ok":
+        failure = summary.get("failure") or {}
+        print(f"drake-flight: run failed at t = {failure.get('time_s', float('nan')):.3f} s: "
+              f"{failure.get('cause', 'see summary.json')}; logs kept in {out}",
+              file=sys.stderr)
+        return 1
+    say(f"wrote {', '.join(sorted(p.name for p in Path(out).iterdir()))} in {out}")
+    return 0
+
+
+def _sweep(args, say):
+    from drake_flight.core.sweep import parse_grid, sweep
+
+    try:
+        grid = parse_grid(args.grid)
+        if args.seeds < 1:
+            raise ConfigError("--seeds", "a positive integer", args.seeds)
+        if args.workers < 1:
+            raise ConfigError("--workers", "a positive integer", args.workers)
+        from drake_flight.core.config import load_scenario, resolve_scenario_path
+
+        resolve_scenario_path(args.scenario)
+        load_scenario(args.scenario, args.overrides)
+    except ConfigError as e:
+        print(f"drake-flight: invalid sweep: {e}", file=sys.stderr)
+        return 2
+    rows = sweep(scenario=args.scenario, grid=grid, out_dir=args.out, seeds=args.seeds,
+                 workers=args.workers, scheduler=args.scheduler, overrides=args.overrides,
+                 progress=not args.quiet)
+    counts = {}
+    for row in rows:
+        counts[row["status"]] = counts.get(row["status"], 0) + 1
+    say(f"{len(rows)} runs: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+        + f"; results in {args.out / 'results.csv'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,167 @@
+"""Loading scenario files: YAML -> a typed ``Scenario`` (Drake's ``yaml_load_typed``).
+
+A scenario file has an optional ``name``, a one-line ``description``, the shared ``run``
+block (``core.scenario.RunConfig``) and exactly one paper section, keyed by a registered
+paper (``core.registry``), e.g. ``multirotor:`` (Michieletto 2020). Overrides
+``a.b.c=VALUE`` (VALUE parsed as YAML, list items addressed by index) are applied to the
+YAML tree before typing, so they get the same checks as the file. Unknown keys are errors
+naming their dotted path.
+"""
+
+import dataclasses
+import types
+import typing
+from pathlib import Path
+
+import yaml
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+from drake_flight.core.errors import ConfigError
+from drake_flight.core.registry import papers
+from drake_flight.core.resources import DIAGRAMS_DIR
+from drake_flight.core.scenario import RunConfig, Scenario, validate_run
+
+#: Keys a scenario file may have besides its one paper section.
+TOP_LEVEL_KEYS = ("name", "description", "run")
+
+
+def builtin_scenarios():
+    """{name: path} of the scenarios shipped in ``diagrams/``."""
+    return {p.stem: p for p in sorted(DIAGRAMS_DIR.glob("*.yaml"))}
+
+
+def resolve_scenario_path(name_or_path):
+    """Path of a built-in scenario name or of a YAML file."""
+    builtins = builtin_scenarios()
+    if str(name_or_path) in builtins:
+        return builtins[str(name_or_path)]
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    raise ConfigError("SCENARIO", f"a built-in scenario ({', '.join(builtins)}) or a YAML "
+                      "file path", str(name_or_path))
+
+
+def parse_override(text):
+    """'a.b.c=VALUE' -> (['a', 'b', 'c'], parsed VALUE)."""
+    if "=" not in text:
+        raise ConfigError("--set", "KEY=VALUE (e.g. multirotor.controller.gains.k_pp=10)", text)
+    key, value = text.split("=", 1)
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError as e:
+        raise ConfigError(f"--set {key}", "a YAML value", value) from e
+    return key.strip().split("."), parsed
+
+
+def _apply_override(tree, keys, value, full_key):
+    node = tree
+    for i, k in enumerate(keys):
+        last = i == len(keys) - 1
+        if isinstance(node, list):
+            if not k.isdigit() or int(k) >= len(node):
+                raise ConfigError(full_key, f"a list index below {len(node)}", k)
+            k = int(k)
+        elif not isinstance(node, dict):
+            raise ConfigError(full_key, "a path into mappings and lists", ".".join(keys[:i]))
+        if last:
+            node[k] = value
+        else:
+            if isinstance(node, dict) and k not in node:
+                node[k] = {}
+            node = node[k]
+    return tree
+
+
+def load_scenario(name_or_path, overrides=()):
+    """Load, override, type and validate a scenario; returns a ``Scenario``."""
+    path = resolve_scenario_path(name_or_path)
+    try:
+        tree = yaml.safe_load(path.read_text()) or {}
+    except (yaml.YAMLError, UnicodeDecodeError) as e:
+        raise ConfigError(str(path), "a scenario YAML file", " ".join(str(e).split())) from e
+    for text in overrides:
+        keys, value = parse_override(text)
+        tree = _apply_override(tree, keys, value, ".".join(keys))
+    return scenario_from_tree(tree, default_name=path.stem)
+
+
+def _schema_fields(schema):
+    """{field name: type or None} of a dataclass or a Drake config struct."""
+    if dataclasses.is_dataclass(schema):
+        hints = typing.get_type_hints(schema)
+        return {f.name: hints.get(f.name) for f in dataclasses.fields(schema)}
+    if hasattr(schema, "__fields__"):
+        return {f.name: None for f in schema.__fields__}
+    return None
+
+
+def check_known_keys(tree, schema, path=""):
+    """``ConfigError`` naming the dotted path of the first key the schema does not have."""
+    origin = typing.get_origin(schema)
+    if origin in (typing.Union, types.UnionType):
+        for arg in typing.get_args(schema):
+            if arg is not type(None):
+                return check_known_keys(tree, arg, path)
+    if origin is list and isinstance(tree, list):
+        (item,) = typing.get_args(schema) or (None,)
+        for i, value in enumerate(tree):
+            check_known_keys(value, item, f"{path}[{i}]")
+        return
+    fields = _schema_fields(schema) if isinstance(schema, type) else None
+    if fields is None or not isinstance(tree, dict):
+        return
+    for key, value in tree.items():
+        where = f"{path}.{key}" if path else str(key)
+        if key not in fields:
+            raise ConfigError(where, f"one of the keys of {path or 'the top level'}: "
+                              f"{', '.join(fields)}", "an unknown key")
+        check_known_keys(value, fields[key], where)
+
+
+def _typed(schema, tree, field, defaults=None):
+    """``yaml_load_typed`` of a (key-checked) YAML tree; type errors name ``field``."""
+    try:
+        return yaml_load_typed(schema=schema, data=yaml.safe_dump(tree), defaults=defaults)
+    except (RuntimeError, ValueError, TypeError) as e:
+        raise ConfigError(field, f"the keys and types of {schema.__name__} (see "
+                          "diagrams/*.yaml)", " ".join(str(e).split())) from e
+
+
+def scenario_from_tree(tree, default_name="scenario"):
+    """Type and validate a YAML tree (dict) as a ``Scenario``."""
+    known = papers()
+    if not isinstance(tree, dict):
+        raise ConfigError("<top level>", "a mapping with name, description, run and a "
+                          "paper section", type(tree).__name__)
+    sections = [k for k in tree if k not in TOP_LEVEL_KEYS]
+    for key in sections:
+        if key not in known:
+            raise ConfigError(str(key), f"one of the top-level keys: {', '.join(TOP_LEVEL_KEYS)}"
+                              f", or a paper section ({', '.join(known)})", "an unknown key")
+    if len(sections) != 1:
+        raise ConfigError("<top level>", f"exactly one paper section of: {', '.join(known)}",
+                          sections)
+    key = sections[0]
+    paper = known[key]
+    for field in ("name", "description"):
+        if not isinstance(tree.get(field, ""), str):
+            raise ConfigError(field, "a string", tree[field])
+    run_tree, section_tree = tree.get("run") or {}, tree[key] or {}
+    check_known_keys(run_tree, RunConfig, "run")
+    check_known_keys(section_tree, paper.schema, key)
+    run = _typed(RunConfig, run_tree, "run", defaults=paper.default_run())
+    section = _typed(paper.schema, section_tree, key)
+    validate_run(run)
+    paper.validate(section, key)
+    return Scenario(name=tree.get("name") or default_name,
+                    description=tree.get("description", ""), paper=key, run=run,
+                    section=section)
+
+
+def scenario_tree(scenario):
+    """The resolved configuration of a ``Scenario`` as a plain YAML tree (the inverse of
+    ``scenario_from_tree``; written into ``summary.json``)."""
+    return {"name": scenario.name, "description": scenario.description,
+            "run": yaml.safe_load(yaml_dump_typed(scenario.run)),
+            scenario.paper: yaml.safe_load(yaml_dump_typed(scenario.section))}

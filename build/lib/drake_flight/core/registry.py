@@ -1,0 +1,87 @@
+"""The paper registry: each paper package registers one ``Paper``; ``run``, ``sweep``
+and the CLI dispatch through it.
+
+Papers are found through the ``drake_flight.papers`` entry-point group (the three shipped
+papers are registered there in ``pyproject.toml``; another distribution can add its own),
+through the environment variable ``DRAKE_FLIGHT_PAPERS`` (comma-separated module names,
+each defining ``PAPER``; handy for a paper that is not installed as a distribution), or by
+calling ``register`` directly.
+"""
+
+import importlib
+import os
+from dataclasses import dataclass
+from importlib.metadata import entry_points
+from typing import Callable, Optional
+
+from drake_flight.core.errors import ConfigError
+from drake_flight.core.scenario import RunConfig
+
+
+@dataclass(frozen=True)
+class Paper:
+    """One paper as the tools see it.
+
+    - ``key``: its scenario section (``multirotor:``) and its name in messages.
+    - ``title``: one line, e.g. "Michieletto et al. 2020 -- zero-moment direction".
+    - ``schema``: dataclass of the section; ``validate(section, prefix)`` raises
+      ``ConfigError`` for bad input (the run block is validated by the core).
+    - ``build(scenario, *, meshcat=None)``: the built diagram's handles (``.diagram``).
+    - ``simulate(*, scenario, duration_s=None, meshcat=None, progress=False,
+      realtime_rate=0.0)``: a ``SimulationResult`` (logs, failure, timing, ``.built``).
+    - ``report(result, scenario, out_dir)``: writes the figures, returns the scalar results.
+    - ``default_run()``: the paper's defaults for the shared run block.
+    - ``write_run(scenario, out_dir, *, duration_s, meshcat, progress, log)``: optional,
+      replaces the generic simulate + log + report of ``core.run`` (e.g. a grid of runs);
+      returns the summary entries (``results``, ``status``, ...).
+    - ``random_sources``: whether the diagram draws random numbers (seeds matter).
+    """
+
+    key: str
+    title: str
+    schema: type
+    validate: Callable
+    build: Callable
+    simulate: Callable
+    report: Callable
+    default_run: Callable = RunConfig
+    write_run: Optional[Callable] = None
+    random_sources: bool = True
+
+
+_PAPERS = {}
+_LOADED = False
+
+
+def register(paper):
+    """Add ``paper`` to the registry (a key registered twice must be the same paper)."""
+    known = _PAPERS.get(paper.key)
+    if known is not None and known is not paper:
+        raise ValueError(f"a paper with key {paper.key!r} is already registered")
+    _PAPERS[paper.key] = paper
+    return paper
+
+
+def _load():
+    global _LOADED
+    if _LOADED:
+        return
+    _LOADED = True
+    for entry in entry_points(group="drake_flight.papers"):
+        register(entry.load())
+    for name in filter(None, os.environ.get("DRAKE_FLIGHT_PAPERS", "").split(",")):
+        register(importlib.import_module(name.strip()).PAPER)
+
+
+def papers():
+    """{key: Paper} of every registered paper."""
+    _load()
+    return dict(_PAPERS)
+
+
+def get_paper(key, field="paper"):
+    """The ``Paper`` registered under ``key`` (``ConfigError`` naming ``field`` if none)."""
+    known = papers()
+    if key not in known:
+        raise ConfigError(field, f"one of the registered papers ({', '.join(known)})", key)
+    return known[key]

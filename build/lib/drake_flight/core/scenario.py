@@ -1,0 +1,89 @@
+"""The scenario schema: a shared ``run`` block and one paper's own section.
+
+A scenario YAML file reads::
+
+    name: my_run                 # optional (default: the file's stem)
+    description: one line
+    run:                         # RunConfig, the same for every paper
+      duration_s: 30.0
+      random_seed: 0
+      plant: {time_step: 0.001}  # Drake's MultibodyPlantConfig
+      simulator: {}              # Drake's SimulatorConfig
+      log_period_s: 0.01
+      visualization: {publish_period: 0.04}   # Drake's VisualizationConfig
+    multirotor:                  # exactly one paper section (see ``drake-flight list``)
+      ...
+
+Each paper supplies its defaults for the run block (``Paper.default_run``); the file's
+``run`` entries are applied on top. Validation of the run block lives here, once.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
+from pydrake.visualization import VisualizationConfig
+
+from drake_flight.core.errors import ConfigError
+from drake_flight.core.validation import check_non_negative, check_positive
+
+#: Meshcat replay frame period (s) unless a scenario says otherwise: 25 frames per second.
+DEFAULT_PUBLISH_PERIOD_S = 0.04
+
+
+@dataclass
+class RunConfig:
+    """What every run has: duration, seed, plant, integrator, logging, visualisation."""
+
+    duration_s: float = 10.0  # simulated time (s)
+    random_seed: int = 0  # seeds every random source of the diagram
+    plant: MultibodyPlantConfig = field(default_factory=lambda: MultibodyPlantConfig(
+        time_step=0.001, discrete_contact_approximation="sap"))
+    # Integrator settings; they matter for continuous plants (plant.time_step = 0).
+    simulator: SimulatorConfig = field(default_factory=SimulatorConfig)
+    log_period_s: float = 0.01  # every logged signal is sampled at this period (s)
+    # Meshcat (live and the replay.html recording): Drake's own visualisation config.
+    visualization: VisualizationConfig = field(default_factory=lambda: VisualizationConfig(
+        publish_period=DEFAULT_PUBLISH_PERIOD_S))
+
+
+@dataclass
+class Scenario:
+    """A loaded, validated scenario: its run block and its paper's section.
+
+    ``paper`` is the key of the paper section (e.g. ``"multirotor"``) and ``section`` the
+    typed dataclass of that section."""
+
+    name: str
+    description: str
+    paper: str
+    run: RunConfig
+    section: object
+
+
+def validate_run(run, prefix="run"):
+    """``ConfigError`` for the first bad entry of a ``RunConfig``."""
+    check_positive(run.duration_s, f"{prefix}.duration_s", "a positive, finite duration (s)")
+    if isinstance(run.random_seed, bool) or not isinstance(run.random_seed, int) \
+            or not 0 <= run.random_seed < 2 ** 32:
+        raise ConfigError(f"{prefix}.random_seed", "an integer in [0, 2^32)", run.random_seed)
+    check_non_negative(run.plant.time_step, f"{prefix}.plant.time_step",
+                       "a time step (s) > 0, or 0 for a continuous plant")
+    check_positive(run.log_period_s, f"{prefix}.log_period_s", "a positive period (s)")
+    if run.log_period_s > run.duration_s:
+        raise ConfigError(f"{prefix}.log_period_s", f"at most run.duration_s = "
+                          f"{run.duration_s} s", run.log_period_s)
+    check_positive(run.visualization.publish_period, f"{prefix}.visualization.publish_period",
+                   "a positive period (s)")
+    schemes = GetIntegrationSchemes()
+    if run.simulator.integration_scheme not in schemes:
+        raise ConfigError(f"{prefix}.simulator.integration_scheme", f"one of {', '.join(schemes)}",
+                          run.simulator.integration_scheme)
+    for name in ("max_step_size", "accuracy"):
+        check_positive(getattr(run.simulator, name), f"{prefix}.simulator.{name}",
+                       "a positive number")
+    if not math.isfinite(run.simulator.target_realtime_rate) \
+            or run.simulator.target_realtime_rate < 0:
+        raise ConfigError(f"{prefix}.simulator.target_realtime_rate", "a number >= 0",
+                          run.simulator.target_realtime_rate)

@@ -1,0 +1,174 @@
+"""Running a built diagram: seeding, progress, failure capture, log extraction.
+
+Shared by every scenario kind: a failure during a run (controller singularity, QP
+failure, divergence) stops it with a ``SimulationFailure`` naming the time and cause,
+and the logs recorded so far are kept.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common import RandomGenerator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+from drake_flight.core.errors import SimulationFailure
+
+
+@dataclass
+class SimulationResult:
+    """Logs (``time`` (N,) and one (N, k) array per signal), timing and failure."""
+
+    logs: dict = field(default_factory=dict)
+    failure: SimulationFailure = None
+    wall_time_s: float = 0.0
+    sim_time_s: float = 0.0
+
+    @property
+    def realtime_factor(self):
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
+
+
+def add_logs_and_visualization(builder, ports, run, *, meshcat):
+    """A named ``LogVectorOutput`` per port ({name: port}) at ``run.log_period_s`` and,
+    with a ``meshcat``, Drake's visualisation per ``run.visualization``
+    (``ApplyVisualizationConfig``; no LCM traffic); returns {name: VectorLogSink}.
+
+    The diagram needs the plant and scene graph named "plant" and "scene_graph" (as
+    ``AddMultibodyPlant`` names them) and finalised."""
+    from pydrake.systems.lcm import ApplyLcmBusConfig
+    from pydrake.systems.primitives import LogVectorOutput
+    from pydrake.visualization import ApplyVisualizationConfig
+
+    loggers = {}
+    for name, port in ports.items():
+        loggers[name] = LogVectorOutput(port, builder, run.log_period_s)
+        loggers[name].set_name(f"log_{name}")
+    if meshcat is not None:
+        no_lcm = ApplyLcmBusConfig({"default": None}, builder)  # a bus that sends nothing
+        ApplyVisualizationConfig(run.visualization, builder, lcm_buses=no_lcm,
+                                 meshcat=meshcat)
+    return loggers
+
+
+def extract_logs(loggers, root_context):
+    """{'time': (N,), name: (N, k)} from ``VectorLogSink``s sharing one publish period."""
+    logs = {}
+    times = None
+    for name, sink in loggers.items():
+        log = sink.FindLog(root_context)
+        if times is None or len(log.sample_times()) < len(times):
+            times = log.sample_times().copy()
+        logs[name] = log.data().T.copy()
+    n = len(times)
+    logs = {k: v[:n] for k, v in logs.items()}
+    logs["time"] = times
+    return logs
+
+
+def run_simulator(*, diagram, loggers, set_initial_conditions, duration_s, random_seed=0,
+                  progress=False, divergence_check=None, chunk_s=0.5, realtime_rate=0.0,
+                  meshcat=None, frame_period_s=None, simulator_config=None):
+    """Simulate ``diagram`` for ``duration_s`` s and return a ``SimulationResult``.
+
+    ``set_initial_conditions(root_context)`` fills the initial state.
+    ``divergence_check(root_context)`` returns a cause string when the run has diverged.
+    ``meshcat``: the Meshcat the diagram draws into; its recording (the replay, one
+    frame per ``frame_period_s``) is started here and published at the end.
+    ``simulator_config``: Drake ``SimulatorConfig`` (integrator, accuracy).
+    """
+    simulator = Simulator(diagram)
+    if simulator_config is not None:
+        ApplySimulatorConfig(simulator_config, simulator)
+    context = simulator.get_mutable_context()
+    diagram.SetRandomContext(context, RandomGenerator(int(random_seed)))
+    set_initial_conditions(context)
+    if realtime_rate:
+        simulator.set_target_realtime_rate(realtime_rate)
+    if meshcat is not None:
+        meshcat.StartRecording(1.0 / frame_period_s, False)
+    bar = None
+    if progress and duration_s > 3.0:
+        from tqdm import tqdm
+
+        bar = tqdm(total=duration_s, unit="sim s", bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}]")
+    result = SimulationResult()
+    start = time.perf_counter()
+    try:
+        simulator.Initialize()
+        t = 0.0
+        while t < duration_s - 1e-12:
+            t = min(t + chunk_s, duration_s)
+            simulator.AdvanceTo(t)
+            if divergence_check is not None:
+                cause = divergence_check(context)
+                if cause:
+                    raise SimulationFailure(context.get_time(), cause)
+            if bar is not None:
+                bar.update(t - bar.n)
+    except SimulationFailure as e:
+        result.failure = e
+    except Exception as e:  # noqa: BLE001 -- Drake wraps Python errors raised in callbacks
+        message = " ".join(str(e).split())
+        if len(message) > 400:
+            message = message[:400] + " ..."
+        result.failure = SimulationFailure(context.get_time(), f"{type(e).__name__}: {message}")
+    finally:
+        result.wall_time_s = time.perf_counter() - start
+        if bar is not None:
+            bar.close()
+    result.sim_time_s = context.get_time()
+    if meshcat is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+    result.logs = extract_logs(loggers, context)
+    return result
+
+
+def simulate_built_robot(built, *, duration_s, random_seed=0, progress=False,
+                         realtime_rate=0.0, max_distance_m=1e3, set_initial_conditions=None,
+                         simulator_config=None, frame_period_s=None, what="robot"):
+    """Run a built floating-base diagram (``built.plant``, ``built.model_instance``,
+    ``built.initial_state``, ``built.loggers``, ``built.meshcat``); stops when the state
+    is not finite or the base is ``max_distance_m`` from the origin.
+
+    ``set_initial_conditions(root_context)`` replaces the default (the plant at
+    ``built.initial_state``); ``what`` names the body in the failure message."""
+
+    def at_initial_state(root_context):
+        built.plant.SetPositionsAndVelocities(
+            built.plant.GetMyMutableContextFromRoot(root_context), built.model_instance,
+            built.initial_state)
+
+    def divergence(root_context):
+        x = built.plant.GetPositionsAndVelocities(
+            built.plant.GetMyContextFromRoot(root_context), built.model_instance)
+        if not np.isfinite(x).all():
+            return "the plant state is not finite"
+        if np.linalg.norm(x[4:7]) > max_distance_m:  # the free base's position
+            return f"the {what} is more than {max_distance_m:g} m from the origin"
+        return None
+
+    return run_simulator(
+        diagram=built.diagram, loggers=built.loggers,
+        set_initial_conditions=set_initial_conditions or at_initial_state,
+        duration_s=duration_s, random_seed=random_seed, progress=progress,
+        divergence_check=divergence, realtime_rate=realtime_rate,
+        meshcat=built.meshcat, frame_period_s=frame_period_s,
+        simulator_config=simulator_config)
+
+
+def simulate_scenario(built, scenario, signals, *, duration_s=None, **options):
+    """``simulate_built_robot`` for a built ``Scenario``: ``scenario.run``'s duration
+    (unless ``duration_s`` is given), seed, simulator config and replay frame period;
+    ``signals(logs)`` names the logged signals; the ``SimulationResult`` keeps ``built``.
+    ``options``: those of ``simulate_built_robot`` (progress, realtime_rate, initial
+    conditions, ...)."""
+    run = scenario.run
+    result = simulate_built_robot(
+        built, duration_s=run.duration_s if duration_s is None else duration_s,
+        random_seed=run.random_seed, simulator_config=run.simulator,
+        frame_period_s=run.visualization.publish_period, **options)
+    result.logs = signals(result.logs)
+    result.built = built
+    return result

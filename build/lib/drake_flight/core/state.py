@@ -1,0 +1,51 @@
+"""Drake's state layout <-> the papers' -- the one place that converts.
+
+Drake orders a free body's state as positions [q_WB (w, x, y, z), p_WB] and velocities
+[w_WB, v_WB], both velocities in the world frame, angular first. The papers write
+(p, q, v, omega) with omega in the body frame (Michieletto 2020), and a floating base's
+generalized velocity as nu = (v_B, w_B, q_dot_j) with wrenches as (force, torque)
+(Pucci 2017, Nava 2016).
+"""
+
+import numpy as np
+
+from drake_flight.core.quaternion import rotation
+from drake_flight.core.vec3 import conj, rotate
+
+STATE_SIZE = 13
+
+
+def split_free_body_state(x):
+    """(p (3,), q (4,) unit, v (3,) world, omega (3,) body) from a Drake free-body state."""
+    xs = x.tolist()
+    n = (xs[0] ** 2 + xs[1] ** 2 + xs[2] ** 2 + xs[3] ** 2) ** 0.5
+    q = [xs[0] / n, xs[1] / n, xs[2] / n, xs[3] / n]
+    omega_body = rotate(conj(q), xs[7:10])  # R^T omega_W
+    return x[4:7], np.array(q), x[10:13], np.array(omega_body)
+
+
+def join_free_body_state(p, q, v, omega_body):
+    """Drake free-body state (13,) from p, q, v (world) and omega (body)."""
+    q = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.concatenate([q, p, rotation(q) @ np.asarray(omega_body, float), v])
+
+
+def split_free_body_log(x):
+    """The same split for a log of states (N, 13): p, q, v, omega_body, each (N, k)."""
+    q = x[:, 0:4] / np.linalg.norm(x[:, 0:4], axis=1, keepdims=True)
+    omega_b = np.einsum("nji,nj->ni", rotation(q), x[:, 7:10])  # R^T omega_W per row
+    return x[:, 4:7], q, x[:, 10:13], omega_b
+
+
+def paper_order(nv, joint_v=None):
+    """Indices with nu_paper = v_drake[order]: the base's linear block first, then its
+    angular block, then the joint velocities in the order of ``joint_v`` (their Drake
+    indices; default Drake's own order)."""
+    joint_v = np.arange(6, nv) if joint_v is None else np.asarray(joint_v)
+    return np.concatenate([[3, 4, 5, 0, 1, 2], joint_v]).astype(int)
+
+
+def spatial_jacobian_to_paper(J_drake, order):
+    """A Drake spatial Jacobian (rows [w; v], columns Drake v) in the paper's order
+    (rows [v; w], columns nu)."""
+    return np.vstack([J_drake[3:6], J_drake[0:3]])[:, order]

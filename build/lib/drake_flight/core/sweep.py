@@ -1,0 +1,219 @@
+"""Parameter sweeps: the Cartesian product of a grid (x seeds), run in parallel with Dask.
+
+Each run is identified by its parameters (``run_id``), loads the scenario itself from
+its path and overrides (plain, picklable data), runs it with ``run`` into
+``DIR/runs/<run_id>/`` and returns one row: its parameters, seed, the scenario's scalar
+metrics, status (``ok``, ``failed``: the run stopped early, ``invalid``: rejected before
+simulating, ``error``: anything else) with its message, and wall time. A run whose
+``row.json`` exists is complete and is not run again (re-running resumes a sweep).
+Workers are processes (Drake Python systems are not thread-safe): a local cluster by
+default, or an existing Dask scheduler.
+"""
+
+import csv
+import itertools
+import json
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from drake_flight.core.errors import ConfigError
+
+#: The override a sweep sets per seed.
+SEED_KEY = "run.random_seed"
+
+
+def parse_grid(texts):
+    """['a.b=1,2,3', 'c=[[0,0],[1,1]]'] -> {'a.b': [1, 2, 3], 'c': [[0, 0], [1, 1]]}.
+
+    VALUES is a YAML list, or comma-separated YAML scalars.
+    """
+    grid = {}
+    for text in texts:
+        if "=" not in text:
+            raise ConfigError("--grid", "KEY=V1,V2,... (e.g. multirotor.controller.gains."
+                              "k_delta=0.5,1.3,3)", text)
+        key, values = text.split("=", 1)
+        try:
+            parsed = yaml.safe_load(values)
+            if not isinstance(parsed, list):
+                parsed = [yaml.safe_load(v) for v in values.split(",")]
+        except yaml.YAMLError as e:
+            raise ConfigError(f"--grid {key}", "YAML values", values) from e
+        if not parsed:
+            raise ConfigError(f"--grid {key}", "at least one value", values)
+        grid[key.strip()] = parsed
+    return grid
+
+
+def _slug(value):
+    text = json.dumps(value, separators=(",", ":")) if not isinstance(value, str) else value
+    return re.sub(r"[^A-Za-z0-9.+-]+", "_", text).strip("_")[:40]
+
+
+def sweep_points(grid, seeds=1):
+    """One dict per run: ``run_id``, ``params`` {key: value}, ``seed``."""
+    keys = list(grid)
+    points = []
+    for values in itertools.product(*(grid[k] for k in keys)):
+        for seed in range(seeds):
+            params = dict(zip(keys, values))
+            name = "__".join(f"{k.split('.')[-1]}={_slug(v)}" for k, v in params.items())
+            points.append({"run_id": f"{name}__seed={seed}" if name else f"seed={seed}",
+                           "params": params, "seed": seed})
+    return points
+
+
+def flatten_metrics(results, prefix=""):
+    """Scalars of a summary's ``results`` as flat {name: value}; a list of dicts such as
+    ``phases`` or ``segments`` becomes phase<i>_..., segment<i>_..."""
+    flat = {}
+    for key, value in (results or {}).items():
+        name = f"{prefix}{key}"
+        if isinstance(value, (int, float, bool)) or value is None:
+            flat[name] = value
+        elif isinstance(value, dict):
+            flat.update(flatten_metrics(value, f"{name}_"))
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            singular = key[:-1] if key.endswith("s") else key
+            for i, item in enumerate(value):
+                flat.update(flatten_metrics(item, f"{prefix}{singular}{i}_"))
+    return flat
+
+
+def run_point(scenario, overrides, point, out_dir):
+    """Run one sweep point in this process; returns its row (never raises)."""
+    from drake_flight.core.config import load_scenario
+    from drake_flight.core.run import run
+
+    start = time.perf_counter()
+    run_dir = Path(out_dir) / "runs" / point["run_id"]
+    row = {"run_id": point["run_id"], **point["params"], "seed": point["seed"]}
+    try:
+        sets = list(overrides) + [f"{k}={json.dumps(v)}" for k, v in point["params"].items()]
+        sets.append(f"{SEED_KEY}={point['seed']}")
+        loaded = load_scenario(scenario, sets)
+        summary = run(scenario=loaded, out_dir=run_dir, progress=False)
+        failure = summary.get("failure")
+        row.update(status=summary["status"], message="" if not failure else
+                   f"t = {failure['time_s']:.4f} s: {failure['cause']}")
+        row.update(flatten_metrics(summary.get("results")))
+    except ConfigError as e:
+        row.update(status="invalid", message=str(e))
+    except Exception as e:  # noqa: BLE001 -- a sweep reports, it does not stop
+        row.update(status="error", message=f"{type(e).__name__}: {e}")
+    row["wall_time_s"] = time.perf_counter() - start
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "row.json").write_text(json.dumps(row, default=float, indent=1))
+    return row
+
+
+def _completed(out_dir, point):
+    path = Path(out_dir) / "runs" / point["run_id"] / "row.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def sweep(*, scenario, grid, out_dir, seeds=1, workers=2, scheduler=None, overrides=(),
+          progress=True):
+    """Run the sweep; writes ``results.csv`` and summary plots; returns the rows."""
+    from drake_flight.core.config import load_scenario
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    load_scenario(scenario, list(overrides))  # validate the base first
+    points = sweep_points(grid, seeds)
+    rows = {p["run_id"]: r for p in points if (r := _completed(out, p)) is not None}
+    todo = [p for p in points if p["run_id"] not in rows]
+    if todo:
+        rows.update(_run_parallel(scenario, list(overrides), todo, out, workers, scheduler,
+                                  progress))
+    ordered = [rows[p["run_id"]] for p in points]
+    write_results(out / "results.csv", ordered)
+    plot_sweep(ordered, list(grid), out)
+    return ordered
+
+
+def _run_parallel(scenario, overrides, points, out, workers, scheduler, progress):
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    scenario = str(Path(scenario).resolve()) if Path(scenario).is_file() else str(scenario)
+    if scheduler:
+        client, cluster = Client(scheduler), None
+    else:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(points), unit="run")
+    rows = {}
+    try:
+        futures = [client.submit(run_point, scenario, overrides, p, str(out.resolve()),
+                                 key=f"drake_flight-{p['run_id']}-{time.time_ns()}", pure=False)
+                   for p in points]
+        for future in as_completed(futures):
+            row = future.result()
+            rows[row["run_id"]] = row
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return rows
+
+
+def write_results(path, rows):
+    columns = []
+    for row in rows:
+        columns += [k for k in row if k not in columns]
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=columns)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: json.dumps(v) if isinstance(v, (list, dict)) else v
+                             for k, v in row.items()})
+
+
+def plot_sweep(rows, keys, out, metrics=None):
+    """One PNG per swept key: each numeric metric against it (ok runs, mean over seeds)."""
+    import matplotlib.pyplot as plt
+
+    ok = [r for r in rows if r.get("status") == "ok"]
+    if not ok:
+        return
+    if metrics is None:  # numeric metrics, those that vary across the runs first; six
+        def numeric(k):
+            return [r.get(k) for r in ok if isinstance(r.get(k), (int, float))
+                    and not isinstance(r.get(k), bool) and np.isfinite(r.get(k))]
+        candidates = [k for k in ok[0] if k not in set(keys) | {"seed", "wall_time_s"}
+                      and not k.endswith(("_start_s", "_end_s")) and numeric(k)]
+        varying = [k for k in candidates if len(set(numeric(k))) > 1]
+        metrics = (varying or candidates)[:6]
+    if not metrics:
+        return
+    for key in keys:
+        labels = list(dict.fromkeys(json.dumps(r[key]) for r in ok))
+        fig, axes = plt.subplots(len(metrics), 1, figsize=(7, 2.2 * len(metrics)),
+                                 sharex=True, squeeze=False)
+        for ax, metric in zip(axes[:, 0], metrics):
+            for i, label in enumerate(labels):
+                values = [r[metric] for r in ok if json.dumps(r[key]) == label
+                          and r.get(metric) is not None]
+                ax.plot([i] * len(values), values, "o", color="tab:blue", alpha=0.4)
+                if values:
+                    ax.plot(i, np.mean(values), "s", color="k")
+            ax.set_ylabel(metric, fontsize=7)
+            ax.grid(alpha=0.3)
+        axes[-1, 0].set_xticks(range(len(labels)), labels, rotation=30, fontsize=7)
+        axes[-1, 0].set_xlabel(key)
+        fig.tight_layout()
+        fig.savefig(out / f"sweep_{_slug(key)}.png", dpi=90)
+        plt.close(fig)

@@ -1,0 +1,121 @@
+"""Typed config of a flying-humanoid scenario (Pucci et al. 2017, Sec. IV)."""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlantConfig
+
+from drake_flight.core.scenario import RunConfig
+
+from drake_flight.core.errors import ConfigError
+from drake_flight.core.validation import check_non_negative, check_positive, check_vector
+from drake_flight.flying_humanoid.systems import FlightGains
+
+
+@dataclass
+class ComReferenceConfig:
+    """r(t): ``velocity_steps`` (26) from r(0) = CoM(0), or ``helix`` (27)-(28)."""
+
+    kind: str = "velocity_steps"
+    velocities_m_s: list[list[float]] = field(
+        default_factory=lambda: [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+    switch_times_s: list[float] = field(default_factory=lambda: [10.0])
+    radius_m: float = 2.0
+    ramp_s: float = 10.0
+    angular_rate_rad_s: float = 0.3 * np.pi
+    climb_m_s: float = 1.0
+
+
+@dataclass
+class FlightControllerConfig:
+    period_s: float = 0.001
+    integral_form: str = "18"  # "18", "20" or "21"
+    model_error_factor: float = 1.0  # 1.1: Sec. IV-C's over-estimated model
+    solver: str = "qp"  # "qp": (23) with OSQP; "exact": (15) exactly, no bounds
+    gains: FlightGains = field(default_factory=FlightGains)
+
+
+@dataclass
+class TorqueLoopConfig:
+    period_s: float = 0.001
+    k_i: float = 1000.0  # K_I^s; K_P^s = 2 sqrt(K_I^s)
+
+
+@dataclass
+class FlyingHumanoidScenario:
+    """A flying-humanoid experiment (the ``flying_humanoid:`` section; the run block's
+    defaults are ``default_run``)."""
+
+    robot: str = "icub_flyer"  # shipped robot name or path to a robot YAML
+    robot_model_file: str = ""  # replaces the robot YAML's model_file if set
+    initial_joint_positions_rad: dict[str, float] = field(default_factory=dict)
+    # "given": start at initial_joint_positions_rad; "hover": the nearest posture whose
+    # jets can balance the weight within their limits (dynamics.hover_posture)
+    initial_posture: str = "given"
+    controller: FlightControllerConfig = field(default_factory=FlightControllerConfig)
+    torque_loop: TorqueLoopConfig = field(default_factory=TorqueLoopConfig)
+    reference: ComReferenceConfig = field(default_factory=ComReferenceConfig)
+    orientation_yaw_offset_deg: float = 0.0  # R_d = Rz(offset) R_B(0)
+
+
+def default_run():
+    """Run-block defaults: 20 s (Sec. IV), a 1 ms discrete plant (no contact)."""
+    return RunConfig(duration_s=20.0, plant=MultibodyPlantConfig(time_step=0.001))
+
+
+def validate_flying_humanoid(s, prefix="flying_humanoid"):
+    """Checks that can fail before simulating (the robot's names are checked on load)."""
+    from drake_flight.humanoid.robot import load_robot
+
+    robot, _ = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
+    if not robot.thrusters:
+        raise ConfigError(f"{prefix}.robot.thrusters", "at least one thruster (a flying robot)")
+    c = s.controller
+    check_positive(c.period_s, f"{prefix}.controller.period_s", "a positive period (s)")
+    check_positive(s.torque_loop.period_s, f"{prefix}.torque_loop.period_s",
+                   "a positive period (s)")
+    check_positive(s.torque_loop.k_i, f"{prefix}.torque_loop.k_i", "a positive gain")
+    if c.integral_form not in ("18", "20", "21"):
+        raise ConfigError(f"{prefix}.controller.integral_form", "'18', '20' or '21'",
+                          c.integral_form)
+    if c.solver not in ("qp", "exact"):
+        raise ConfigError(f"{prefix}.controller.solver", "'qp' or 'exact'", c.solver)
+    check_positive(c.model_error_factor, f"{prefix}.controller.model_error_factor",
+                   "a positive factor")
+    g, p = c.gains, f"{prefix}.controller.gains"
+    for name in ("k_p", "k_o") + (("k_d",) if g.k_d else ()):
+        values = check_vector(getattr(g, name), 6, f"{p}.{name}", "diagonal entries")
+        if np.any(values <= 0):
+            raise ConfigError(f"{p}.{name}", "positive diagonal entries (positive definite)",
+                              getattr(g, name))
+    n = len(robot.joint_names())
+    if len(g.posture) not in (0, 1, n) or not np.all(np.isfinite(g.posture)) \
+            or np.any(np.asarray(g.posture, float) <= 0):
+        raise ConfigError(f"{p}.posture", f"1 or {n} positive entries (K_P^p diagonal), or "
+                          "none for the robot YAML's posture_gains", g.posture)
+    for name in ("lambda_m", "lambda_p", "lambda_s", "max_thrust_rate_N_s",
+                 "max_joint_velocity_rad_s"):
+        check_positive(getattr(g, name), f"{p}.{name}", "a positive number")
+    check_non_negative(g.w_s_norm, f"{p}.w_s_norm", "a norm >= 0")
+    for name in s.initial_joint_positions_rad:
+        if name not in robot.joint_names():
+            raise ConfigError(f"{prefix}.initial_joint_positions_rad",
+                              f"names of controlled joints ({', '.join(robot.joint_names())})",
+                              name)
+    if s.initial_posture not in ("given", "hover"):
+        raise ConfigError(f"{prefix}.initial_posture", "'given' or 'hover'", s.initial_posture)
+    r = s.reference
+    if r.kind == "velocity_steps":
+        for i, v in enumerate(r.velocities_m_s):
+            check_vector(v, 3, f"{prefix}.reference.velocities_m_s[{i}]", "components (m/s)")
+        if len(r.switch_times_s) != len(r.velocities_m_s) - 1 or list(
+                r.switch_times_s) != sorted(r.switch_times_s):
+            raise ConfigError(f"{prefix}.reference.switch_times_s",
+                              "increasing times, one fewer than velocities_m_s",
+                              r.switch_times_s)
+    elif r.kind == "helix":
+        check_positive(r.radius_m, f"{prefix}.reference.radius_m", "a positive radius (m)")
+        check_positive(r.ramp_s, f"{prefix}.reference.ramp_s", "a positive time (s)")
+    else:
+        raise ConfigError(f"{prefix}.reference.kind", "'velocity_steps' or 'helix'", r.kind)
+    return robot

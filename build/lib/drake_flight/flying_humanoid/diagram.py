@@ -1,0 +1,172 @@
+"""Diagram of a flying-humanoid scenario (Pucci et al. 2017, Sec. IV).
+
+ComReference -> MomentumFlightController (1 kHz, QP (23)) -> u1 -> ThrustRateIntegrator
+  -> T -> Propeller (one per jet, thrust along the jet axis) -> MultibodyPlant (discrete)
+           u2* -> JointVelocityTorqueLoop (1 kHz) -> tau -> applied generalized forces
+The controller and the torque loop evaluate their own copy of the robot model (scaled by
+``model_error_factor``); the simulated robot is exact.
+"""
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from pydrake.math import RollPitchYaw, RotationMatrix
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, Propeller, PropellerInfo
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+from scipy.optimize import lsq_linear
+
+from drake_flight.flying_humanoid.model import FlyingHumanoidModel, hover_posture, joint_limits
+from drake_flight.core.errors import ConfigError
+from drake_flight.core.constants import GRAVITY
+from drake_flight.humanoid.plant import (
+    add_robot, com_positions, connect_joint_torques, posed_context, thruster_frame_pose)
+from drake_flight.humanoid.robot import load_robot
+from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
+from drake_flight.flying_humanoid.systems import (
+    ComReference, JointVelocityTorqueLoop, MomentumFlightController,
+    ThrustRateIntegrator)
+
+
+@dataclass
+class FlyingHumanoidDiagram:
+    diagram: object
+    plant: object
+    model_instance: object
+    controller: MomentumFlightController
+    torque_loop: JointVelocityTorqueLoop
+    integrator: ThrustRateIntegrator
+    robot: object
+    model: FlyingHumanoidModel  # of the simulated plant (for post-processing)
+    loggers: dict = field(default_factory=dict)
+    initial_state: np.ndarray = None
+    initial_thrust: np.ndarray = None
+    orientation_reference: np.ndarray = None  # R_d as a quaternion (w, x, y, z)
+    meshcat: object = None  # the Meshcat drawn into, or None
+
+
+def initial_state(plant, model, scenario, robot):
+    """Plant state at rest: base at the origin, joints at ``initial_joint_positions_rad``."""
+    return plant.GetPositionsAndVelocities(
+        posed_context(plant, model, scenario.initial_joint_positions_rad))
+
+
+def hover_thrust(quantities, robot):
+    """T within limits minimising |A T - m g e3| (the static hover of (9))."""
+    lo = [t.min_thrust_N for t in robot.thrusters]
+    hi = [t.max_thrust_N for t in robot.thrusters]
+    target = np.array([0, 0, quantities.mass * GRAVITY, 0, 0, 0])
+    return lsq_linear(quantities.A, target, bounds=(lo, hi)).x
+
+
+def build_flying_humanoid_diagram(scenario, *, meshcat=None):
+    """Build the diagram of a flying-humanoid ``Scenario``; returns its handles."""
+    run, scenario = scenario.run, scenario.section
+    robot, model_path = load_robot(scenario.robot, scenario.robot_model_file or None,
+                                   "flying_humanoid.robot")
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(run.plant, builder)
+    model = add_robot(plant, robot, model_path, "flying_humanoid.robot")
+    plant.Finalize()
+    sim_model = FlyingHumanoidModel(plant, model, robot)
+
+    # The controller's own (exact, continuous) copy of the robot; each system evaluates it
+    # on its own scratch context.
+    control_plant = MultibodyPlant(0.0)
+    control_instance = add_robot(control_plant, robot, model_path)
+    control_plant.Finalize()
+
+    def controller_model():
+        return FlyingHumanoidModel(control_plant, control_instance, robot)
+
+    x0 = initial_state(plant, model, scenario, robot)
+    q0 = sim_model.compute(x0, np.zeros(len(robot.thrusters)))
+    if sum(t.max_thrust_N for t in robot.thrusters) < q0.mass * GRAVITY:
+        raise ConfigError("flying_humanoid.robot.thrusters",
+                          f"total max thrust above the weight {q0.mass * GRAVITY:.1f} N",
+                          sum(t.max_thrust_N for t in robot.thrusters))
+    if scenario.initial_posture == "hover":
+        x0, T0, _ = hover_posture(sim_model, x0, gravity=GRAVITY)
+        q0 = sim_model.compute(x0, T0)
+    else:
+        T0 = hover_thrust(q0, robot)
+    c = scenario.controller
+    gains = replace(c.gains, posture=c.gains.posture or robot.posture_gains or [1.0])
+    lo = [t.min_thrust_N for t in robot.thrusters]
+    hi = [t.max_thrust_N for t in robot.thrusters]
+    controller = builder.AddNamedSystem("controller", MomentumFlightController(
+        model=controller_model(), gains=gains, period_s=c.period_s,
+        integral_form=c.integral_form, model_error_factor=c.model_error_factor,
+        posture_reference=x0[sim_model.joint_q], min_thrust_N=lo, max_thrust_N=hi,
+        joint_limits=joint_limits(plant, robot), solver=c.solver))
+    loop = builder.AddNamedSystem("torque_loop", JointVelocityTorqueLoop(
+        model=controller_model(), period_s=scenario.torque_loop.period_s,
+        k_i=scenario.torque_loop.k_i, model_error_factor=c.model_error_factor))
+    integrator = builder.AddNamedSystem("thrust_integrator", ThrustRateIntegrator(
+        min_thrust_N=lo, max_thrust_N=hi, period_s=c.period_s, initial_thrust_N=T0))
+    r = scenario.reference
+    reference = builder.AddNamedSystem("com_reference", ComReference(
+        kind=r.kind, start=q0.com, velocities=r.velocities_m_s, switch_times=r.switch_times_s,
+        radius=r.radius_m, ramp_s=r.ramp_s, omega=r.angular_rate_rad_s, climb=r.climb_m_s))
+    yaw = RollPitchYaw(0, 0, np.deg2rad(scenario.orientation_yaw_offset_deg)).ToQuaternion()
+    R_d = yaw.multiply(RotationMatrix(q0.R_B).ToQuaternion()).wxyz()
+    orientation = builder.AddNamedSystem("orientation_reference", ConstantVectorSource(R_d))
+    infos = []
+    for t in robot.thrusters:
+        body, X_BP = thruster_frame_pose(plant, model, t)
+        infos.append(PropellerInfo(body.index(), X_BP, 1.0, 0.0))
+    jets = builder.AddNamedSystem("jets", Propeller(infos))
+    state = plant.get_state_output_port(model)
+    thrust = integrator.GetOutputPort("thrust")
+    for system in (controller, loop):
+        builder.Connect(state, system.GetInputPort("state"))
+        builder.Connect(thrust, system.GetInputPort("thrust"))
+    builder.Connect(reference.get_output_port(), controller.GetInputPort("com_reference"))
+    builder.Connect(orientation.get_output_port(),
+                    controller.GetInputPort("orientation_reference"))
+    builder.Connect(controller.GetOutputPort("thrust_rate"), integrator.GetInputPort(
+        "thrust_rate"))
+    builder.Connect(controller.GetOutputPort("joint_velocity_reference"),
+                    loop.GetInputPort("joint_velocity_reference"))
+    builder.Connect(thrust, jets.get_command_input_port())
+    builder.Connect(plant.get_body_poses_output_port(), jets.get_body_poses_input_port())
+    builder.Connect(jets.get_output_port(), plant.get_applied_spatial_force_input_port())
+    connect_joint_torques(builder, plant, model, robot, loop.GetOutputPort("joint_torque"))
+    ports = {"state": state, "thrust": thrust, "com_reference": reference.get_output_port(),
+             "thrust_rate": controller.GetOutputPort("thrust_rate"),
+             "joint_velocity_reference": controller.GetOutputPort("joint_velocity_reference"),
+             "joint_torque": loop.GetOutputPort("joint_torque")}
+    for name, _ in MomentumFlightController.OUTPUTS:
+        ports[name] = controller.GetOutputPort(name)
+    loggers = add_logs_and_visualization(builder, ports, run, meshcat=meshcat)
+    diagram = builder.Build()
+    diagram.set_name("flying_humanoid")
+    return FlyingHumanoidDiagram(
+        diagram=diagram, plant=plant, model_instance=model, controller=controller,
+        torque_loop=loop, integrator=integrator, robot=robot, model=sim_model,
+        loggers=loggers, initial_state=x0, initial_thrust=T0, orientation_reference=R_d,
+        meshcat=meshcat)
+
+
+def flying_humanoid_signals(raw, built):
+    """Named signals: adds ``com_position``, ``base_quaternion``, ``base_position``,
+    ``joint_position`` and ``joint_velocity`` from the logged state."""
+    logs = dict(raw)
+    x = logs.pop("state")
+    m = built.model
+    logs["com_position"] = com_positions(built.plant, m.context, built.model_instance, x)
+    logs["com_reference"] = logs["com_reference"][:, 0:3]
+    logs["base_quaternion"] = x[:, 0:4]
+    logs["base_position"] = x[:, 4:7]
+    logs["joint_position"] = x[:, m.joint_q]
+    logs["joint_velocity"] = x[:, m.nq:][:, m.joint_v]
+    return logs
+
+
+def simulate_flying_humanoid(*, scenario, duration_s=None, meshcat=None, progress=False,
+                             realtime_rate=0.0):
+    """Build and simulate a flying-humanoid ``Scenario``; returns a ``SimulationResult``."""
+    built = build_flying_humanoid_diagram(scenario, meshcat=meshcat)
+    return simulate_scenario(built, scenario, lambda logs: flying_humanoid_signals(logs, built),
+                             duration_s=duration_s, progress=progress,
+                             realtime_rate=realtime_rate)

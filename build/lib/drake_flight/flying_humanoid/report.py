@@ -1,0 +1,130 @@
+"""Metrics and the paper's figures for flying-humanoid runs (Pucci et al. 2017, Figs. 2-5).
+
+CoM settling threshold: 5 cm. Orientation error: the angle between R_B and R_d.
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from drake_flight.core.metrics import settling_time, window_mean
+from drake_flight.core.quaternion import rotation
+from drake_flight.core.constants import GRAVITY
+
+COM_TOLERANCE_M = 0.05
+
+
+def orientation_error_angle(logs, R_d_quaternion):
+    """Angle (rad) between the base orientation and R_d, per sample."""
+    R_d = rotation(R_d_quaternion)
+    R_B = rotation(logs["base_quaternion"])
+    cos = (np.trace(R_d.T @ R_B, axis1=1, axis2=2) - 1) / 2
+    return np.arccos(np.clip(cos, -1, 1))
+
+
+def flying_humanoid_metrics(logs, scenario, robot, mass_kg, R_d_quaternion):
+    t = logs["time"]
+    e_c = np.linalg.norm(logs["com_position"] - logs["com_reference"], axis=1)
+    e_s = np.linalg.norm(logs["joint_velocity_reference"] - logs["joint_velocity"], axis=1)
+    h_w = np.linalg.norm(logs["momentum_error"][:, 3:6], axis=1)
+    starts = [0.0] + [s for s in scenario.reference.switch_times_s if s < t[-1]] \
+        if scenario.reference.kind == "velocity_steps" else [0.0]
+    ends = starts[1:] + [t[-1]]
+    segments = []
+    for start, end in zip(starts, ends):
+        segments.append({
+            "start_s": start, "end_s": float(end),
+            "com_settling_time_s": settling_time(t, e_c, COM_TOLERANCE_M, start, end),
+            "final_com_error_m": window_mean(t, e_c, max(start, end - 1.0), end),
+        })
+    thrust = logs["thrust"]
+    angle = orientation_error_angle(logs, R_d_quaternion)
+    late = t >= min(5.0, t[-1])
+    return {
+        "segments": segments,
+        "final_com_error_m": float(e_c[-1]),
+        "max_com_error_after_5s_m": float(e_c[late].max()),
+        "final_angular_momentum_error": float(h_w[-1]),
+        "final_joint_velocity_error_rad_s": float(e_s[-1]),
+        "max_joint_velocity_error_after_1s_rad_s": float(e_s[t >= min(1.0, t[-1])].max()),
+        "thrust_min_N": float(thrust.min()), "thrust_max_N": float(thrust.max()),
+        "thrust_limits_N": [[th.min_thrust_N, th.max_thrust_N] for th in robot.thrusters],
+        "thrust_to_weight_max": float((thrust.sum(axis=1) / (mass_kg * GRAVITY)).max()),
+        "final_orientation_error_deg": float(np.rad2deg(angle[-1])),
+        "max_orientation_error_after_5s_deg": float(np.rad2deg(angle[late].max())),
+        "qp_failures": int(np.sum(logs["qp_status"][1:] < 0.5)),
+    }
+
+
+def plot_flying_humanoid(logs, robot, mass_kg, R_d_quaternion, out_dir, orientation=False):
+    """Figs. 2-4 (and Fig. 5 when ``orientation``) as PNGs in ``out_dir``."""
+    import matplotlib.pyplot as plt
+
+    t = logs["time"]
+    e_c = logs["com_position"] - logs["com_reference"]
+    e_s = np.linalg.norm(logs["joint_velocity_reference"] - logs["joint_velocity"], axis=1)
+    h_w = np.linalg.norm(logs["momentum_error"][:, 3:6], axis=1)
+    second = (np.rad2deg(orientation_error_angle(logs, R_d_quaternion)),
+              "orientation error |R_B vs R_d| [deg]") if orientation else (
+        h_w, r"$|\tilde h^\omega|$ [kg m$^2$/s]")
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for i, name in enumerate("xyz"):
+        axes[0].plot(t, e_c[:, i], label=f"${name} - r_{name}$")
+    axes[0].set_ylabel("CoM error [m]")
+    axes[0].legend(fontsize=8)
+    axes[1].plot(t, second[0])
+    axes[1].set_ylabel(second[1])
+    axes[2].plot(t, e_s)
+    axes[2].set_ylabel(r"$|u_2^* - \dot s|$ [rad/s]")
+    axes[2].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle("Fig. 5 of Pucci et al. 2017" if orientation else "Fig. 2 of Pucci et al. 2017")
+    fig.tight_layout()
+    fig.savefig(out_dir / ("fig5.png" if orientation else "fig2.png"), dpi=100)
+    plt.close(fig)
+    groups = robot.joint_groups
+    fig, axes = plt.subplots(len(groups), 1, figsize=(8, 2.2 * len(groups)), sharex=True,
+                             squeeze=False)
+    start = 0
+    for ax, group in zip(axes[:, 0], groups):
+        for j, name in enumerate(group.joints):
+            ax.plot(t, logs["joint_torque"][:, start + j], lw=1, label=name)
+        start += len(group.joints)
+        ax.set_ylabel(f"{group.name}\n[N m]")
+        ax.legend(fontsize=6, ncol=3)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle("Fig. 3 of Pucci et al. 2017: joint torques")
+    fig.tight_layout()
+    fig.savefig(out_dir / "fig3.png", dpi=100)
+    plt.close(fig)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for i, name in enumerate("xyz"):
+        axes[0].plot(t, logs["com_reference"][:, i], label=f"$r_{name}$")
+    axes[0].set_ylabel("desired CoM r [m]")
+    axes[0].legend(fontsize=8)
+    for i, th in enumerate(robot.thrusters):
+        axes[1].plot(t, logs["thrust_rate"][:, i], label=th.frame)
+    axes[1].set_ylabel(r"$u_1^* = \dot T$ [N/s]")
+    axes[1].legend(fontsize=7)
+    axes[2].plot(t, logs["thrust"].sum(axis=1) / (mass_kg * GRAVITY))
+    axes[2].set_ylabel("thrust-to-weight")
+    axes[2].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle("Fig. 4 of Pucci et al. 2017")
+    fig.tight_layout()
+    fig.savefig(out_dir / "fig4.png", dpi=100)
+    plt.close(fig)
+
+
+def report(result, scenario, out_dir):
+    """Registry hook: Figs. 2-4 (and 5 with orientation control) of one run; returns
+    ``flying_humanoid_metrics``."""
+    built, section = result.built, scenario.section
+    plot_flying_humanoid(result.logs, built.robot, built.model.mass,
+                         built.orientation_reference, Path(out_dir),
+                         orientation=section.controller.integral_form != "18")
+    return flying_humanoid_metrics(result.logs, section, built.robot, built.model.mass,
+                                   built.orientation_reference)

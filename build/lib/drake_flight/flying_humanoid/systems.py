@@ -1,0 +1,337 @@
+"""Jet-powered humanoid flight (Pucci et al. 2017): thrust integrator, momentum QP, torque loop.
+
+- ``ThrustRateIntegrator``: T_{k+1} = clamp(T_k + h u1_k, T_min, T_max), input u1 = T_dot.
+- ``MomentumFlightController``: eqs. (6), (10), (14) with I as (18), (20) or (21), and
+  the QP (23) over (u1, u2) solved by OSQP each tick (built once, updated in place,
+  warm-started, status checked); ``solver="exact"`` instead satisfies (15) exactly
+  (minimum-norm, posture in the null space) for checking Theorem 1.
+- ``JointVelocityTorqueLoop``: (24)-(25), high-gain tracking of u2* = s_dot*.
+- ``ComReference``: r(t) and its first three derivatives, for (17)-(18), (26)-(28).
+
+Units: T in N, u1 in N/s, joint velocities in rad/s, torques in N m, momenta in kg m/s
+and kg m^2/s. Each system keeps its own plant context and QP as scratch that every tick
+overwrites: nothing that matters between ticks lives outside the Drake context.
+"""
+
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+
+import numpy as np
+from pydrake.solvers import MathematicalProgram
+from pydrake.systems.framework import LeafSystem
+
+from drake_flight.core.errors import SimulationFailure
+from drake_flight.core.quaternion import rotation
+from drake_flight.core.constants import GRAVITY
+from drake_flight.core.osqp import osqp
+from drake_flight.core.scratch import declare_scratch
+
+E3 = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+
+
+def _vee_skew(R):
+    """(skew(R))^vee of Lemma 1, skew(A) = (A - A^T)/2."""
+    S = 0.5 * (R - R.T)
+    return np.array([S[2, 1], S[0, 2], S[1, 0]])
+
+
+class ThrustRateIntegrator(LeafSystem):
+    """Jet thrusts T (k, N) integrating the rate input u1 = T_dot (N/s) every ``period_s``.
+
+    Ports: input ``thrust_rate`` (k), output ``thrust`` (k, held state). The thrust stays in
+    [min_thrust_N, max_thrust_N] per jet.
+    """
+
+    def __init__(self, *, min_thrust_N, max_thrust_N, period_s, initial_thrust_N):
+        super().__init__()
+        self.lo, self.hi = np.asarray(min_thrust_N, float), np.asarray(max_thrust_N, float)
+        self.period_s = float(period_s)
+        k = len(self.lo)
+        self._u1 = self.DeclareVectorInputPort("thrust_rate", k)
+        self._T = self.DeclareDiscreteState(np.clip(initial_thrust_N, self.lo, self.hi))
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
+        self.DeclareStateOutputPort("thrust", self._T)
+
+    def _update(self, context, state):
+        T = context.get_discrete_state(self._T).get_value()
+        state.set_value(self._T, np.clip(T + self.period_s * self._u1.Eval(context), self.lo,
+                                         self.hi))
+
+
+@dataclass
+class FlightGains:
+    """Sec. IV-A defaults. Bounds: thrust rates 100 N/s, joint velocities 45 deg/s (the
+    paper prints the units swapped against the vector sizes; this is iRonCub's choice)."""
+
+    k_p: list[float] = field(default_factory=lambda: [5.0] * 3 + [50.0] * 3)  # K_P diag
+    k_d: list[float] = field(default_factory=list)  # K_D diag; empty: 2 sqrt(K_P)
+    k_o: list[float] = field(default_factory=lambda: [10.0] * 6)  # K_O diag
+    lambda_m: float = 50.0
+    lambda_p: float = 1.0
+    lambda_s: float = 50.0
+    # K_P^p diag (1/s): one per joint or one for all; empty: the robot YAML's
+    # posture_gains (1 if it has none)
+    posture: list[float] = field(default_factory=list)
+    w_s_norm: float = 0.34  # |W_s|: W = 1 + W_s equalises the thrust rates
+    max_thrust_rate_N_s: float = 100.0
+    max_joint_velocity_rad_s: float = float(np.deg2rad(45.0))
+
+    def k_d_diag(self):
+        return np.asarray(self.k_d, float) if self.k_d else 2 * np.sqrt(np.asarray(self.k_p))
+
+
+class MomentumFlightController(LeafSystem):
+    """Momentum control of a jet-powered humanoid, Pucci et al. 2017, Theorem 1 and QP (23).
+
+    Input ports: ``state`` (plant state, nq + nv), ``thrust`` (k, N),
+    ``com_reference`` (12: r, r_dot, r_ddot, r_dddot), ``orientation_reference`` (4,
+    quaternion of R_d; used by I of (20), (21)).
+    Output ports (held discrete state): ``thrust_rate`` u1* (k, N/s),
+    ``joint_velocity_reference`` u2* (n, rad/s), ``momentum`` h and
+    ``momentum_reference`` h_d (6, linear first), ``momentum_error`` h_tilde (6),
+    ``xi`` xi_tilde (6), ``integral_term`` I (6), ``qp_status`` (1: 1 solved; a failed
+    solve stops the run with a ``SimulationFailure``) and ``qp_iterations`` (1, OSQP
+    iterations). (No wall-clock values: solve times are the benchmarks' to measure.)
+
+    ``model``: a ``FlyingHumanoidModel`` of the controller's own plant;
+    ``model_error_factor`` scales its mass, M, C v + G and J_h (1.1 in Sec. IV-C);
+    ``integral_form``: "18", "20" or "21"; ``posture_reference``: s_r (n, rad);
+    ``joint_limits``: (lower, upper) joint positions (rad): u2 is bounded so that the
+    joints would reach them no sooner than ``JOINT_LIMIT_HORIZON_S`` (an addition to (23c)).
+    """
+
+    JOINT_LIMIT_HORIZON_S = 0.2
+
+    OUTPUTS = (("momentum", 6), ("momentum_reference", 6), ("momentum_error", 6), ("xi", 6),
+               ("integral_term", 6), ("qp_status", 1), ("qp_iterations", 1))
+
+    def __init__(self, *, model, gains, period_s=0.001, integral_form="18",
+                 model_error_factor=1.0, posture_reference, min_thrust_N, max_thrust_N,
+                 joint_limits=None, solver="qp"):
+        super().__init__()
+        if integral_form not in ("18", "20", "21"):
+            raise ValueError("integral_form must be '18', '20' or '21'")
+        self.model, self.gains, self.period_s = model, gains, float(period_s)
+        self.form, self.factor, self.solver = integral_form, float(model_error_factor), solver
+        self.k, self.n = len(model.jets), len(model.joint_v)
+        self.nq = model.nq
+        self.s_r = np.asarray(posture_reference, float)
+        self.s_lo, self.s_hi = (np.full(len(self.s_r), -np.inf), np.full(len(self.s_r), np.inf)) \
+            if joint_limits is None else (np.asarray(joint_limits[0], float),
+                                          np.asarray(joint_limits[1], float))
+        self.T_lo, self.T_hi = np.asarray(min_thrust_N, float), np.asarray(max_thrust_N, float)
+        g = gains
+        self.K_P, self.K_D, self.K_O = (np.diag(g.k_p), np.diag(g.k_d_diag()),
+                                        np.diag(g.k_o))
+        self.K_tilde = self.K_P + self.K_D + np.linalg.inv(self.K_O)  # (14c)
+        posture = np.asarray(g.posture or [1.0], float)  # empty: 1 for every joint
+        if len(posture) == 1:  # one value for every joint
+            posture = np.full(self.n, posture[0])
+        if len(posture) != self.n:
+            raise ValueError(f"gains.posture: expected 1 or {self.n} entries, got {len(posture)}")
+        self.K_posture = np.diag(posture)
+        k = self.k
+        self.W = np.eye(k) + g.w_s_norm * (np.eye(k) - np.ones((k, k)) / k)
+        self._state = self.DeclareVectorInputPort("state", model.nq + model.nv)
+        self._thrust = self.DeclareVectorInputPort("thrust", k)
+        self._ref = self.DeclareVectorInputPort("com_reference", 12)
+        self._R_d = self.DeclareVectorInputPort("orientation_reference", 4)
+        self._integral = self.DeclareDiscreteState(6)  # integral of h_tilde
+        self._u1 = self.DeclareDiscreteState(k)
+        self._u2 = self.DeclareDiscreteState(self.n)
+        self._out = {name: self.DeclareDiscreteState(size) for name, size in self.OUTPUTS}
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
+        self.DeclareStateOutputPort("thrust_rate", self._u1)
+        self.DeclareStateOutputPort("joint_velocity_reference", self._u2)
+        for name, _ in self.OUTPUTS:
+            self.DeclareStateOutputPort(name, self._out[name])
+        # QP (23), built once per context (scratch); costs and bounds are updated in place
+        # every tick. The solver and its options are read-only, shared.
+        self.osqp, self.options = osqp(eps=1e-5)
+        self._scratch = declare_scratch(self, self.new_workspace)
+        self._offline = self.new_workspace()  # for calls outside a simulation
+        # Constant parts of (23a)-(23b) and (14a).
+        self.Q = np.zeros((k + self.n, k + self.n))
+        self.Q[:k, :k] = self.W
+        self.Q[k:, k:] = (g.lambda_p + g.lambda_s) * np.eye(self.n)
+        self.K_D_plus_1 = self.K_D + np.eye(6)
+
+    def new_workspace(self):
+        """Scratch of one context: the model's plant scratch and the QP (23) (program,
+        decision variables u = (u1, u2), cost and bounds)."""
+        n = self.k + self.n
+        prog = MathematicalProgram()
+        u = prog.NewContinuousVariables(n, "u")
+        cost = prog.AddQuadraticCost(np.eye(n), np.zeros(n), u, is_convex=True)
+        bounds = prog.AddBoundingBoxConstraint(-np.ones(n), np.ones(n), u)
+        return SimpleNamespace(plant=self.model.new_scratch(), prog=prog, u=u, cost=cost,
+                               bounds=bounds)
+
+    def terms(self, x, T, ref, q_Rd, integral, workspace=None):
+        """(15)'s delta, A, B, the posture task p and the diagnostics, at one state."""
+        ws = workspace or self._offline
+        mq = self.model.compute(x, T, dynamics=False, scratch=ws.plant)
+        f = self.factor
+        m, J_h = f * mq.mass, f * mq.J_h
+        v = x[self.nq:]
+        v_B, jv = v[0:6], self.model.joint_v
+        r, r_d, r_dd, r_ddd = ref[0:3], ref[3:6], ref[6:9], ref[9:12]
+        h = J_h @ v
+        h_d = np.concatenate([m * r_d, np.zeros(3)])  # (17) with h_d^omega = 0
+        h_d_dot = np.concatenate([m * r_dd, np.zeros(3)])
+        h_d_ddot = np.concatenate([m * r_ddd, np.zeros(3)])
+        h_tilde = h - h_d  # (6)
+        I = integral.copy()
+        if self.form in ("18", "21"):
+            I[0:3] = m * (mq.com - r)  # (18), (21)
+        if self.form in ("20", "21"):
+            R_d = rotation(q_Rd)
+            I[3:6] = f * mq.locked_inertia @ _vee_skew(R_d.T @ mq.R_B)  # (20), (21)
+        A = mq.A
+        h_tilde_dot = A @ T - m * GRAVITY * E3 - h_d_dot  # (7a)
+        F = -m * GRAVITY * E3 - h_d_dot + self.K_D @ h_tilde + self.K_P @ I  # (10b)
+        xi = A @ T + F  # (10a)
+        Lambda_b, Lambda_s = mq.Lambda[:, 0:6], mq.Lambda[:, jv]
+        delta = ((Lambda_b + self.K_tilde @ J_h[:, 0:6]) @ v_B
+                 + self.K_D_plus_1 @ h_tilde_dot + self.K_P @ I - h_d_ddot
+                 - self.K_tilde @ h_d)  # (14a)
+        B = Lambda_s + self.K_tilde @ J_h[:, jv]  # (14b)
+        s = x[self.model.joint_q]
+        p = -self.K_posture @ (s - self.s_r)  # (22)
+        return dict(delta=delta, A=A, B=B, p=p, h=h, h_d=h_d, h_tilde=h_tilde, xi=xi, I=I,
+                    quantities=mq)
+
+    def solve(self, t, terms, T, warm_start, s=None, workspace=None):
+        """(u1, u2, iterations): the QP (23), or (15) exactly (0 iterations)."""
+        g, k, n = self.gains, self.k, self.n
+        ws = workspace or self._offline
+        G = np.hstack([terms["A"], terms["B"]])
+        if self.solver == "exact":
+            G_pinv = np.linalg.pinv(G)
+            z = np.concatenate([np.zeros(k), terms["p"]])
+            u = -G_pinv @ terms["delta"] + (np.eye(k + n) - G_pinv @ G) @ z
+            return u[:k], u[k:], 0
+        H = 2 * (g.lambda_m * G.T @ G + self.Q)
+        c = 2 * (g.lambda_m * G.T @ terms["delta"]
+                 - np.concatenate([np.zeros(k), g.lambda_p * terms["p"]]))
+        ws.cost.evaluator().UpdateCoefficients(H, c, 0.0, True)  # convex by construction
+        v_max = np.full(n, g.max_joint_velocity_rad_s)
+        if s is not None:  # keep clear of the joint limits
+            horizon = self.JOINT_LIMIT_HORIZON_S
+            v_lo = np.maximum(-v_max, np.minimum((self.s_lo - s) / horizon, 0.0))
+            v_hi = np.minimum(v_max, np.maximum((self.s_hi - s) / horizon, 0.0))
+        else:
+            v_lo, v_hi = -v_max, v_max
+        h = self.period_s
+        lo = np.concatenate([np.maximum(-g.max_thrust_rate_N_s, (self.T_lo - T) / h), v_lo])
+        hi = np.concatenate([np.minimum(g.max_thrust_rate_N_s, (self.T_hi - T) / h), v_hi])
+        ws.bounds.evaluator().set_bounds(lo, np.maximum(hi, lo))
+        result = self.osqp.Solve(ws.prog, warm_start, self.options)
+        if not result.is_success():
+            raise SimulationFailure(t, "the momentum QP (23) failed: "
+                                       f"{result.get_solution_result()}")
+        u = result.GetSolution(ws.u)
+        return u[:k], u[k:], result.get_solver_details().iter
+
+    def _update(self, context, state):
+        x, T = self._state.Eval(context), self._thrust.Eval(context)
+        ws = self._scratch(context)
+        integral = context.get_discrete_state(self._integral).get_value()
+        terms = self.terms(x, T, self._ref.Eval(context), self._R_d.Eval(context), integral, ws)
+        warm = np.concatenate([context.get_discrete_state(self._u1).get_value(),
+                               context.get_discrete_state(self._u2).get_value()])
+        u1, u2, iterations = self.solve(context.get_time(), terms, T, warm,
+                                        x[self.model.joint_q], ws)
+        state.set_value(self._integral, integral + self.period_s * terms["h_tilde"])
+        state.set_value(self._u1, u1)
+        state.set_value(self._u2, u2)
+        for name, value in (("momentum", terms["h"]), ("momentum_reference", terms["h_d"]),
+                            ("momentum_error", terms["h_tilde"]), ("xi", terms["xi"]),
+                            ("integral_term", terms["I"]), ("qp_status", [1.0]),
+                            ("qp_iterations", [iterations])):
+            state.set_value(self._out[name], np.asarray(value, float))
+
+
+class JointVelocityTorqueLoop(LeafSystem):
+    """High-gain joint-velocity loop (24)-(25) of Pucci et al. 2017.
+
+    tau = b_bar + M_bar (K_P^s (u2* - s_dot) + K_I^s int (u2* - s_dot)), with M_bar, b_bar
+    of (24b) from the controller's model (scaled by ``model_error_factor``).
+    Ports: inputs ``state``, ``thrust`` (k), ``joint_velocity_reference`` (n); output
+    ``joint_torque`` (n, N m, held). Defaults K_I^s = 1e3, K_P^s = 2 sqrt(K_I^s).
+    """
+
+    def __init__(self, *, model, period_s=0.001, k_i=1e3, k_p=None, model_error_factor=1.0):
+        super().__init__()
+        self.model, self.period_s, self.factor = model, float(period_s), float(model_error_factor)
+        self.k_i, self.k_p = float(k_i), 2 * np.sqrt(k_i) if k_p is None else float(k_p)
+        n, k = len(model.joint_v), len(model.jets)
+        self._state = self.DeclareVectorInputPort("state", model.nq + model.nv)
+        self._thrust = self.DeclareVectorInputPort("thrust", k)
+        self._u2 = self.DeclareVectorInputPort("joint_velocity_reference", n)
+        self._integral = self.DeclareDiscreteState(n)
+        self._tau = self.DeclareDiscreteState(n)
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
+        self.DeclareStateOutputPort("joint_torque", self._tau)
+        self._scratch = declare_scratch(self, model.new_scratch)
+
+    def torque(self, x, T, u2, integral, scratch=None):
+        mq = self.model.compute(x, T, momentum=False, scratch=scratch)
+        M, b = self.factor * mq.M, self.factor * mq.b
+        base, jv = slice(0, 6), self.model.joint_v
+        I_bb, F_bs, H_ss = M[base, base], M[base][:, jv], M[np.ix_(jv, jv)]
+        F_I = np.linalg.solve(I_bb, F_bs).T  # F^T I^-1
+        M_bar = H_ss - F_I @ F_bs  # (24b)
+        b_bar = b[jv] - mq.f[jv] + F_I @ (mq.f[base] - b[base])
+        error = u2 - x[self.model.nq:][jv]
+        return b_bar + M_bar @ (self.k_p * error + self.k_i * integral), error
+
+    def _update(self, context, state):
+        integral = context.get_discrete_state(self._integral).get_value()
+        tau, error = self.torque(self._state.Eval(context), self._thrust.Eval(context),
+                                 self._u2.Eval(context), integral, self._scratch(context))
+        state.set_value(self._integral, integral + self.period_s * error)
+        state.set_value(self._tau, tau)
+
+
+class ComReference(LeafSystem):
+    """CoM reference r(t) and its first three derivatives, output ``com_reference`` (12).
+
+    ``kind="velocity_steps"``: r(0) = ``start``, r_dot = velocities[i] from switch_times
+    [i-1] (26). ``kind="helix"``: (27)-(28), amplitude ramping to ``radius`` over
+    ``ramp_s``, angular rate ``omega`` (rad/s), vertical speed ``climb`` (m/s).
+    """
+
+    def __init__(self, *, kind, start, velocities=(), switch_times=(), radius=2.0,
+                 ramp_s=10.0, omega=0.3 * np.pi, climb=1.0):
+        super().__init__()
+        self.kind, self.start = kind, np.asarray(start, float)
+        self.velocities = np.asarray(velocities, float).reshape(-1, 3)
+        self.switch_times = np.asarray(switch_times, float)
+        self.radius, self.ramp_s, self.omega, self.climb = radius, ramp_s, omega, climb
+        self.DeclareVectorOutputPort("com_reference", 12, self._calc)
+
+    def at(self, t):
+        if self.kind == "velocity_steps":
+            edges = np.concatenate([[0.0], self.switch_times, [np.inf]])
+            r = self.start.copy()
+            for i, v in enumerate(self.velocities):
+                r += v * max(min(t, edges[i + 1]) - edges[i], 0.0)
+            i = min(int(np.searchsorted(self.switch_times, t, side="right")),
+                    len(self.velocities) - 1)
+            return np.concatenate([r, self.velocities[i], np.zeros(6)])
+        w = self.omega
+        if t < self.ramp_s:
+            a, a1 = self.radius * t / self.ramp_s, self.radius / self.ramp_s
+        else:
+            a, a1 = self.radius, 0.0
+        c, s = np.cos(w * t), np.sin(w * t)
+        r = self.start + np.array([a * c, a * s, self.climb * t])
+        r1 = np.array([a1 * c - a * w * s, a1 * s + a * w * c, self.climb])
+        r2 = np.array([-2 * a1 * w * s - a * w * w * c, 2 * a1 * w * c - a * w * w * s, 0.0])
+        r3 = np.array([-3 * a1 * w * w * c + a * w ** 3 * s,
+                       -3 * a1 * w * w * s - a * w ** 3 * c, 0.0])
+        return np.concatenate([r, r1, r2, r3])
+
+    def _calc(self, context, output):
+        output.SetFromVector(self.at(context.get_time()))

@@ -1,0 +1,84 @@
+"""Centroidal quantities of a floating-base MultibodyPlant, and Lemma 1 of Nava et al. 2016.
+
+Drake's generalized velocity of a floating base is v = [w_B, v_B, q_dot_j] (world frame,
+angular first); the papers write nu = (v_B, w_B, q_dot_j). ``core.state.paper_order``
+gives the permutation between the two; everything called "paper" below uses nu's order and wrenches
+as (force, torque).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_flight.core.linalg import solve_spd
+from drake_flight.core.quaternion import skew
+
+
+def centroidal_momentum_matrix(M, p_base, com):
+    """J_h (6 x nv, rows: linear, angular about the CoM, world) with h = J_h v (Drake v).
+
+    The base rows of M v are the spatial momentum about the base origin (the generalized
+    force conjugate to [w_B, v_B] is the spatial force there); shifting it to the CoM
+    gives h (tested against Drake's CalcSpatialMomentumInWorldAboutPoint).
+    """
+    base_rows = M[0:6]  # [angular about Bo; linear]
+    r = np.asarray(p_base) - np.asarray(com)
+    return np.vstack([base_rows[3:6], base_rows[0:3] + skew(r) @ base_rows[3:6]])
+
+
+def bias_and_gravity(plant, context, forces):
+    """C(q, v) v + G(q) (Drake v order) in one inverse-dynamics call with v_dot = 0,
+    plus the model's other force elements (joint damping D v for URDFs that declare it).
+
+    ``forces`` (a ``MultibodyForces`` scratch) is refilled with the force elements --
+    gravity among them: ``CalcInverseDynamics`` alone leaves gravity out.
+    """
+    forces.SetZero()
+    plant.CalcForceElementsContribution(context, forces)
+    return plant.CalcInverseDynamics(context, np.zeros(plant.num_velocities()), forces)
+
+
+@dataclass
+class BlockDiagonalization:
+    """Lemma 1: v_bar = T nu = (c_dot, omega_c, q_dot_j); M_bar = T^-T M T^-1 (6a)."""
+
+    T: np.ndarray
+    T_inv: np.ndarray
+    M_bar: np.ndarray
+
+    @property
+    def M_b(self):
+        return self.M_bar[0:6, 0:6]
+
+    @property
+    def M_j(self):
+        return self.M_bar[6:, 6:]
+
+    def jacobian(self, J):
+        """J_bar = J T^-1 (6d) for a paper-order Jacobian J."""
+        return J @ self.T_inv
+
+    def generalized_forces(self, F):
+        """T^-T F: generalized forces in the new coordinates (e.g. h_bar without the
+        velocity term of (6b))."""
+        return self.T_inv.T @ F
+
+
+def block_diagonalize(M, p_base, com):
+    """Lemma 1 (4)-(6) for the paper-order mass matrix M (nu = (v_B, w_B, q_dot_j)).
+
+    Closed forms, no inversion beyond M_b's: with X of (4b) and A = M_b^-1 M_bj,
+    T = [[X, X A], [0, 1]], T^-1 = [[X^-1, -A], [0, 1]] (X^-1 = [[1, S(r)], [0, 1]]) and
+    M_bar = blkdiag(X^-T M_b X^-1, M_j - M_jb A) (the tests check it against T^-T M T^-1)."""
+    nv = len(M)
+    S = skew(np.asarray(com) - np.asarray(p_base))
+    X, X_inv = np.eye(6), np.eye(6)
+    X[0:3, 3:6], X_inv[0:3, 3:6] = -S, S  # (4b)
+    A = solve_spd(M[0:6, 0:6], M[0:6, 6:])
+    T, T_inv = np.eye(nv), np.eye(nv)
+    T[0:6, 0:6], T[0:6, 6:] = X, X @ A  # (4a)
+    T_inv[0:6, 0:6], T_inv[0:6, 6:] = X_inv, -A
+    M_bar = np.zeros_like(M)
+    M_bar[0:6, 0:6] = X_inv.T @ M[0:6, 0:6] @ X_inv
+    M_bar[6:, 6:] = M[6:, 6:] - M[6:, 0:6] @ A
+    return BlockDiagonalization(T=T, T_inv=T_inv, M_bar=M_bar)

@@ -1,0 +1,108 @@
+"""Putting a humanoid (``RobotConfig``) into a ``MultibodyPlant``: parsing with joint
+locking, joint actuators, thruster frames, and the plant-side helpers both humanoid
+papers use (posed states, CoM of logged states, the joint-torque input)."""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.primitives import MatrixGain
+
+from drake_flight.core.errors import ConfigError
+from drake_flight.core.model_files import add_model_file
+from drake_flight.core.quaternion import frame_with_z_axis
+
+
+@dataclass
+class PlantScratch:
+    """A plant context and force buffer that a model evaluation overwrites entirely (the
+    humanoid models' ``new_scratch()``; one per Drake context in the controllers)."""
+
+    context: object
+    forces: object
+
+
+def add_robot(plant, config, model_path, prefix="robot"):
+    """Add the robot to ``plant`` (not finalised); returns its model instance.
+
+    Joints outside the joint groups are locked (URDF and SDF alike); every controlled
+    joint gets a joint actuator if the model has none for it (effort limit
+    ``config.joint_effort_limit_N_m``). Names are checked here (``ConfigError``)."""
+    model_path = Path(model_path)
+    model = add_model_file(plant, model_path, config.joint_names(), f"{prefix}.model_file")
+    for kind_name, items in (("thrusters", config.thrusters), ("feet", config.feet)):
+        for i, item in enumerate(items):
+            if not plant.HasFrameNamed(item.frame, model):
+                raise ConfigError(f"{prefix}.{kind_name}[{i}].frame",
+                                  f"a frame of {model_path.name}", item.frame)
+    for group in config.joint_groups:
+        for j in group.joints:
+            if not plant.HasJointNamed(j, model):
+                raise ConfigError(f"{prefix}.joint_groups.{group.name}",
+                                  f"joints of {model_path.name}", j)
+            if plant.GetJointByName(j, model).num_velocities() != 1:
+                raise ConfigError(f"{prefix}.joint_groups.{group.name}",
+                                  "one-degree-of-freedom joints (revolute or prismatic)", j)
+    if not plant.HasBodyNamed(config.base_link, model):
+        raise ConfigError(f"{prefix}.base_link", f"a link of {model_path.name}",
+                          config.base_link)
+    actuated = {a.joint().name() for a in model_actuators(plant, model)}
+    for name in config.joint_names():
+        if name not in actuated:
+            plant.AddJointActuator(f"{name}_actuator", plant.GetJointByName(name, model),
+                                   config.joint_effort_limit_N_m)
+    return model
+
+
+def model_actuators(plant, model):
+    """The joint actuators of ``model`` in actuation-input order (works before Finalize,
+    where ``GetJointActuatorIndices(model)`` is still empty)."""
+    actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
+    return [a for a in actuators if a.joint().model_instance() == model]
+
+
+def connect_joint_torques(builder, plant, model, robot, torque_port):
+    """Connect ``torque_port`` (one torque per controlled joint, N m, in
+    ``robot.joint_names()`` order) to the plant's actuation input of ``model``; a
+    permutation gain is inserted only if the actuators are in another order."""
+    names = robot.joint_names()
+    order = [a.joint().name() for a in model_actuators(plant, model)]
+    port = plant.get_actuation_input_port(model)
+    if order == names:
+        builder.Connect(torque_port, port)
+        return
+    B = np.zeros((len(order), len(names)))
+    for row, name in enumerate(order):
+        if name in names:
+            B[row, names.index(name)] = 1.0
+    gain = builder.AddNamedSystem("joint_torque_to_actuators", MatrixGain(B))
+    builder.Connect(torque_port, gain.get_input_port())
+    builder.Connect(gain.get_output_port(), port)
+
+
+def thruster_frame_pose(plant, model, thruster):
+    """X_BP: pose in its body of a frame whose +z is the thrust direction (for Propeller)."""
+    frame = plant.GetFrameByName(thruster.frame, model)
+    R_FP = RotationMatrix(frame_with_z_axis(thruster.axis))
+    return frame.body(), frame.GetFixedPoseInBodyFrame() @ RigidTransform(R_FP)
+
+
+def posed_context(plant, model, joint_positions_rad=None, state=None):
+    """A new plant context at ``state`` (or the default state), with the named joints of
+    ``joint_positions_rad`` ({name: rad}) set."""
+    context = plant.CreateDefaultContext()
+    if state is not None:
+        plant.SetPositionsAndVelocities(context, state)
+    for name, value in (joint_positions_rad or {}).items():
+        plant.GetJointByName(name, model).set_angle(context, value)
+    return context
+
+
+def com_positions(plant, context, model_instance, states):
+    """CoM (N, 3) of ``model_instance`` for each logged plant state (N, nq + nv)."""
+    com = []
+    for x in states:
+        plant.SetPositionsAndVelocities(context, model_instance, x)
+        com.append(plant.CalcCenterOfMassPositionInWorld(context, [model_instance]))
+    return np.array(com)

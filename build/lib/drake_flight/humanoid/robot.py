@@ -1,0 +1,124 @@
+"""Humanoid robot descriptions: any URDF/SDF plus a small YAML naming its jets and joints.
+
+The YAML (``RobotConfig``) names the model file (relative to the YAML, or absolute), the
+floating base link, the thrusters (frame, unit thrust axis in that frame, thrust limits
+in N) and the controlled joints in groups; revolute joints of the model that no group
+names are locked (turned into fixed joints before parsing, for URDF and SDF alike). The
+robot's own defaults live in the YAML too: the flight posture gains, the joint effort
+limit of the actuators added for controlled joints that have none, and the sole material
+of a foot with no collision geometry. ``models/sdf/icub_flyer.yaml`` is the shipped
+example; for the real iRonCub-Mk1 the jets are ``l_arm_jet_turbine``,
+``r_arm_jet_turbine``, ``chest_l_jet_turbine``, ``chest_r_jet_turbine`` with axis -z.
+"""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.yaml import yaml_load_typed
+
+from drake_flight.core.errors import ConfigError
+from drake_flight.core.resources import MODELS_DIR
+from drake_flight.core.validation import check_non_negative, check_positive, check_unit_vector
+
+
+@dataclass
+class ThrusterConfig:
+    frame: str = ""
+    axis: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])  # in the frame
+    max_thrust_N: float = 100.0
+    min_thrust_N: float = 0.0
+
+
+@dataclass
+class FootConfig:
+    """A foot: its sole frame (origin at the sole centre, z up out of the ground) and the
+    rectangular sole (m) that bounds the centre of pressure."""
+
+    name: str = ""
+    frame: str = ""
+    length_m: float = 0.15  # along the sole frame's x
+    width_m: float = 0.07  # along its y
+
+
+@dataclass
+class SoleMaterial:
+    """Contact material of a sole (compliant hydroelastic): the shipped soles' and the one
+    given to a foot that has no collision geometry of its own."""
+
+    hydroelastic_modulus_Pa: float = 5e6
+    hunt_crossley_dissipation_s_per_m: float = 1.0
+    friction_coefficient: float = 1.0  # static = dynamic; Drake combines it with the ground's
+    thickness_m: float = 0.02  # of the box added under a foot without collision geometry
+
+
+@dataclass
+class JointGroup:
+    name: str = ""
+    joints: list[str] = field(default_factory=list)
+
+
+@dataclass
+class RobotConfig:
+    model_file: str = ""
+    base_link: str = "root_link"
+    thrusters: list[ThrusterConfig] = field(default_factory=list)
+    feet: list[FootConfig] = field(default_factory=list)
+    joint_groups: list[JointGroup] = field(default_factory=list)
+    # K_P^p of Pucci (23) for this robot: one entry per controlled joint, or one for all
+    # (empty: 1 1/s); a scenario's flying_humanoid.controller.gains.posture replaces it
+    posture_gains: list[float] = field(default_factory=list)
+    # effort limit (N m) of the actuator added to a controlled joint the model leaves
+    # without one (URDFs without transmissions); Drake clamps actuation to it
+    joint_effort_limit_N_m: float = float("inf")
+    sole_material: SoleMaterial = field(default_factory=SoleMaterial)
+
+    def joint_names(self):
+        return [j for g in self.joint_groups for j in g.joints]
+
+
+def load_robot(name_or_path, model_file=None, prefix="robot"):
+    """(RobotConfig, absolute model path) from a shipped name or a YAML path.
+
+    ``model_file`` replaces the YAML's model file (e.g. a user's copy of a URDF).
+    """
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = MODELS_DIR / f"{name_or_path}.yaml"
+    if not path.is_file():
+        raise ConfigError(prefix, "a shipped robot name (models/sdf/<name>.yaml) or a robot "
+                          "YAML file", str(name_or_path))
+    try:
+        config = yaml_load_typed(schema=RobotConfig, filename=str(path))
+    except RuntimeError as e:
+        raise ConfigError(str(path), "a robot YAML (model_file, base_link, thrusters, "
+                          "joint_groups)", str(e)) from e
+    model = Path(model_file or config.model_file)
+    if not model.is_absolute():
+        model = (path.parent if not model_file else Path.cwd()) / model
+    if not model.is_file():
+        raise ConfigError(f"{prefix}.model_file", "an existing URDF or SDF file", str(model))
+    for i, t in enumerate(config.thrusters):
+        check_unit_vector(t.axis, f"{prefix}.thrusters[{i}].axis")
+        if not 0 <= t.min_thrust_N < t.max_thrust_N:
+            raise ConfigError(f"{prefix}.thrusters[{i}]", "0 <= min_thrust_N < max_thrust_N",
+                              [t.min_thrust_N, t.max_thrust_N])
+    names = config.joint_names()
+    if len(set(names)) != len(names) or not names:
+        raise ConfigError(f"{prefix}.joint_groups", "distinct joint names, at least one", names)
+    for i, foot in enumerate(config.feet):
+        check_positive(foot.length_m, f"{prefix}.feet[{i}].length_m", "a positive length (m)")
+        check_positive(foot.width_m, f"{prefix}.feet[{i}].width_m", "a positive width (m)")
+    if len(config.posture_gains) not in (0, 1, len(names)) or not all(
+            np.isfinite(g) and g > 0 for g in config.posture_gains):
+        raise ConfigError(f"{prefix}.posture_gains", f"empty, 1 or {len(names)} positive "
+                          "entries", config.posture_gains)
+    if not config.joint_effort_limit_N_m > 0:
+        raise ConfigError(f"{prefix}.joint_effort_limit_N_m", "a positive limit (N m), or "
+                          ".inf", config.joint_effort_limit_N_m)
+    material = config.sole_material
+    for name in ("hydroelastic_modulus_Pa", "friction_coefficient", "thickness_m"):
+        check_positive(getattr(material, name), f"{prefix}.sole_material.{name}")
+    check_non_negative(material.hunt_crossley_dissipation_s_per_m,
+                       f"{prefix}.sole_material.hunt_crossley_dissipation_s_per_m")
+    return config, model

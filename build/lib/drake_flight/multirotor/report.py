@@ -1,0 +1,228 @@
+"""Metrics and the paper's figures for multirotor runs (Michieletto et al. 2020, Figs. 4-5).
+
+Thresholds used for settling times: position error 0.05 m, orientation error 2 deg.
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from drake_flight.core.logs import save_log, save_summary
+from drake_flight.core.run import run_status, write_single_run
+from drake_flight.core.metrics import attitude_error_angle, settling_time, window_mean
+from drake_flight.core.quaternion import quat_to_rpy, rpy_to_quat
+from drake_flight.core.constants import GRAVITY
+from drake_flight.multirotor.diagram import simulate_multirotor
+
+POSITION_TOLERANCE_M = 0.05
+ATTITUDE_TOLERANCE_RAD = np.deg2rad(2.0)
+
+
+def reference_quaternion(logs):
+    """q_r where k_q > 0 (phase with orientation reference), else q_d (as in Fig. 4)."""
+    use_ref = logs["orientation_gain"][:, 0] > 0
+    return np.where(use_ref[:, None], logs["reference_orientation"], logs["desired_quaternion"])
+
+
+def multirotor_metrics(logs, scenario, vehicle):
+    """Per-phase final errors and settling times, take-off time, rotor speed ranges."""
+    t = logs["time"]
+    e_p = np.linalg.norm(logs["position"] - logs["reference_position"], axis=1)
+    speed_cmd = np.sqrt(np.maximum(logs["rotor_command"], 0.0))
+    phases = [ph for ph in scenario.phases if ph.start_s < t[-1]]  # those that ran
+    ends = [min(ph.start_s, t[-1]) for ph in scenario.phases[1:len(phases)]] + [t[-1]]
+    out = {"phases": []}
+    for ph, end in zip(phases, ends):
+        tail = max(ph.start_s, end - 1.0)
+        m = {
+            "start_s": ph.start_s,
+            "end_s": float(end),
+            "final_position_error_m": window_mean(t, e_p, tail, end),
+            "position_settling_time_s": settling_time(t, e_p, POSITION_TOLERANCE_M,
+                                                      ph.start_s, end),
+            "steady_rotor_speed_min_hz": window_mean(
+                t, logs["rotor_speed"].min(axis=1), tail, end) / (2 * np.pi),
+            "steady_rotor_speed_max_hz": window_mean(
+                t, logs["rotor_speed"].max(axis=1), tail, end) / (2 * np.pi),
+        }
+        if ph.k_q > 0:
+            q_r = rpy_to_quat(ph.reference_rpy_rad)
+            err = attitude_error_angle(logs["quaternion"], q_r[None, :])
+            m["final_orientation_error_deg"] = np.rad2deg(window_mean(t, err, tail, end))
+            m["orientation_settling_time_s"] = settling_time(t, err, ATTITUDE_TOLERANCE_RAD,
+                                                             ph.start_s, end)
+        out["phases"].append(m)
+    z0 = logs["position"][0, 2]
+    lifted = np.nonzero(logs["position"][:, 2] > z0 + 0.01)[0]
+    out["take_off_time_s"] = float(t[lifted[0]]) if len(lifted) else float("nan")
+    out["max_commanded_rotor_speed_rad_s"] = float(speed_cmd.max())
+    out["min_commanded_rotor_speed_rad_s"] = float(speed_cmd.min())
+    out["esc_range_rad_s"] = [vehicle.min_rotor_speed_rad_s, vehicle.max_rotor_speed_rad_s]
+    out["final_position_error_m"] = float(e_p[-1])
+    out["final_f_over_mg"] = float(logs["f"][-1, 0] / (vehicle.mass_kg * GRAVITY))
+    return out
+
+
+def _phase_lines(ax, scenario):
+    for ph in scenario.phases[1:]:
+        ax.axvline(ph.start_s, color="0.6", lw=0.8, ls=":")
+
+
+def plot_fig4(logs, scenario, vehicle, path=None, title="zero-moment-direction control"):
+    """The eight panels of Fig. 4; written to ``path`` (PNG) if given, else returned."""
+    import matplotlib.pyplot as plt
+
+    t = logs["time"]
+    fig, axes = plt.subplots(8, 1, figsize=(8, 17), sharex=True)
+    xyz = ["x", "y", "z"]
+    colors = ["tab:red", "tab:green", "tab:blue", "tab:purple"]
+    ax = axes[0]
+    for i in range(3):
+        ax.plot(t, logs["position"][:, i], color=colors[i], label=f"$p_{xyz[i]}$")
+        ax.plot(t, logs["reference_position"][:, i], color=colors[i], ls="--", lw=1)
+    ax.set_ylabel("position [m]")
+    ax.legend(ncol=3, fontsize=8, loc="lower right")
+    ax = axes[1]
+    rpy = np.rad2deg(quat_to_rpy(logs["quaternion"]))
+    rpy_ref = np.rad2deg(quat_to_rpy(reference_quaternion(logs)))
+    for i, name in enumerate([r"\phi", r"\theta", r"\psi"]):
+        ax.plot(t, rpy[:, i], color=colors[i], label=f"${name}$")
+        ax.plot(t, rpy_ref[:, i], color=colors[i], ls="--", lw=1)
+    ax.set_ylabel("RPY [deg]\n(dashed: $q_r$ / $q_d$)")
+    ax.legend(ncol=3, fontsize=8)
+    panels = [
+        (logs["attitude_error"], [r"\eta_\Delta", r"\epsilon_{\Delta,x}", r"\epsilon_{\Delta,y}",
+                                  r"\epsilon_{\Delta,z}"], r"$q_\Delta$"),
+        (logs["angular_velocity_error"], ["x", "y", "z"], r"$\omega_\Delta$ [rad/s]"),
+        (logs["position"] - logs["reference_position"], ["x", "y", "z"], r"$e_p$ [m]"),
+        (logs["velocity"], ["x", "y", "z"], r"$e_v$ [m/s]"),
+    ]
+    for ax, (data, names, ylabel) in zip(axes[2:6], panels):
+        for i in range(data.shape[1]):
+            ax.plot(t, data[:, i], color=colors[i], label=f"${names[i]}$")
+        ax.set_ylabel(ylabel)
+        ax.legend(ncol=4, fontsize=8)
+    ax = axes[6]
+    ax.plot(t, logs["f"][:, 0], color="k", label="$f$")
+    ax.axhline(vehicle.mass_kg * GRAVITY, color="k", ls="--", lw=1, label="$mg$")
+    ax.set_ylabel("f [N]")
+    ax.legend(fontsize=8)
+    ax = axes[7]
+    speeds = logs["rotor_speed"] / (2 * np.pi)
+    for i in range(speeds.shape[1]):
+        ax.plot(t, speeds[:, i], lw=1, label=f"$\\omega_{i + 1}$")
+    ax.set_ylabel("rotor speed [Hz]\n($\\omega$/2$\\pi$)")
+    ax.set_xlabel("time [s]")
+    ax.legend(ncol=6, fontsize=7)
+    for ax in axes:
+        _phase_lines(ax, scenario)
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{title} (as Fig. 4 of Michieletto et al. 2020)")
+    fig.tight_layout()
+    return _save_or_return(fig, path, dpi=110)
+
+
+def _save_or_return(fig, path, dpi):
+    if path is None:
+        return fig
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return None
+
+
+def plot_fig5(runs, scenario, vehicle, path=None):
+    """Fig. 5: RPY of q_Delta, e_p, f and rotor speeds for each initial attitude.
+
+    ``runs``: list of (label, logs). Written to ``path`` (PNG) if given, else returned.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(4, 3, figsize=(13, 11), sharex=True)
+    cmap = plt.get_cmap("tab10")
+    for k, (label, logs) in enumerate(runs):
+        t = logs["time"]
+        c = cmap(k % 10)
+        rpy = np.rad2deg(quat_to_rpy(logs["attitude_error"]))
+        e_p = logs["position"] - logs["reference_position"]
+        for i in range(3):
+            axes[0, i].plot(t, rpy[:, i], color=c, lw=1, label=label if i == 0 else None)
+            axes[1, i].plot(t, e_p[:, i], color=c, lw=1)
+        axes[2, 0].plot(t, logs["f"][:, 0], color=c, lw=1)
+        speeds = logs["rotor_speed"] / (2 * np.pi)
+        axes[2, 1].plot(t, speeds.min(axis=1), color=c, lw=1)
+        axes[2, 2].plot(t, speeds.max(axis=1), color=c, lw=1)
+        axes[3, 0].plot(t, np.linalg.norm(e_p, axis=1), color=c, lw=1)
+        axes[3, 1].plot(t, np.rad2deg(2 * np.arccos(np.clip(np.abs(
+            logs["attitude_error"][:, 0]), 0, 1))), color=c, lw=1)
+        for j in range(speeds.shape[1]):
+            axes[3, 2].plot(t, speeds[:, j], color=c, lw=0.5)
+    titles = [[r"roll of $q_\Delta$ [deg]", r"pitch of $q_\Delta$ [deg]",
+               r"yaw of $q_\Delta$ [deg]"],
+              [r"$e_{p,x}$ [m]", r"$e_{p,y}$ [m]", r"$e_{p,z}$ [m]"],
+              ["f [N]", "min rotor speed [Hz]", "max rotor speed [Hz]"],
+              [r"$|e_p|$ [m]", r"angle of $q_\Delta$ [deg]", "rotor speeds [Hz]"]]
+    for i in range(4):
+        for j in range(3):
+            axes[i, j].set_title(titles[i][j], fontsize=9)
+            axes[i, j].grid(alpha=0.3)
+    axes[2, 0].axhline(vehicle.mass_kg * GRAVITY, color="k", ls="--", lw=1)
+    for j in range(3):
+        axes[3, j].set_xlabel("time [s]")
+    axes[3, 0].legend(fontsize=7, title=r"($\phi_0$, $\theta_0$) [deg]", title_fontsize=7,
+                      loc="upper right")
+    fig.suptitle("Fig. 5 of Michieletto et al. 2020: phase 2 from nine initial attitudes")
+    fig.tight_layout()
+    return _save_or_return(fig, path, dpi=100)
+
+
+def report(result, scenario, out_dir):
+    """Registry hook: ``fig4.png`` of one run; returns ``multirotor_metrics``."""
+    vehicle = result.built.vehicle
+    plot_fig4(result.logs, scenario.section, vehicle, Path(out_dir) / "fig4.png",
+              title=scenario.name)
+    return multirotor_metrics(result.logs, scenario.section, vehicle)
+
+
+def grid_label(rpy):
+    return f"({np.rad2deg(rpy[0]):+.0f}, {np.rad2deg(rpy[1]):+.0f})"
+
+
+def write_run(scenario, out, *, duration_s, meshcat, progress, log, live):
+    """Registry hook: a scenario with ``initial_attitude_grid_rpy_rad`` runs once per
+    initial attitude (Fig. 5; per-run folders under ``runs/``, ``fig5.png``, the stacked
+    ``log.npz`` and the first run in the replay); any other is one run."""
+    section = scenario.section
+    if not section.initial_attitude_grid_rpy_rad:
+        return write_single_run(simulate_multirotor, report, scenario, out,
+                                duration_s=duration_s, meshcat=meshcat, progress=progress,
+                                live=live)
+    runs, results = [], []
+    for i, rpy in enumerate(section.initial_attitude_grid_rpy_rad):
+        label = grid_label(rpy)
+        result = simulate_multirotor(scenario=scenario, duration_s=duration_s,
+                                     initial_rpy_rad=rpy,
+                                     meshcat=meshcat if i == 0 else None, progress=False)
+        run_dir = out / "runs" / f"run_{i:02d}"
+        run_dir.mkdir(parents=True, exist_ok=True)
+        save_log(run_dir / "log.npz", result.logs)
+        metrics = multirotor_metrics(result.logs, section, result.built.vehicle)
+        entry = {"initial_rpy_rad": rpy, "label": label, **metrics, **run_status(result)}
+        save_summary(run_dir / "summary.json", entry)
+        results.append(entry)
+        runs.append((label, result.logs))
+        if progress:
+            log(f"  grid run {i + 1}/{len(section.initial_attitude_grid_rpy_rad)} "
+                f"{label}: {entry['status']}, position settles in "
+                f"{metrics['phases'][0]['position_settling_time_s']:.2f} s")
+    n = min(len(logs["time"]) for _, logs in runs)
+    stacked = {k: np.stack([logs[k][:n] for _, logs in runs]) for k in runs[0][1] if k != "time"}
+    stacked["time"] = runs[0][1]["time"][:n]
+    save_log(out / "log.npz", stacked)
+    plot_fig5(runs, section, result.built.vehicle, out / "fig5.png")
+    settle = [r["phases"][0]["position_settling_time_s"] for r in results]
+    all_ok = all(r["status"] == "ok" for r in results)
+    return {"results": {"runs": results, "max_position_settling_time_s": float(np.max(settle)),
+                        "all_ok": all_ok},
+            "status": "ok" if all_ok else "failed"}

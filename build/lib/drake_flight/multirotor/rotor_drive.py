@@ -1,0 +1,91 @@
+"""Rotor actuation non-idealities of Michieletto et al. 2020, Sec. 7, as Drake blocks.
+
+The chain, each stage switchable: u (22) -> ESC (speed command, quantised) -> motor
+G(s) = 1/(1 + tau s) -> speed-dependent noise -> u = s^2 -> Drake ``Propeller``.
+Speeds s are rotor speed magnitudes in rad/s; the rotors spin one way (their sigma), so
+the thrust command u_i = sigma_i |omega_i| omega_i = s_i^2 >= 0 and a negative u from the
+controller saturates at the ESC's minimum speed.
+The motor is a C++ ``LinearSystem``, the speed-to-thrust stage a ``SymbolicVectorSystem``
+(C++); the ESC is a small numpy LeafSystem evaluated once per controller tick.
+"""
+
+import numpy as np
+from pydrake.symbolic import MakeVectorVariable
+from pydrake.systems.framework import LeafSystem
+from pydrake.systems.primitives import LinearSystem, SymbolicVectorSystem
+
+
+class EscQuantizer(LeafSystem):
+    """ESC: latches the rotor input u (n, (rad/s)^2) and outputs a speed command (rad/s).
+
+    s = clamp(sqrt(max(u, 0)), min_speed, max_speed), rounded to the nearest of 2^bits
+    levels over [min_speed, max_speed] when ``bits`` > 0 (``bits`` = 0: no rounding).
+    It samples its input every ``period_s`` s at ``offset_s`` (the scenario uses the
+    controller period, offset by one plant step: a 1 ms ESC latency by default) and
+    holds the result in its state, so nothing is recomputed between samples.
+    Ports: input ``rotor_command``, output ``speed_command``.
+    """
+
+    def __init__(self, *, n, min_speed, max_speed, bits, period_s, offset_s=0.0,
+                 initial_speed=None):
+        super().__init__()
+        self.min_speed, self.max_speed, self.bits = float(min_speed), float(max_speed), bits
+        self.step = quantisation_step(min_speed=min_speed, max_speed=max_speed,
+                                      bits=bits) if bits > 0 else 0.0
+        self._u = self.DeclareVectorInputPort("rotor_command", n)
+        s0 = np.zeros(n) if initial_speed is None else np.asarray(initial_speed, float)
+        self._s = self.DeclareDiscreteState(s0)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_s, offset_s, self._update)
+        self.DeclareStateOutputPort("speed_command", self._s)
+
+    def speed_command(self, u):
+        """The quantised speed (rad/s) for rotor inputs u."""
+        s = np.clip(np.sqrt(np.maximum(u, 0.0)), self.min_speed, self.max_speed)
+        if self.step:
+            s = self.min_speed + self.step * np.round((s - self.min_speed) / self.step)
+        return s
+
+    def _update(self, context, discrete_state):
+        discrete_state.set_value(self._s, self.speed_command(self._u.Eval(context)))
+
+
+def quantisation_step(*, min_speed, max_speed, bits):
+    """Speed step (rad/s) of a ``bits``-bit ESC over [min_speed, max_speed]."""
+    return (max_speed - min_speed) / (2 ** bits - 1)
+
+
+def make_motor(*, n, time_constant_s, period_s):
+    """First-order motor G(s) = 1/(1 + tau s) per rotor, exactly discretised (ZOH) at
+    ``period_s`` (s), or continuous when ``period_s`` is 0.
+
+    Input: speed command (n, rad/s). Output/state: rotor speed (n, rad/s).
+    """
+    eye = np.eye(n)
+    if period_s > 0:
+        a = float(np.exp(-period_s / time_constant_s))
+        system = LinearSystem(A=a * eye, B=(1 - a) * eye, C=eye, D=0 * eye,
+                              time_period=period_s)
+    else:
+        system = LinearSystem(A=-eye / time_constant_s, B=eye / time_constant_s, C=eye,
+                              D=0 * eye)
+    system.set_name("motor")
+    return system
+
+
+def make_thrust_command(*, n, relative_noise_std):
+    """Rotor speed to Propeller command u = (s (1 + std * w))^2.
+
+    Inputs: ``u0`` rotor speed s (n, rad/s) and, when ``relative_noise_std`` > 0, ``u1``
+    a standard normal sample w (n). Output: u (n), (rad/s)^2.
+    """
+    s = MakeVectorVariable(n, "s")
+    if relative_noise_std > 0:
+        w = MakeVectorVariable(n, "w")
+        inputs = np.concatenate([s, w])
+        out = [(si * (1 + relative_noise_std * wi)) ** 2 for si, wi in zip(s, w)]
+    else:
+        inputs = s
+        out = [si ** 2 for si in s]
+    system = SymbolicVectorSystem(input=inputs, output=out)
+    system.set_name("rotor_thrust_command")
+    return system

@@ -1,0 +1,10 @@
+# Nava et al. 2016: balancing on the left foot, rigid setup (the left sole welded to the
+# world), CoM reference 0.05 m sinusoid along y at 0.3 Hz, q_j^d = q_j(0); the classical law.
+description: "Balancer on one foot (rigid), classical law: CoM sinusoid 5 cm along y at 0.3 Hz, 30 s"
+run:
+  duration_s: 30.0
+balancing:
+  variant: classical
+  feet: [left]
+  setup: rigid
+  initial_joint_positions_rad: {l_knee: -0.2, l_hip_pitch: 0.1, l_ankle_pitch: 0.1, r_hip_pitch: 0.3, r_knee: -0.4, l_shoulder_roll: 0.3, r_shoulder_roll: -0.3}

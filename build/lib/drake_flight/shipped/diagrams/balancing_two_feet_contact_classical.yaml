@@ -1,0 +1,11 @@
+# Nava et al. 2016: balancing on both feet standing on a ground slab (compliant hydroelastic feet, SAP
+# contact with friction: the paper's Gazebo setup), torque-minimising contact wrenches from the QP (16)-(19),
+# CoM sinusoid 5 cm along y at 0.3 Hz, q_j^d = q_j(0); the classical law.
+description: "Balancer on two feet on the ground (hydroelastic feet, SAP contact with friction, QP (16)-(19)), classical law: CoM sinusoid 5 cm along y at 0.3 Hz, 30 s"
+run:
+  duration_s: 30.0
+balancing:
+  variant: classical
+  feet: [left, right]
+  setup: contact
+  initial_joint_positions_rad: {l_knee: -0.2, l_hip_pitch: 0.1, l_ankle_pitch: 0.1, r_knee: -0.2, r_hip_pitch: 0.1, r_ankle_pitch: 0.1, l_shoulder_roll: 0.3, r_shoulder_roll: -0.3}
