@@ -27,7 +27,7 @@ def ticks(built, scenario, samples=100, repeats=5):
         built.plant.GetMyMutableContextFromRoot(context), built.model_instance,
         built.initial_state)
     out = {"controller": [], "torque loop": []}
-    for t in np.linspace(0.05, scenario.duration_s, samples):
+    for t in np.linspace(0.05, scenario.run.duration_s, samples):
         simulator.AdvanceTo(t)
         for name, system in (("controller", built.controller),
                              ("torque loop", built.torque_loop)):
@@ -48,11 +48,11 @@ def floor(scenario):
     from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
     from drake_flight.humanoid.plant import add_robot, thruster_frame_pose
-from drake_flight.humanoid.robot import load_robot
+    from drake_flight.humanoid.robot import load_robot
 
-    robot, path = load_robot(scenario.robot)
+    robot, path = load_robot(scenario.section.robot)
     builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(scenario.plant, builder)
+    plant, _ = AddMultibodyPlant(scenario.run.plant, builder)
     model = add_robot(plant, robot, path)
     plant.Finalize()
     infos = [PropellerInfo(*(lambda b, X: (b.index(), X))(*thruster_frame_pose(
@@ -65,10 +65,10 @@ from drake_flight.humanoid.robot import load_robot
     builder.Connect(jets.get_output_port(), plant.get_applied_spatial_force_input_port())
     builder.Connect(zero.get_output_port(), plant.get_applied_generalized_force_input_port())
     for _ in range(10):
-        LogVectorOutput(plant.get_state_output_port(), builder, scenario.log_period_s)
+        LogVectorOutput(plant.get_state_output_port(), builder, scenario.run.log_period_s)
     simulator = Simulator(builder.Build())
     start = time.perf_counter()
-    simulator.AdvanceTo(scenario.duration_s)
+    simulator.AdvanceTo(scenario.run.duration_s)
     return time.perf_counter() - start
 
 
@@ -83,13 +83,12 @@ def main():
         print(f"{name} tick: median {np.median(us):.0f} us, p99 {np.percentile(us, 99):.0f} us")
     result = simulate_flying_humanoid(scenario=scenario)
     logs = result.logs
-    print(f"OSQP: median {np.median(logs['qp_iterations'][1:]):.0f} iterations, solve "
-          f"{np.median(logs['qp_solve_time'][1:]) * 1e6:.0f} us median")
-    print(f"simulation 1: {scenario.duration_s:.0f} s simulated in {result.wall_time_s:.2f} s "
+    print(f"OSQP: median {np.median(logs['qp_iterations'][1:]):.0f} iterations per solve")
+    print(f"simulation 1: {scenario.run.duration_s:.0f} s simulated in {result.wall_time_s:.2f} s "
           f"wall, real-time factor {result.realtime_factor:.2f}")
     wall = floor(scenario)
     print(f"floor (constant C++ thrusts, zero torques): {wall:.2f} s wall, real-time factor "
-          f"{scenario.duration_s / wall:.1f}")
+          f"{scenario.run.duration_s / wall:.1f}")
 
 
 if __name__ == "__main__":

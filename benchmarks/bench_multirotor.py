@@ -28,7 +28,7 @@ def simulate(scenario, constant_command=False):
     built = build_multirotor_diagram(scenario, constant_command=constant_command)
     result = run_simulator(diagram=built.diagram, loggers=built.loggers,
                            set_initial_conditions=lambda c: set_initial_conditions(built, c),
-                           duration_s=scenario.duration_s, random_seed=scenario.random_seed)
+                           duration_s=scenario.run.duration_s, random_seed=scenario.run.random_seed)
     return result
 
 
@@ -43,7 +43,7 @@ def controller_ticks(scenario, samples=200, repeats=20):
     set_initial_conditions(built, context)
     controller = built.controller
     times = []
-    for t in np.linspace(0.1, scenario.duration_s, samples):
+    for t in np.linspace(0.1, scenario.run.duration_s, samples):
         simulator.AdvanceTo(t)
         sub = controller.GetMyContextFromRoot(context)
         for i in range(repeats):
@@ -74,8 +74,8 @@ def main():
             result = simulate(s, constant_command=constant)
             walls.append(result.wall_time_s)
         wall = min(walls)
-        print(f"{label}: {scenario.duration_s:.0f} s simulated in {wall:.3f} s wall "
-              f"(best of {args.repeats}), real-time factor {scenario.duration_s / wall:.1f}")
+        print(f"{label}: {scenario.run.duration_s:.0f} s simulated in {wall:.3f} s wall "
+              f"(best of {args.repeats}), real-time factor {scenario.run.duration_s / wall:.1f}")
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ from drake_flight.core.sweep import sweep
 
 def main():
     grid_scenario = load_scenario("hexarotor_attitude_grid")
-    grid = {"multirotor.initial_rpy_rad": grid_scenario.initial_attitude_grid_rpy_rad}
+    grid = {"multirotor.initial_rpy_rad": grid_scenario.section.initial_attitude_grid_rpy_rad}
     overrides = ["multirotor.initial_attitude_grid_rpy_rad=[]"]
     rates = {}
     for workers in (1, 2):
