@@ -6,6 +6,7 @@ one scenario per paper succeeds."""
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -26,8 +27,14 @@ def run(args, **kw):
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
     base = tmp_path_factory.mktemp("wheel")
+    source = base / "source"  # a copy: building writes build/ and *.egg-info beside it
+    for name in ("drake_flight", "models", "diagrams"):
+        shutil.copytree(ROOT / name, source / name,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, source / name)
     run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(base / "dist"),
-         str(ROOT)])
+         str(source)])
     (wheel,) = (base / "dist").glob("drake_flight-*.whl")
     venv = base / "venv"
     run([sys.executable, "-m", "venv", str(venv)])
