@@ -23,7 +23,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 from drake_flight.balancing.model import BalancingModel
 from drake_flight.core.errors import ConfigError
 from drake_flight.humanoid.plant import (
-    add_robot, com_positions, connect_joint_torques, posed_context)
+    add_robot, connect_joint_torques, humanoid_signals, posed_context)
 from drake_flight.humanoid.robot import load_robot
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
 from drake_flight.balancing.balancer import ComSinusoid, MomentumBalancer
@@ -252,12 +252,8 @@ def sole_motion(model, states, feet):
 def balancing_signals(raw, built):
     """Adds ``com_position``, ``joint_position``, ``joint_position_reference`` and
     ``sole_motion`` (see ``sole_motion``)."""
-    logs = dict(raw)
-    x = logs.pop("state")
     m = built.model
-    logs["com_position"] = com_positions(m.plant, m.context, m.model, x)
-    logs["com_reference"] = logs["com_reference"][:, 0:3]
-    logs["joint_position"] = x[:, m.joint_q]
+    logs, x = humanoid_signals(raw, m)
     logs["joint_position_reference"] = np.tile(built.controller.q_d, (len(x), 1))
     logs["sole_motion"] = sole_motion(m, x, built.controller.feet)
     return logs

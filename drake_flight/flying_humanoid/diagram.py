@@ -20,7 +20,7 @@ from drake_flight.flying_humanoid.model import FlyingHumanoidModel, hover_postur
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.constants import GRAVITY
 from drake_flight.humanoid.plant import (
-    add_robot, com_positions, connect_joint_torques, posed_context, thruster_frame_pose)
+    add_robot, connect_joint_torques, humanoid_signals, posed_context, thruster_frame_pose)
 from drake_flight.humanoid.robot import load_robot
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
 from drake_flight.flying_humanoid.systems import (
@@ -151,14 +151,10 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None):
 def flying_humanoid_signals(raw, built):
     """Named signals: adds ``com_position``, ``base_quaternion``, ``base_position``,
     ``joint_position`` and ``joint_velocity`` from the logged state."""
-    logs = dict(raw)
-    x = logs.pop("state")
     m = built.model
-    logs["com_position"] = com_positions(built.plant, m.context, built.model_instance, x)
-    logs["com_reference"] = logs["com_reference"][:, 0:3]
+    logs, x = humanoid_signals(raw, m)
     logs["base_quaternion"] = x[:, 0:4]
     logs["base_position"] = x[:, 4:7]
-    logs["joint_position"] = x[:, m.joint_q]
     logs["joint_velocity"] = x[:, m.nq:][:, m.joint_v]
     return logs
 
