@@ -2,7 +2,8 @@
 
     drake-flight list
     drake-flight run SCENARIO [--out DIR] [--duration S] [--set KEY=VALUE ...]
-                     [--meshcat] [--quiet]
+                     [--meshcat [--interactive] [--rate R]] [--replay-controls LOG]
+                     [--quiet]
     drake-flight sweep SCENARIO --grid KEY=V1,V2,... [--grid ...] [--seeds N]
                      [--workers K] [--scheduler ADDRESS] [--set KEY=VALUE ...] --out DIR
 
@@ -38,6 +39,15 @@ def _parser():
                    "or --set run.random_seed=3 (VALUE is YAML; repeatable)")
     r.add_argument("--meshcat", action="store_true",
                    help="also serve the run live in Meshcat (prints the URL; real time)")
+    r.add_argument("--interactive", action="store_true",
+                   help="with --meshcat: steer the run with Meshcat sliders and buttons "
+                   "(references, gains, failures, pushes; pause/resume, stop and save); "
+                   "live.png in --out is redrawn every second")
+    r.add_argument("--rate", type=float, default=1.0, metavar="R",
+                   help="real-time rate of a --meshcat run (default 1.0)")
+    r.add_argument("--replay-controls", type=Path, default=None, metavar="LOG",
+                   help="replay the operator controls recorded in an interactive run's "
+                   "log.npz (no browser needed)")
     r.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     w = sub.add_parser("sweep", help="run a grid of scenario variants in parallel (Dask)",
                        description="Run the Cartesian product of --grid values (x --seeds) "
@@ -86,6 +96,11 @@ def main(argv=None):
         overrides = args.overrides + ([f"run.duration_s={args.duration!r}"]
                                       if args.duration is not None else [])
         scenario = load_scenario(args.scenario, overrides)
+        if args.interactive and not args.meshcat:
+            raise ConfigError("--interactive", "--meshcat as well (the controls live in "
+                              "the Meshcat page)", "--interactive alone")
+        if not (0 < args.rate < float("inf")):
+            raise ConfigError("--rate", "a positive, finite real-time rate", args.rate)
     except ConfigError as e:
         print(f"drake-flight: invalid scenario: {e}", file=sys.stderr)
         return 2
@@ -101,10 +116,15 @@ def main(argv=None):
     say(f"running {scenario.name} -> {out}")
     try:
         summary = run(scenario=scenario, out_dir=out, meshcat=meshcat,
-                      progress=not args.quiet, log=say)
+                      progress=not args.quiet, log=say, interactive=args.interactive,
+                      realtime_rate=args.rate, recorded_controls=args.replay_controls)
     except ConfigError as e:  # found while building the diagram, before the simulation
         print(f"drake-flight: invalid scenario: {e}", file=sys.stderr)
         return 2
+    if summary.get("status") == "interrupted":
+        say(f"stopped at t = {summary['failure']['time_s']:.2f} s; wrote "
+            f"{', '.join(sorted(p.name for p in Path(out).iterdir()))} in {out}")
+        return 0
     if summary.get("status") != "ok":
         failure = summary.get("failure") or {}
         print(f"drake-flight: run failed at t = {failure.get('time_s', float('nan')):.3f} s: "

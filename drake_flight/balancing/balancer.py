@@ -75,7 +75,8 @@ class MomentumBalancer(LeafSystem):
     """Momentum-based balancer: one foot (closed form (13)-(15)) or two feet (QP (16)-(19)).
 
     Input ports: ``state`` (Drake plant state), ``com_reference`` (9: x_c^d, its first
-    and second derivatives). Output ports (held discrete state): ``joint_torque`` (n,
+    and second derivatives), ``law`` (optional, 1: 0 classical, 1 stable, read every
+    tick; unconnected: ``variant``). Output ports (held discrete state): ``joint_torque`` (n,
     N m), ``momentum_error`` (6), ``joint_error_norm`` (1, rad), ``contact_wrench`` (6 per
     foot, force then torque, world axes at the sole), ``qp_status`` (1; 1 = closed form
     solved). (No wall-clock values: tick times are the benchmarks' to measure.)
@@ -101,10 +102,10 @@ class MomentumBalancer(LeafSystem):
         self.period_s = float(period_s)
         self.n = len(model.joint_v)
         self.K_p = np.diag(gains.k_p)
-        k_i = np.asarray(gains.k_i, float).copy()
-        if variant == "classical":
-            k_i[3:6] = 0.0  # (12)
-        self.K_i = np.diag(k_i)
+        k_i = np.asarray(gains.k_i, float)
+        self.K_i_of = {"stable": np.diag(k_i),
+                       "classical": np.diag(np.concatenate([k_i[:3], np.zeros(3)]))}  # (12)
+        self.K_i = self.K_i_of[variant]
         x0 = np.asarray(initial_state, float)
         self.q_d = x0[model.joint_q]
         q0 = model.compute(x0, self.feet)
@@ -114,6 +115,8 @@ class MomentumBalancer(LeafSystem):
         self.M_j_d = q0.lemma1.M_j
         self._state = self.DeclareVectorInputPort("state", model.nq + model.nv)
         self._ref = self.DeclareVectorInputPort("com_reference", 9)
+        # optional: the law per tick (0 classical, 1 stable; unconnected: ``variant``)
+        self._law = self.DeclareVectorInputPort("law", 1)
         self._integral = self.DeclareDiscreteState(3)  # int H~^omega (classical)
         self._tau = self.DeclareDiscreteState(self.n)
         self._wrench = self.DeclareDiscreteState(6 * len(self.feet))
@@ -204,10 +207,10 @@ class MomentumBalancer(LeafSystem):
             inverse = solve_spd(Lam @ M_Lam_t, M_Lam_t.T).T  # (Lam M_j Lam^T symmetric)
         return inverse, np.eye(self.n) - inverse @ Lam
 
-    def postural_shape(self, N, M_j):
+    def postural_shape(self, N, M_j, variant=None):
         """The matrix the postural gains scale: N_Lambda M_j for the stable law (23),
         M_j(q_j^d) for the classical inertia-scaled PD."""
-        return N @ M_j if self.variant == "stable" else self.M_j_d
+        return N @ M_j if (variant or self.variant) == "stable" else self.M_j_d
 
     def postural_gains(self, N, M_j):
         """(K_p^j, K_d^j) of (15c): ``posture_kp`` and ``posture_kd`` times
@@ -215,10 +218,13 @@ class MomentumBalancer(LeafSystem):
         shape = self.postural_shape(N, M_j)
         return self.gains.posture_kp * shape, self.gains.posture_kd * shape
 
-    def control(self, x, ref, integral_omega, t=0.0, warm_start=None, workspace=None):
+    def control(self, x, ref, integral_omega, t=0.0, warm_start=None, workspace=None,
+                variant=None):
         """(tau, f, H~, H_dot*, quantities, status) at plant state ``x`` (``workspace``: a
-        ``new_workspace()``; default the balancer's own offline one)."""
+        ``new_workspace()``; default the balancer's own offline one; ``variant``: the law
+        for this call, default the balancer's)."""
         ws = workspace or self._offline
+        variant = variant or self.variant
         q = self.model.compute(x, self.feet, scratch=ws.plant)
         L, m = q.lemma1, q.mass
         x_d, xd_dot, xd_ddot = ref[0:3], ref[3:6], ref[6:9]
@@ -227,9 +233,9 @@ class MomentumBalancer(LeafSystem):
         H_tilde = q.H - H_d
         e_q = q.q_j - self.q_d
         I = np.concatenate([m * (q.com - x_d), integral_omega])
-        if self.variant == "stable":
+        if variant == "stable":
             I[3:6] = self.J_G_omega_d @ e_q  # (22), (24)-(25)
-        H_star = H_d_dot - self.K_p @ H_tilde - self.K_i @ I  # (11a)
+        H_star = H_d_dot - self.K_p @ H_tilde - self.K_i_of[variant] @ I  # (11a)
         J_bar = L.jacobian(q.J)
         J_bar_j = J_bar[:, 6:]
         M_j = L.M_j
@@ -239,7 +245,7 @@ class MomentumBalancer(LeafSystem):
         M_inv = solve_spd(q.M, np.column_stack([q.h, q.J.T]))  # M^-1 [h, J^T]
         J_M_inv = q.J @ M_inv
         a = Lam_pinv @ (J_M_inv[:, 0] - q.J_dot_nu) + N @ (
-            q.h_bar[6:] - self.postural_shape(N, M_j) @ (  # K_p^j e_q + K_d^j q_dot_j
+            q.h_bar[6:] - self.postural_shape(N, M_j, variant) @ (  # K_p^j e_q + K_d^j q_dot_j
                 self.gains.posture_kp * e_q + self.gains.posture_kd * q.q_j_dot))
         T_f = -Lam_pinv @ J_M_inv[:, 1:] - N @ J_bar_j.T
         b_eq = H_star + m * GRAVITY * E3  # (10), (16c): sum_k J_bar_b,k^T f_k = b_eq
@@ -256,9 +262,13 @@ class MomentumBalancer(LeafSystem):
 
     def _update(self, context, state):
         integral = context.get_discrete_state(self._integral).get_value()
+        variant = None
+        if self._law.HasValue(context):
+            variant = "stable" if self._law.Eval(context)[0] >= 0.5 else "classical"
         tau, f, H_tilde, _, q, status = self.control(
             self._state.Eval(context), self._ref.Eval(context), integral, context.get_time(),
-            context.get_discrete_state(self._wrench).get_value(), self._scratch(context))
+            context.get_discrete_state(self._wrench).get_value(), self._scratch(context),
+            variant)
         state.set_value(self._integral, integral + self.period_s * H_tilde[3:6])
         state.set_value(self._tau, tau)
         state.set_value(self._wrench, f)
@@ -301,3 +311,34 @@ class ComSinusoid(LeafSystem):
 
     def _calc(self, context, output):
         output.SetFromVector(self.at(context.get_time()))
+
+
+class SteeredComSinusoid(LeafSystem):
+    """x_c^d(t) = x_c(0) + offset e_y + A sin(phi) e_axis with phi_dot = 2 pi f, for a run
+    steered live: input ``sinusoid`` (3: offset along y (m), amplitude A (m), frequency f
+    (Hz)); the phase phi is discrete state (advanced every ``period_s``), so a new
+    frequency continues the wave. Output ``com_reference`` (9: m, m/s, m/s^2)."""
+
+    def __init__(self, *, start, axis=1, period_s=0.001):
+        super().__init__()
+        self.start, self.axis, self.period_s = np.asarray(start, float), axis, period_s
+        self._input = self.DeclareVectorInputPort("sinusoid", 3)
+        self._phase = self.DeclareDiscreteState(1)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
+        self.DeclareVectorOutputPort("com_reference", 9, self._calc)
+
+    def _update(self, context, state):
+        phase = context.get_discrete_state(self._phase).get_value()[0]
+        state.set_value(self._phase, [phase + 2 * np.pi * self._input.Eval(context)[2]
+                                      * self.period_s])
+
+    def _calc(self, context, output):
+        offset, A, f = self._input.Eval(context)
+        phase = context.get_discrete_state(self._phase).get_value()[0]
+        w = 2 * np.pi * f
+        e = np.zeros(3)
+        e[self.axis] = 1.0
+        start = self.start + np.array([0.0, offset, 0.0])
+        output.SetFromVector(np.concatenate([start + A * np.sin(phase) * e,
+                                             A * w * np.cos(phase) * e,
+                                             -A * w * w * np.sin(phase) * e]))

@@ -26,7 +26,9 @@ from drake_flight.humanoid.plant import (
     add_robot, connect_joint_torques, humanoid_signals, posed_context)
 from drake_flight.humanoid.robot import load_robot
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
-from drake_flight.balancing.balancer import ComSinusoid, MomentumBalancer
+from drake_flight.balancing.balancer import ComSinusoid, MomentumBalancer, SteeredComSinusoid
+from drake_flight.balancing.interactive import operator_controls
+from drake_flight.core.interactive import BodyForce, OperatorInputs
 
 
 @dataclass
@@ -161,8 +163,12 @@ def _context_at(plant, x):
     return posed_context(plant, None, state=x)
 
 
-def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False):
+def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False, operator=None):
     """Build the diagram of a balancing ``Scenario``.
+
+    ``operator``: ``make_source(controls)`` of ``core.interactive`` (live Meshcat or a
+    recorded session): the CoM sinusoid, a push on the base and the law then come from
+    the operator's controls (``balancing.interactive``).
 
     ``zero_torque``: the balancer's torques replaced by a C++ zero source (the
     benchmark's floor; the balancer and its loggers are left out)."""
@@ -204,12 +210,29 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False):
     sim_model = BalancingModel(control_plant, control_instance, robot)
     com0 = sim_model.compute(x0, []).com
     r = scenario.reference
-    reference = builder.AddNamedSystem("com_reference", ComSinusoid(
-        start=com0, amplitude_m=r.amplitude_m, frequency_hz=r.frequency_hz, axis=r.axis,
-        ramp_s=r.ramp_s))
     n = len(robot.joint_names())
     state = plant.get_state_output_port(model)
+    operator_block = None
+    if operator is None:
+        reference = builder.AddNamedSystem("com_reference", ComSinusoid(
+            start=com0, amplitude_m=r.amplitude_m, frequency_hz=r.frequency_hz, axis=r.axis,
+            ramp_s=r.ramp_s))
+    else:  # steered from Meshcat (or a recorded session)
+        controls, outputs = operator_controls(scenario)
+        operator_block = builder.AddNamedSystem("operator", OperatorInputs(
+            controls=controls, source=operator(controls), outputs=outputs))
+        reference = builder.AddNamedSystem("com_reference", SteeredComSinusoid(
+            start=com0, axis=r.axis, period_s=scenario.controller_period_s))
+        builder.Connect(operator_block.GetOutputPort("sinusoid"), reference.get_input_port())
+        push = builder.AddNamedSystem("push", BodyForce(
+            plant.GetBodyByName(robot.base_link, model).index()))
+        builder.Connect(operator_block.GetOutputPort("push_force"), push.get_input_port())
+        builder.Connect(push.get_output_port(), plant.get_applied_spatial_force_input_port())
     ports = {"state": state, "com_reference": reference.get_output_port()}
+    if operator_block is not None:
+        ports["operator_controls"] = operator_block.GetOutputPort("controls")
+        for name in ("push_force", "law"):
+            ports[name] = operator_block.GetOutputPort(name)
     if zero_torque:
         zero = builder.AddNamedSystem("zero_torque", ConstantVectorSource(np.zeros(n)))
         connect_joint_torques(builder, plant, model, robot, zero.get_output_port())
@@ -217,6 +240,8 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False):
         builder.AddNamedSystem("balancer", controller)
         builder.Connect(state, controller.GetInputPort("state"))
         builder.Connect(reference.get_output_port(), controller.GetInputPort("com_reference"))
+        if operator_block is not None:
+            builder.Connect(operator_block.GetOutputPort("law"), controller.GetInputPort("law"))
         connect_joint_torques(builder, plant, model, robot,
                               controller.GetOutputPort("joint_torque"))
         ports["joint_torque"] = controller.GetOutputPort("joint_torque")
@@ -260,9 +285,10 @@ def balancing_signals(raw, built):
 
 
 def simulate_balancing(*, scenario, duration_s=None, meshcat=None, progress=False,
-                       realtime_rate=0.0):
-    """Build and simulate a balancing ``Scenario``; returns a ``SimulationResult``."""
-    built = build_balancing_diagram(scenario, meshcat=meshcat)
+                       realtime_rate=0.0, operator=None, **session):
+    """Build and simulate a balancing ``Scenario``; returns a ``SimulationResult``
+    (``operator`` and ``session``: an interactive run, see ``simulate_scenario``)."""
+    built = build_balancing_diagram(scenario, meshcat=meshcat, operator=operator)
     return simulate_scenario(built, scenario, lambda logs: balancing_signals(logs, built),
                              duration_s=duration_s, progress=progress,
-                             realtime_rate=realtime_rate)
+                             realtime_rate=realtime_rate, **session)

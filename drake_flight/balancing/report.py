@@ -77,3 +77,10 @@ def report(result, scenario, out_dir):
     plot_balancing(result.logs, stability, Path(out_dir),
                    f"{scenario.name} ({section.variant} law)")
     return {**balancing_metrics(result.logs), "stability": stability}
+
+
+#: The interactive run's live.png: joint-error norm, momentum error, CoM error.
+LIVE_PANELS = (("|q_j - q_j^d| [rad]", lambda logs: logs["joint_error_norm"][:, 0]),
+               ("|H~|", lambda logs: np.linalg.norm(logs["momentum_error"], axis=1)),
+               ("|CoM error| [m]", lambda logs: np.linalg.norm(
+                   logs["com_position"] - logs["com_reference"], axis=1)))

@@ -35,6 +35,9 @@ class Paper:
       replaces the generic simulate + log + report of ``core.run`` (e.g. a grid of runs);
       returns the summary entries (``results``, ``status``, ...).
     - ``random_sources``: whether the diagram draws random numbers (seeds matter).
+    - ``live_panels``: the key signals of an interactive run's ``live.png``, a list of
+      (y label, fn(logs) -> array); empty if the paper has no Meshcat controls (its
+      ``build``/``simulate`` then take no ``operator``).
     """
 
     key: str
@@ -47,6 +50,7 @@ class Paper:
     default_run: Callable = RunConfig
     write_run: Optional[Callable] = None
     random_sources: bool = True
+    live_panels: tuple = ()
 
 
 _PAPERS = {}

@@ -10,7 +10,10 @@ import time
 from pathlib import Path
 
 from drake_flight.core.config import scenario_tree
-from drake_flight.core.logs import save_log, save_replay, save_summary
+from drake_flight.core.errors import ConfigError
+from drake_flight.core.interactive import (
+    LivePanel, MeshcatControls, RecordedControls, SessionButtons)
+from drake_flight.core.logs import load_log, save_log, save_replay, save_summary
 from drake_flight.core.registry import get_paper
 
 
@@ -23,6 +26,10 @@ def new_meshcat():
 
 def run_status(result):
     """Summary entries of a ``SimulationResult``: status, failure, simulated time, RTF."""
+    if result.failure is None and result.stopped_at_s is not None:
+        return {"status": "interrupted", "failure": {
+            "time_s": result.stopped_at_s, "cause": "stopped and saved by the operator"},
+            "simulated_s": result.sim_time_s, "realtime_factor": result.realtime_factor}
     return {"status": "failed" if result.failure else "ok",
             "failure": None if result.failure is None else {
                 "time_s": result.failure.time, "cause": result.failure.cause},
@@ -30,38 +37,71 @@ def run_status(result):
 
 
 def write_single_run(simulate, report, scenario, out, *, duration_s, meshcat, progress,
-                     live):
+                     realtime_rate=0.0, **interactive):
     """The generic run: ``simulate`` (a ``Paper.simulate``), save ``log.npz``, ``report``
-    (a ``Paper.report``: figures and scalar results) and the status."""
+    (a ``Paper.report``: figures and scalar results) and the status. ``interactive``:
+    ``operator``, ``session_buttons``, ``live_panel`` of an interactive run."""
     result = simulate(scenario=scenario, duration_s=duration_s, meshcat=meshcat,
-                      progress=progress, realtime_rate=1.0 if live else 0.0)
+                      progress=progress, realtime_rate=realtime_rate, **interactive)
     save_log(Path(out) / "log.npz", result.logs)
     results = report(result, scenario, out)
     return {"results": results, **run_status(result)}
 
 
-def run(*, scenario, out_dir, duration_s=None, meshcat=None, progress=True, log=print):
+def operator_options(paper, scenario, out, meshcat, interactive, recorded_controls):
+    """The ``operator``/``session_buttons``/``live_panel`` options of ``Paper.simulate``
+    for an interactive or replayed run ({} otherwise); ``ConfigError`` when the paper or
+    the inputs do not allow it."""
+    if not interactive and recorded_controls is None:
+        return {}
+    if not paper.live_panels:
+        raise ConfigError("--interactive", f"a paper with Meshcat controls (not {paper.key})",
+                          scenario.name)
+    if recorded_controls is not None:
+        try:
+            log = load_log(recorded_controls)
+            recorded = RecordedControls(log["time"], log["operator_controls"])
+        except (OSError, KeyError, ValueError) as e:
+            raise ConfigError("--replay-controls", "the log.npz of an interactive run "
+                              "(with operator_controls)", str(recorded_controls)) from e
+        return {"operator": lambda controls: recorded}
+    if meshcat is None:
+        raise ConfigError("--interactive", "--meshcat (the sliders live in the browser)",
+                          "no Meshcat")
+    return {"operator": lambda controls: MeshcatControls(meshcat, controls),
+            "session_buttons": SessionButtons(meshcat),
+            "live_panel": LivePanel(out / "live.png", paper.live_panels)}
+
+
+def run(*, scenario, out_dir, duration_s=None, meshcat=None, progress=True, log=print,
+        interactive=False, realtime_rate=1.0, recorded_controls=None):
     """Simulate a ``Scenario`` and write its run folder; returns the summary dict.
 
-    ``meshcat``: a Meshcat to draw into live at real time (its URL is the caller's to
-    print); by default a private one records the replay. ``duration_s`` replaces
-    ``scenario.run.duration_s``.
+    ``meshcat``: a Meshcat to draw into live at ``realtime_rate`` (its URL is the
+    caller's to print); by default a private one records the replay. ``duration_s``
+    replaces ``scenario.run.duration_s``. ``interactive`` (needs ``meshcat``): the
+    paper's sliders and buttons steer the run through the diagram's input ports, with
+    pause/resume and stop-and-save buttons and ``live.png`` redrawn every second; the log
+    keeps the controls as ``operator_controls``. ``recorded_controls``: a ``log.npz`` of
+    an interactive run whose controls are replayed (no Meshcat needed).
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     paper = get_paper(scenario.paper)
+    extra = operator_options(paper, scenario, out, meshcat, interactive, recorded_controls)
+    out.mkdir(parents=True, exist_ok=True)
     live = meshcat is not None
     meshcat = meshcat if live else new_meshcat()
     summary = {"scenario": scenario.name, "description": scenario.description,
                "paper": paper.key, "configuration": scenario_tree(scenario)}
     start = time.perf_counter()
+    rate = realtime_rate if live else 0.0
     if paper.write_run is not None:
         entries = paper.write_run(scenario, out, duration_s=duration_s, meshcat=meshcat,
-                                  progress=progress, log=log, live=live)
+                                  progress=progress, log=log, realtime_rate=rate, **extra)
     else:
         entries = write_single_run(paper.simulate, paper.report, scenario, out,
                                    duration_s=duration_s, meshcat=meshcat, progress=progress,
-                                   live=live)
+                                   realtime_rate=rate, **extra)
     summary.update(entries)
     save_replay(out / "replay.html", meshcat)
     summary["wall_time_s"] = time.perf_counter() - start

@@ -21,6 +21,7 @@ class SimulationResult:
 
     logs: dict = field(default_factory=dict)
     failure: SimulationFailure = None
+    stopped_at_s: float = None  # set when the operator stopped an interactive run
     wall_time_s: float = 0.0
     sim_time_s: float = 0.0
 
@@ -51,6 +52,15 @@ def add_logs_and_visualization(builder, ports, run, *, meshcat):
     return loggers
 
 
+def _hold_or_stop(buttons, simulator, poll_s=0.05):
+    """Wait while the session is paused; True once "Stop and save" was clicked."""
+    if buttons.paused():
+        while buttons.paused() and not buttons.stopped():
+            time.sleep(poll_s)
+        simulator.ResetStatistics()  # real-time pacing restarts from here
+    return buttons.stopped()
+
+
 def extract_logs(loggers, root_context):
     """{'time': (N,), name: (N, k)} from ``VectorLogSink``s sharing one publish period."""
     logs = {}
@@ -68,7 +78,8 @@ def extract_logs(loggers, root_context):
 
 def run_simulator(*, diagram, loggers, set_initial_conditions, duration_s, random_seed=0,
                   progress=False, divergence_check=None, chunk_s=0.5, realtime_rate=0.0,
-                  meshcat=None, frame_period_s=None, simulator_config=None):
+                  meshcat=None, frame_period_s=None, simulator_config=None,
+                  session_buttons=None, on_progress=None):
     """Simulate ``diagram`` for ``duration_s`` s and return a ``SimulationResult``.
 
     ``set_initial_conditions(root_context)`` fills the initial state.
@@ -76,6 +87,10 @@ def run_simulator(*, diagram, loggers, set_initial_conditions, duration_s, rando
     ``meshcat``: the Meshcat the diagram draws into; its recording (the replay, one
     frame per ``frame_period_s``) is started here and published at the end.
     ``simulator_config``: Drake ``SimulatorConfig`` (integrator, accuracy).
+    ``session_buttons``: ``core.interactive.SessionButtons`` of an interactive run:
+    polled every 0.05 s of simulated time; "Pause / resume" holds the simulation, "Stop
+    and save" ends it (``result.stopped_at_s``). ``on_progress(root_context)`` is called
+    after every chunk (e.g. a live plot).
     """
     simulator = Simulator(diagram)
     if simulator_config is not None:
@@ -93,13 +108,20 @@ def run_simulator(*, diagram, loggers, set_initial_conditions, duration_s, rando
 
         bar = tqdm(total=duration_s, unit="sim s", bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}]")
     result = SimulationResult()
+    if session_buttons is not None:
+        chunk_s = min(chunk_s, 0.05)
     start = time.perf_counter()
     try:
         simulator.Initialize()
         t = 0.0
         while t < duration_s - 1e-12:
+            if session_buttons is not None and _hold_or_stop(session_buttons, simulator):
+                result.stopped_at_s = context.get_time()
+                break
             t = min(t + chunk_s, duration_s)
             simulator.AdvanceTo(t)
+            if on_progress is not None:
+                on_progress(context)
             if divergence_check is not None:
                 cause = divergence_check(context)
                 if cause:
@@ -127,7 +149,8 @@ def run_simulator(*, diagram, loggers, set_initial_conditions, duration_s, rando
 
 def simulate_built_robot(built, *, duration_s, random_seed=0, progress=False,
                          realtime_rate=0.0, max_distance_m=1e3, set_initial_conditions=None,
-                         simulator_config=None, frame_period_s=None, what="robot"):
+                         simulator_config=None, frame_period_s=None, what="robot",
+                         session_buttons=None, on_progress=None):
     """Run a built floating-base diagram (``built.plant``, ``built.model_instance``,
     ``built.initial_state``, ``built.loggers``, ``built.meshcat``); stops when the state
     is not finite or the base is ``max_distance_m`` from the origin.
@@ -155,16 +178,22 @@ def simulate_built_robot(built, *, duration_s, random_seed=0, progress=False,
         duration_s=duration_s, random_seed=random_seed, progress=progress,
         divergence_check=divergence, realtime_rate=realtime_rate,
         meshcat=built.meshcat, frame_period_s=frame_period_s,
-        simulator_config=simulator_config)
+        simulator_config=simulator_config, session_buttons=session_buttons,
+        on_progress=on_progress)
 
 
-def simulate_scenario(built, scenario, signals, *, duration_s=None, **options):
+def simulate_scenario(built, scenario, signals, *, duration_s=None, live_panel=None,
+                      **options):
     """``simulate_built_robot`` for a built ``Scenario``: ``scenario.run``'s duration
     (unless ``duration_s`` is given), seed, simulator config and replay frame period;
     ``signals(logs)`` names the logged signals; the ``SimulationResult`` keeps ``built``.
-    ``options``: those of ``simulate_built_robot`` (progress, realtime_rate, initial
-    conditions, ...)."""
+    ``live_panel(logs)``: called with the signals so far about once a second of wall time
+    (``core.interactive.LivePanel``). ``options``: those of ``simulate_built_robot``
+    (progress, realtime_rate, initial conditions, session buttons, ...)."""
     run = scenario.run
+    if live_panel is not None:
+        options["on_progress"] = lambda context: live_panel.maybe_draw(
+            lambda: signals(extract_logs(built.loggers, context)))
     result = simulate_built_robot(
         built, duration_s=run.duration_s if duration_s is None else duration_s,
         random_seed=run.random_seed, simulator_config=run.simulator,

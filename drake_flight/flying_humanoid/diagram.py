@@ -23,9 +23,11 @@ from drake_flight.humanoid.plant import (
     add_robot, connect_joint_torques, humanoid_signals, posed_context, thruster_frame_pose)
 from drake_flight.humanoid.robot import load_robot
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
+from drake_flight.core.interactive import ElementwiseProduct, OperatorInputs
+from drake_flight.flying_humanoid.interactive import operator_controls
 from drake_flight.flying_humanoid.systems import (
     ComReference, JointVelocityTorqueLoop, MomentumFlightController,
-    ThrustRateIntegrator)
+    ThrustRateIntegrator, VelocityComReference)
 
 
 @dataclass
@@ -59,8 +61,12 @@ def hover_thrust(quantities, robot):
     return lsq_linear(quantities.A, target, bounds=(lo, hi)).x
 
 
-def build_flying_humanoid_diagram(scenario, *, meshcat=None):
-    """Build the diagram of a flying-humanoid ``Scenario``; returns its handles."""
+def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
+    """Build the diagram of a flying-humanoid ``Scenario``; returns its handles.
+
+    ``operator``: ``make_source(controls)`` of ``core.interactive`` (live Meshcat or a
+    recorded session): the CoM velocity reference, R_d's yaw and jet failures then come
+    from the operator's controls (``flying_humanoid.interactive``)."""
     run, scenario = scenario.run, scenario.section
     robot, model_path = load_robot(scenario.robot, scenario.robot_model_file or None,
                                    "flying_humanoid.robot")
@@ -105,12 +111,27 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None):
     integrator = builder.AddNamedSystem("thrust_integrator", ThrustRateIntegrator(
         min_thrust_N=lo, max_thrust_N=hi, period_s=c.period_s, initial_thrust_N=T0))
     r = scenario.reference
-    reference = builder.AddNamedSystem("com_reference", ComReference(
-        kind=r.kind, start=q0.com, velocities=r.velocities_m_s, switch_times=r.switch_times_s,
-        radius=r.radius_m, ramp_s=r.ramp_s, omega=r.angular_rate_rad_s, climb=r.climb_m_s))
     yaw = RollPitchYaw(0, 0, np.deg2rad(scenario.orientation_yaw_offset_deg)).ToQuaternion()
     R_d = yaw.multiply(RotationMatrix(q0.R_B).ToQuaternion()).wxyz()
-    orientation = builder.AddNamedSystem("orientation_reference", ConstantVectorSource(R_d))
+    operator_ports = {}
+    if operator is None:
+        reference = builder.AddNamedSystem("com_reference", ComReference(
+            kind=r.kind, start=q0.com, velocities=r.velocities_m_s,
+            switch_times=r.switch_times_s, radius=r.radius_m, ramp_s=r.ramp_s,
+            omega=r.angular_rate_rad_s, climb=r.climb_m_s))
+        orientation = builder.AddNamedSystem("orientation_reference",
+                                             ConstantVectorSource(R_d)).get_output_port()
+    else:  # steered from Meshcat (or a recorded session)
+        controls, outputs = operator_controls(scenario, robot, q0.R_B)
+        block = builder.AddNamedSystem("operator", OperatorInputs(
+            controls=controls, source=operator(controls), outputs=outputs))
+        reference = builder.AddNamedSystem("com_reference", VelocityComReference(
+            start=q0.com, period_s=c.period_s))
+        builder.Connect(block.GetOutputPort("com_velocity"), reference.get_input_port())
+        orientation = block.GetOutputPort("orientation_reference")
+        operator_ports = {"operator_controls": block.GetOutputPort("controls"),
+                          "jet_mask": block.GetOutputPort("jet_mask"),
+                          "orientation_reference": orientation}
     infos = []
     for t in robot.thrusters:
         body, X_BP = thruster_frame_pose(plant, model, t)
@@ -122,13 +143,18 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None):
         builder.Connect(state, system.GetInputPort("state"))
         builder.Connect(thrust, system.GetInputPort("thrust"))
     builder.Connect(reference.get_output_port(), controller.GetInputPort("com_reference"))
-    builder.Connect(orientation.get_output_port(),
-                    controller.GetInputPort("orientation_reference"))
+    builder.Connect(orientation, controller.GetInputPort("orientation_reference"))
     builder.Connect(controller.GetOutputPort("thrust_rate"), integrator.GetInputPort(
         "thrust_rate"))
     builder.Connect(controller.GetOutputPort("joint_velocity_reference"),
                     loop.GetInputPort("joint_velocity_reference"))
-    builder.Connect(thrust, jets.get_command_input_port())
+    if operator_ports:  # failed jets give no thrust
+        masked = builder.AddNamedSystem("jet_failures", ElementwiseProduct(len(infos)))
+        builder.Connect(thrust, masked.GetInputPort("signal"))
+        builder.Connect(operator_ports["jet_mask"], masked.GetInputPort("mask"))
+        builder.Connect(masked.GetOutputPort("product"), jets.get_command_input_port())
+    else:
+        builder.Connect(thrust, jets.get_command_input_port())
     builder.Connect(plant.get_body_poses_output_port(), jets.get_body_poses_input_port())
     builder.Connect(jets.get_output_port(), plant.get_applied_spatial_force_input_port())
     connect_joint_torques(builder, plant, model, robot, loop.GetOutputPort("joint_torque"))
@@ -138,6 +164,7 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None):
              "joint_torque": loop.GetOutputPort("joint_torque")}
     for name, _ in MomentumFlightController.OUTPUTS:
         ports[name] = controller.GetOutputPort(name)
+    ports.update(operator_ports)
     loggers = add_logs_and_visualization(builder, ports, run, meshcat=meshcat)
     diagram = builder.Build()
     diagram.set_name("flying_humanoid")
@@ -160,9 +187,10 @@ def flying_humanoid_signals(raw, built):
 
 
 def simulate_flying_humanoid(*, scenario, duration_s=None, meshcat=None, progress=False,
-                             realtime_rate=0.0):
-    """Build and simulate a flying-humanoid ``Scenario``; returns a ``SimulationResult``."""
-    built = build_flying_humanoid_diagram(scenario, meshcat=meshcat)
+                             realtime_rate=0.0, operator=None, **session):
+    """Build and simulate a flying-humanoid ``Scenario``; returns a ``SimulationResult``
+    (``operator`` and ``session``: an interactive run, see ``simulate_scenario``)."""
+    built = build_flying_humanoid_diagram(scenario, meshcat=meshcat, operator=operator)
     return simulate_scenario(built, scenario, lambda logs: flying_humanoid_signals(logs, built),
                              duration_s=duration_s, progress=progress,
-                             realtime_rate=realtime_rate)
+                             realtime_rate=realtime_rate, **session)

@@ -128,3 +128,9 @@ def report(result, scenario, out_dir):
                          orientation=section.controller.integral_form != "18")
     return flying_humanoid_metrics(result.logs, section, built.robot, built.model.mass,
                                    built.orientation_reference)
+
+
+#: The interactive run's live.png: CoM error and the jet thrusts.
+LIVE_PANELS = (("|CoM error| [m]", lambda logs: np.linalg.norm(
+    logs["com_position"] - logs["com_reference"], axis=1)),
+               ("thrust [N]", lambda logs: logs["thrust"]))

@@ -335,3 +335,25 @@ class ComReference(LeafSystem):
 
     def _calc(self, context, output):
         output.SetFromVector(self.at(context.get_time()))
+
+
+class VelocityComReference(LeafSystem):
+    """A CoM reference steered by its velocity: input ``velocity`` (3, m/s), the position
+    r (discrete state, from ``start``) integrating it every ``period_s``; output
+    ``com_reference`` (12: r, r_dot = the input, r_ddot = r_dddot = 0)."""
+
+    def __init__(self, *, start, period_s=0.001):
+        super().__init__()
+        self.period_s = period_s
+        self._velocity = self.DeclareVectorInputPort("velocity", 3)
+        self._r = self.DeclareDiscreteState(np.asarray(start, float))
+        self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
+        self.DeclareVectorOutputPort("com_reference", 12, self._calc)
+
+    def _update(self, context, state):
+        r = context.get_discrete_state(self._r).get_value()
+        state.set_value(self._r, r + self.period_s * self._velocity.Eval(context))
+
+    def _calc(self, context, output):
+        output.SetFromVector(np.concatenate([context.get_discrete_state(self._r).get_value(),
+                                             self._velocity.Eval(context), np.zeros(6)]))

@@ -17,4 +17,5 @@ PAPER = Paper(
     title="Michieletto et al. 2020 -- zero-moment-direction control of tilted multirotors",
     schema=config.MultirotorScenario, validate=config.validate_multirotor,
     build=diagram.build_multirotor_diagram, simulate=diagram.simulate_multirotor,
-    report=report.report, default_run=config.default_run, write_run=report.write_run)
+    report=report.report, default_run=config.default_run, write_run=report.write_run,
+    live_panels=report.LIVE_PANELS)

@@ -20,15 +20,17 @@ from pydrake.systems.primitives import (
     TrajectorySource, ZeroOrderHold)
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_flight.core.interactive import ElementwiseProduct, OperatorInputs
 from drake_flight.core.model_files import add_model_file
 from drake_flight.core.quaternion import rpy_to_quat
-from drake_flight.core.state import STATE_SIZE, join_free_body_state
+from drake_flight.core.state import STATE_SIZE, join_free_body_state, split_free_body_log
 from drake_flight.multirotor.vehicle import (
     control_matrices, inertia_matrix, load_vehicle, rotor_arrays, rotor_frame_rotation)
 from drake_flight.multirotor.sdf import vehicle_sdf
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
 from drake_flight.multirotor.rotor_drive import EscQuantizer, make_motor, make_thrust_command
 from drake_flight.multirotor.controller import ZeroMomentController, ZeroMomentLaw
+from drake_flight.multirotor.interactive import operator_controls
 
 
 @dataclass
@@ -55,7 +57,7 @@ def _schedule(phases, duration_s, values):
 
 
 def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
-                             constant_command=False):
+                             constant_command=False, operator=None):
     """Build the diagram of a multirotor ``Scenario`` (its ``multirotor`` section and run
     block).
 
@@ -64,6 +66,9 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
     ``constant_command``: replace the controller by a C++ ``ConstantVectorSource`` of the
     hover command u_bar m g (the benchmark's floor: the same diagram without the
     controller's Python).
+    ``operator``: ``make_source(controls)`` of ``core.interactive`` (live Meshcat or a
+    recorded session): the references and a rotor mask then come from the operator's
+    controls (``multirotor.interactive``) instead of the phase schedule.
     """
     run, scenario = scenario.run, scenario.section
     vehicle = load_vehicle(scenario.vehicle)
@@ -116,11 +121,21 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
         "orientation_gain": [np.array([ph.k_q]) for ph in phases],
     }
     loggers = {}
-    for name, values in refs.items():
-        src = builder.AddNamedSystem(f"{name}_schedule", _schedule(phases, run.duration_s,
-                                                                   values))
-        controller_inputs[name] = src.get_output_port()
-        loggers[name] = src.get_output_port()
+    rotor_mask = None
+    if operator is None:
+        for name, values in refs.items():
+            src = builder.AddNamedSystem(f"{name}_schedule", _schedule(
+                phases, run.duration_s, values))
+            controller_inputs[name] = src.get_output_port()
+            loggers[name] = src.get_output_port()
+    else:
+        controls, outputs = operator_controls(scenario, vehicle)
+        block = builder.AddNamedSystem("operator", OperatorInputs(
+            controls=controls, source=operator(controls), outputs=outputs))
+        for name in refs:
+            controller_inputs[name] = loggers[name] = block.GetOutputPort(name)
+        loggers["operator_controls"] = block.GetOutputPort("controls")
+        rotor_mask = loggers["rotor_mask"] = block.GetOutputPort("rotor_mask")
 
     # Feedback path: noise -> sampling -> delay.
     nonideal = scenario.nonidealities
@@ -197,6 +212,11 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
         else:
             builder.Connect(speed, thrust.get_input_port())
         command = thrust.get_output_port()
+    if rotor_mask is not None:  # failed rotors give neither thrust nor drag
+        masked = builder.AddNamedSystem("rotor_failures", ElementwiseProduct(n))
+        builder.Connect(command, masked.GetInputPort("signal"))
+        builder.Connect(rotor_mask, masked.GetInputPort("mask"))
+        command = masked.GetOutputPort("product")
     builder.Connect(command, propeller.get_command_input_port())
 
     # Logging (Drake's LogVectorOutput) and visualisation.
@@ -248,8 +268,6 @@ def multirotor_signals(raw):
     ``angular_velocity`` (body) from the plant state, and ``desired_quaternion`` and ``f``
     from the controller state. Without a motor model ``rotor_speed`` is sqrt(max(u, 0)).
     """
-    from drake_flight.core.state import split_free_body_log
-
     logs = dict(raw)
     state = logs.pop("state")
     logs["position"], logs["quaternion"], logs["velocity"], logs["angular_velocity"] = \
@@ -263,16 +281,19 @@ def multirotor_signals(raw):
 
 
 def simulate_multirotor(*, scenario, duration_s=None, initial_rpy_rad=None, meshcat=None,
-                        progress=False, realtime_rate=0.0):
+                        progress=False, realtime_rate=0.0, operator=None, **session):
     """Build and simulate a multirotor ``Scenario``; returns a ``SimulationResult``.
+
+    ``operator``: see ``build_multirotor_diagram``; ``session``: ``session_buttons`` and
+    ``live_panel`` of an interactive run (``core.simulation.simulate_scenario``).
 
     ``result.logs`` holds ``time`` and the signals of ``multirotor_signals``; on failure
     ``result.failure`` says when and why, and the logs run up to that time.
     """
     built = build_multirotor_diagram(scenario, initial_rpy_rad=initial_rpy_rad,
-                                     meshcat=meshcat)
+                                     meshcat=meshcat, operator=operator)
     return simulate_scenario(
         built, scenario, multirotor_signals, duration_s=duration_s, progress=progress,
         realtime_rate=realtime_rate,
         set_initial_conditions=lambda ctx: set_initial_conditions(built, ctx),
-        what="vehicle")
+        what="vehicle", **session)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_flight.core.errors import ConfigError
 from drake_flight.core.logs import save_log, save_summary
 from drake_flight.core.run import run_status, write_single_run
 from drake_flight.core.metrics import attitude_error_angle, settling_time, window_mean
@@ -189,7 +190,8 @@ def grid_label(rpy):
     return f"({np.rad2deg(rpy[0]):+.0f}, {np.rad2deg(rpy[1]):+.0f})"
 
 
-def write_run(scenario, out, *, duration_s, meshcat, progress, log, live):
+def write_run(scenario, out, *, duration_s, meshcat, progress, log, realtime_rate=0.0,
+              **interactive):
     """Registry hook: a scenario with ``initial_attitude_grid_rpy_rad`` runs once per
     initial attitude (Fig. 5; per-run folders under ``runs/``, ``fig5.png``, the stacked
     ``log.npz`` and the first run in the replay); any other is one run."""
@@ -197,7 +199,10 @@ def write_run(scenario, out, *, duration_s, meshcat, progress, log, live):
     if not section.initial_attitude_grid_rpy_rad:
         return write_single_run(simulate_multirotor, report, scenario, out,
                                 duration_s=duration_s, meshcat=meshcat, progress=progress,
-                                live=live)
+                                realtime_rate=realtime_rate, **interactive)
+    if interactive:
+        raise ConfigError("--interactive", "a single run (this scenario is a grid of "
+                          "initial attitudes)", scenario.name)
     runs, results = [], []
     for i, rpy in enumerate(section.initial_attitude_grid_rpy_rad):
         label = grid_label(rpy)
@@ -226,3 +231,12 @@ def write_run(scenario, out, *, duration_s, meshcat, progress, log, live):
     return {"results": {"runs": results, "max_position_settling_time_s": float(np.max(settle)),
                         "all_ok": all_ok},
             "status": "ok" if all_ok else "failed"}
+
+
+def position_error(logs):
+    return np.linalg.norm(logs["position"] - logs["reference_position"], axis=1)
+
+
+#: The interactive run's live.png: position error and rotor speeds.
+LIVE_PANELS = (("|e_p| [m]", position_error),
+               ("rotor speed [Hz]", lambda logs: logs["rotor_speed"] / (2 * np.pi)))
