@@ -1,14 +1,19 @@
-"""replay.html opens offline in headless Chromium and shows the vehicle.
+"""What a person sees in a browser, checked in headless Chromium: replay.html offline,
+a sweep's index.html (sortable, linking each run's replay), and the live Meshcat page of
+an interactive run with its sliders (the README's screenshot).
 
-Needs Debian's ``chromium`` (``.ci/run`` installs it; this test installs nothing and
-skips with a reason where it is missing). The check: a screenshot of the page after its
-scripts ran shows the rotor discs' blue (CCW) and red (CW) in hundreds of pixels --
-the hexarotor is in the rendered scene, not a blank canvas.
+Needs Debian's ``chromium`` (``.ci/run`` installs it; these tests install nothing and
+skip with a reason where it is missing). A replay check: a screenshot after the page's
+scripts ran shows the rotor discs' blue (CCW) and red (CW) in hundreds of pixels -- the
+hexarotor is in the rendered scene, not a blank canvas.
 """
 
+import os
+import re
 import shutil
 import subprocess
 import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,17 +21,16 @@ import pytest
 from drake_flight.cli import main
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+SCREENSHOT = Path(__file__).resolve().parent / "screenshots" / "steer_live.png"
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not "
+                                "installed (apt-get install chromium; .ci/run does it)")
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed "
-                    "(apt-get install chromium; .ci/run does it)")
-def test_replay_renders_the_hexarotor(tmp_path):
-    out = tmp_path / "run"
-    assert main(["run", "hexarotor_three_phase_ideal", "--out", str(out), "--duration", "1",
-                 "--quiet"]) == 0
-    shot = tmp_path / "shot.png"
+def chromium(*args, timeout_ms=6000, size="900,700"):
+    """Run headless Chromium (three tries: a headless start can stall on a loaded
+    machine); returns its stdout."""
     stderr = ""
-    for _ in range(3):  # a headless start can stall on a loaded machine: try again
+    for _ in range(3):
         with tempfile.TemporaryDirectory() as profile:
             try:
                 proc = subprocess.run(
@@ -34,20 +38,97 @@ def test_replay_renders_the_hexarotor(tmp_path):
                      "--disable-quic", "--no-first-run", "--disable-background-networking",
                      "--disable-component-update", "--disable-sync",
                      f"--user-data-dir={profile}", "--enable-unsafe-swiftshader",
-                     "--use-angle=swiftshader", "--window-size=900,700", "--timeout=6000",
-                     f"--screenshot={shot}", (out / "replay.html").as_uri()],
-                    capture_output=True, text=True, timeout=60)
+                     "--use-angle=swiftshader", f"--window-size={size}",
+                     f"--timeout={timeout_ms}", *args],
+                    capture_output=True, text=True, timeout=90)
+                if proc.returncode == 0:
+                    return proc.stdout
                 stderr = proc.stderr
             except subprocess.TimeoutExpired as e:
                 stderr = str(e)
-        if shot.exists():
+    raise AssertionError(stderr[-2000:])
+
+
+def screenshot(url, path, **kw):
+    for _ in range(3):
+        chromium(f"--screenshot={path}", url, **kw)
+        if path.exists():
             break
-    assert shot.exists(), stderr[-2000:]
+    assert path.exists()
     import matplotlib.image
 
-    rgb = (matplotlib.image.imread(shot)[..., :3] * 255).astype(int)
+    return (matplotlib.image.imread(path)[..., :3] * 255).astype(int)
+
+
+def assert_hexarotor_rendered(rgb):
     r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
     blue = np.sum((b > 150) & (r < 90) & (g < 120))
     red = np.sum((r > 150) & (g < 90) & (b < 90))
     assert rgb.std() > 10, "blank screenshot"
     assert blue > 100 and red > 100, (blue, red)
+
+
+def test_replay_renders_the_hexarotor(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "hexarotor_three_phase_ideal", "--out", str(out), "--duration", "1",
+                 "--quiet"]) == 0
+    assert_hexarotor_rendered(screenshot((out / "replay.html").as_uri(), tmp_path / "s.png"))
+
+
+def test_sweep_index_sorts_and_opens_a_replay(tmp_path):
+    out = tmp_path / "sweep"
+    assert main(["sweep", "hexarotor_three_phase_ideal", "--set", "run.duration_s=1",
+                 "--grid", "multirotor.controller.gains.k_pp=6,24,12", "--workers", "1",
+                 "--out", str(out), "--quiet"]) == 0
+    index = out / "index.html"
+    text = index.read_text()
+    header = re.findall(r"<th[^>]*>([^<]*)</th>", text)
+    column = header.index("multirotor.controller.gains.k_pp")
+    dom = chromium("--dump-dom", f"{index.as_uri()}#sort={column}")
+    rows = re.findall(r"<tr><td>([^<]*)</td>", dom)
+    assert [r.split("__")[0] for r in rows] == ["k_pp=6", "k_pp=12", "k_pp=24"]
+    replays = re.findall(r'href="([^"]*replay.html)"', dom)
+    assert len(replays) == 3
+    shot = screenshot((out / replays[0]).as_uri(), tmp_path / "replay.png")
+    assert_hexarotor_rendered(shot)
+
+
+def test_live_page_shows_the_sliders(tmp_path):
+    """The Meshcat page of an interactive hexarotor run: the 3-D view and its controls
+    panel (sliders with units, rotor buttons). Set DRAKE_FLIGHT_UPDATE_SCREENSHOT=1 to
+    refresh the README's copy (tests/screenshots/steer_live.png)."""
+    from pydrake.geometry import Meshcat
+
+    from drake_flight.core.config import load_scenario
+    from drake_flight.core.interactive import MeshcatControls, SessionButtons
+    from drake_flight.multirotor.diagram import simulate_multirotor
+
+    meshcat = Meshcat()
+    SessionButtons(meshcat)
+    scenario = load_scenario("hexarotor_three_phase_ideal", [
+        "multirotor.ground=false", "multirotor.initial_position_m=[0, 0, 1]",
+        "multirotor.controller.initial_force_fraction=1.0"])
+    simulate_multirotor(scenario=scenario, duration_s=1.0, meshcat=meshcat,
+                        operator=lambda controls: MeshcatControls(meshcat, controls))
+    meshcat.SetSliderValue("p_r x [m]", 1.0)
+    meshcat.SetCameraPose([1.6, -2.4, 1.8], [0.4, 0.0, 0.9])
+    meshcat.Flush()
+    # Drake's own page, connected to this server, with its controls panel opened (it
+    # starts closed) -- what a user sees after clicking "Open Controls"
+    import pydrake
+
+    page = Path(pydrake.__file__).parent / "share" / "drake" / "geometry"
+    shutil.copy(page / "meshcat.js", tmp_path)
+    html = (page / "meshcat.html").read_text()
+    assert "url = location.toString();" in html and "make_connection(url, reconnect_ms);" in html
+    (tmp_path / "live.html").write_text(
+        html.replace("url = location.toString();", f'url = "{meshcat.ws_url()}";')
+        .replace("make_connection(url, reconnect_ms);",
+                 "make_connection(url, reconnect_ms); viewer.gui.open();"))
+    shot = tmp_path / "live.png"
+    rgb = screenshot((tmp_path / "live.html").as_uri(), shot, timeout_ms=8000,
+                     size="1200,750")
+    assert_hexarotor_rendered(rgb)
+    if os.environ.get("DRAKE_FLIGHT_UPDATE_SCREENSHOT") == "1":
+        SCREENSHOT.parent.mkdir(exist_ok=True)
+        shutil.copy(shot, SCREENSHOT)

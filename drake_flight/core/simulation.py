@@ -100,8 +100,8 @@ def run_simulator(*, diagram, loggers, set_initial_conditions, duration_s, rando
     set_initial_conditions(context)
     if realtime_rate:
         simulator.set_target_realtime_rate(realtime_rate)
-    if meshcat is not None:
-        meshcat.StartRecording(1.0 / frame_period_s, False)
+    if meshcat is not None:  # a live run (real-time) also draws while it records
+        meshcat.StartRecording(1.0 / frame_period_s, realtime_rate > 0)
     bar = None
     if progress and duration_s > 3.0:
         from tqdm import tqdm

@@ -11,6 +11,7 @@ default, or an existing Dask scheduler.
 """
 
 import csv
+import html
 import itertools
 import json
 import re
@@ -133,6 +134,7 @@ def sweep(*, scenario, grid, out_dir, seeds=1, workers=2, scheduler=None, overri
     ordered = [rows[p["run_id"]] for p in points]
     write_results(out / "results.csv", ordered)
     plot_sweep(ordered, list(grid), out)
+    write_index(out, ordered)
     return ordered
 
 
@@ -217,3 +219,65 @@ def plot_sweep(rows, keys, out, metrics=None):
         fig.tight_layout()
         fig.savefig(out / f"sweep_{_slug(key)}.png", dpi=90)
         plt.close(fig)
+
+
+_SORT_SCRIPT = """
+function sortBy(col) {
+  const table = document.getElementById("runs"), body = table.tBodies[0];
+  const rows = Array.from(body.rows), th = table.tHead.rows[0].cells[col];
+  const dir = th.dataset.dir === "asc" ? -1 : 1;
+  for (const cell of table.tHead.rows[0].cells) delete cell.dataset.dir;
+  th.dataset.dir = dir === 1 ? "asc" : "desc";
+  const key = r => r.cells[col].dataset.v ?? r.cells[col].textContent;
+  rows.sort((a, b) => {
+    const x = key(a), y = key(b), nx = parseFloat(x), ny = parseFloat(y);
+    return dir * (isNaN(nx) || isNaN(ny) ? x.localeCompare(y) : nx - ny);
+  });
+  rows.forEach(r => body.appendChild(r));
+}
+window.addEventListener("load", () => {  // index.html#sort=N opens sorted by column N
+  const m = location.hash.match(/sort=(\\d+)/);
+  if (m) sortBy(parseInt(m[1]));
+});
+"""
+
+
+def write_index(out, rows):
+    """``index.html``: one row per run (parameters, status, metrics, wall time), sortable
+    by clicking a column header, linking each run's ``replay.html`` and figures; plain
+    HTML and inline script, openable from disk offline."""
+    out = Path(out)
+    columns = []
+    for row in rows:
+        columns += [k for k in row if k not in columns and k != "run_id"]
+
+    def cell(value):
+        if isinstance(value, float):
+            return f'<td data-v="{value!r}">{value:.4g}</td>'
+        text = json.dumps(value) if isinstance(value, (list, dict)) else str(value)
+        return f"<td>{html.escape(text)}</td>"
+
+    lines = []
+    for row in rows:
+        folder = out / "runs" / row["run_id"]
+        links = [f'<a href="runs/{html.escape(row["run_id"])}/replay.html">replay</a>'] \
+            if (folder / "replay.html").exists() else []
+        links += [f'<a href="runs/{html.escape(row["run_id"])}/{p.name}">{p.stem}</a>'
+                  for p in sorted(folder.glob("*.png"))]
+        lines.append(f"<tr><td>{html.escape(row['run_id'])}</td><td>{' '.join(links)}</td>"
+                     + "".join(cell(row.get(c, "")) for c in columns) + "</tr>")
+    header = "".join(f'<th onclick="sortBy({i + 2})">{html.escape(c)}</th>'
+                     for i, c in enumerate(columns))
+    ok = sum(r.get("status") == "ok" for r in rows)
+    (out / "index.html").write_text(f"""<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>sweep: {len(rows)} runs</title>
+<style>body{{font:13px sans-serif}} table{{border-collapse:collapse}}
+td,th{{border:1px solid #ccc;padding:2px 6px}} th{{cursor:pointer;background:#eee}}
+th[data-dir=asc]::after{{content:" \\25B2"}} th[data-dir=desc]::after{{content:" \\25BC"}}
+</style><script>{_SORT_SCRIPT}</script></head><body>
+<h3>{len(rows)} runs, {ok} ok</h3><p>Click a column header to sort.</p>
+<table id="runs"><thead><tr><th onclick="sortBy(0)">run</th><th>files</th>{header}</tr>
+</thead><tbody>
+{chr(10).join(lines)}
+</tbody></table></body></html>
+""")
