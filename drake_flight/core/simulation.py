@@ -200,4 +200,6 @@ def simulate_scenario(built, scenario, signals, *, duration_s=None, live_panel=N
         frame_period_s=run.visualization.publish_period, **options)
     result.logs = signals(result.logs)
     result.built = built
+    if live_panel is not None:
+        live_panel.draw(result.logs)  # the whole run, once it has ended
     return result
