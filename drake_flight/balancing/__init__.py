@@ -17,4 +17,4 @@ PAPER = Paper(
     schema=config.BalancingScenario, validate=config.validate_balancing,
     build=diagram.build_balancing_diagram, simulate=diagram.simulate_balancing,
     report=report.report, default_run=config.default_run, random_sources=False,
-    live_panels=report.LIVE_PANELS)
+    live_panels=report.LIVE_PANELS, tracking=report.tracking)

@@ -3,7 +3,7 @@
 from dataclasses import dataclass, field
 
 import numpy as np
-from drake_flight.core.scenario import RunConfig
+from drake_flight.core.scenario import RunConfig, TrackingLimits
 
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.validation import check_positive, check_vector
@@ -46,8 +46,10 @@ class BalancingScenario:
 
 def default_run():
     """Run-block defaults: 30 s (Sec. V), a 1 ms discrete plant with SAP contact (the
-    rigid setup's weld constraints need SAP)."""
-    return RunConfig(duration_s=30.0)
+    rigid setup's weld constraints need SAP); tracking limits: 10 cm of CoM error, 30 deg
+    of base tilt (fallen), 1 s at a joint effort limit."""
+    return RunConfig(duration_s=30.0, limits=TrackingLimits(
+        max_tracking_error_m=0.1, max_tilt_deg=30.0, max_saturated_s=1.0))
 
 
 def validate_balancing(s, prefix="balancing"):

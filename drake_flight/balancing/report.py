@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_flight.balancing.stability import stability_report
+from drake_flight.core.state import tilt_deg
 
 
 def balancing_metrics(logs):
@@ -84,3 +85,18 @@ LIVE_PANELS = (("|q_j - q_j^d| [rad]", lambda logs: logs["joint_error_norm"][:, 
                ("|H~|", lambda logs: np.linalg.norm(logs["momentum_error"], axis=1)),
                ("|CoM error| [m]", lambda logs: np.linalg.norm(
                    logs["com_position"] - logs["com_reference"], axis=1)))
+
+
+def tracking(result, scenario):
+    """Registry hook: CoM error, base tilt and joint-torque saturation (at a finite
+    actuator effort limit) for ``run.limits``."""
+    logs, built = result.logs, result.built
+    plant = built.plant
+    limits = np.array([plant.get_joint_actuator(i).effort_limit()
+                       for i in plant.GetJointActuatorIndices(built.model_instance)])
+    tau = np.abs(logs["joint_torque"]) if "joint_torque" in logs else np.zeros((1, 1))
+    saturated = np.any(tau >= limits - 1e-9, axis=1) if len(limits) == tau.shape[1] \
+        else np.zeros(len(logs["time"]), bool)
+    return {"tracking_error_m": np.linalg.norm(logs["com_position"] - logs["com_reference"],
+                                               axis=1),
+            "tilt_deg": tilt_deg(logs["base_quaternion"]), "saturated": saturated}

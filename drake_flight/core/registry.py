@@ -35,6 +35,8 @@ class Paper:
       replaces the generic simulate + log + report of ``core.run`` (e.g. a grid of runs);
       returns the summary entries (``results``, ``status``, ...).
     - ``random_sources``: whether the diagram draws random numbers (seeds matter).
+    - ``tracking(result, scenario)``: the signals ``run.limits`` bounds (any of
+      ``tracking_error_m``, ``tilt_deg``, ``saturated``, sampled at ``logs["time"]``).
     - ``live_panels``: the key signals of an interactive run's ``live.png``, a list of
       (y label, fn(logs) -> array); empty if the paper has no Meshcat controls (its
       ``build``/``simulate`` then take no ``operator``).
@@ -50,6 +52,7 @@ class Paper:
     default_run: Callable = RunConfig
     write_run: Optional[Callable] = None
     random_sources: bool = True
+    tracking: Optional[Callable] = None
     live_panels: tuple = ()
 
 

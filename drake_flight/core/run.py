@@ -10,11 +10,12 @@ import time
 from pathlib import Path
 
 from drake_flight.core.config import scenario_tree
-from drake_flight.core.errors import ConfigError
+from drake_flight.core.errors import ConfigError, SimulationFailure
 from drake_flight.core.interactive import (
     LivePanel, MeshcatControls, RecordedControls, SessionButtons)
 from drake_flight.core.logs import load_log, save_log, save_replay, save_summary
 from drake_flight.core.registry import get_paper
+from drake_flight.core.scenario import first_violation
 
 
 def new_meshcat():
@@ -24,28 +25,36 @@ def new_meshcat():
     return Meshcat()
 
 
-def run_status(result):
-    """Summary entries of a ``SimulationResult``: status, failure, simulated time, RTF."""
-    if result.failure is None and result.stopped_at_s is not None:
-        return {"status": "interrupted", "failure": {
-            "time_s": result.stopped_at_s, "cause": "stopped and saved by the operator"},
-            "simulated_s": result.sim_time_s, "realtime_factor": result.realtime_factor}
-    return {"status": "failed" if result.failure else "ok",
-            "failure": None if result.failure is None else {
-                "time_s": result.failure.time, "cause": result.failure.cause},
+def run_status(result, tracking=None, scenario=None):
+    """Summary entries of a ``SimulationResult``: status (``core.errors``), failure (time,
+    cause), simulated time, RTF. ``tracking(result, scenario)`` (a ``Paper.tracking``)
+    gives the signals checked against ``scenario.run.limits`` (``tracking_lost``)."""
+    failure = result.failure
+    if failure is None and result.stopped_at_s is not None:
+        failure = SimulationFailure(result.stopped_at_s, "stopped and saved by the operator",
+                                    status="interrupted")
+    if tracking is not None and (failure is None or failure.status == "interrupted"):
+        violation = first_violation(result.logs["time"], tracking(result, scenario),
+                                    scenario.run.limits)
+        if violation is not None:
+            failure = SimulationFailure(*violation, status="tracking_lost")
+    return {"status": "ok" if failure is None else failure.status,
+            "failure": None if failure is None else {"time_s": failure.time,
+                                                     "cause": failure.cause},
             "simulated_s": result.sim_time_s, "realtime_factor": result.realtime_factor}
 
 
 def write_single_run(simulate, report, scenario, out, *, duration_s, meshcat, progress,
-                     realtime_rate=0.0, **interactive):
+                     realtime_rate=0.0, tracking=None, **interactive):
     """The generic run: ``simulate`` (a ``Paper.simulate``), save ``log.npz``, ``report``
-    (a ``Paper.report``: figures and scalar results) and the status. ``interactive``:
+    (a ``Paper.report``: figures and scalar results) and the status (``tracking``: a
+    ``Paper.tracking``, checked against ``scenario.run.limits``). ``interactive``:
     ``operator``, ``session_buttons``, ``live_panel`` of an interactive run."""
     result = simulate(scenario=scenario, duration_s=duration_s, meshcat=meshcat,
                       progress=progress, realtime_rate=realtime_rate, **interactive)
     save_log(Path(out) / "log.npz", result.logs)
     results = report(result, scenario, out)
-    return {"results": results, **run_status(result)}
+    return {"results": results, **run_status(result, tracking, scenario)}
 
 
 def operator_options(paper, scenario, out, meshcat, interactive, recorded_controls):
@@ -101,7 +110,7 @@ def run(*, scenario, out_dir, duration_s=None, meshcat=None, progress=True, log=
     else:
         entries = write_single_run(paper.simulate, paper.report, scenario, out,
                                    duration_s=duration_s, meshcat=meshcat, progress=progress,
-                                   realtime_rate=rate, **extra)
+                                   realtime_rate=rate, tracking=paper.tracking, **extra)
     summary.update(entries)
     save_replay(out / "replay.html", meshcat)
     summary["wall_time_s"] = time.perf_counter() - start

@@ -21,6 +21,8 @@ Each paper supplies its defaults for the run block (``Paper.default_run``); the 
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from pydrake.visualization import VisualizationConfig
@@ -30,6 +32,19 @@ from drake_flight.core.validation import check_non_negative, check_positive
 
 #: Meshcat replay frame period (s) unless a scenario says otherwise: 25 frames per second.
 DEFAULT_PUBLISH_PERIOD_S = 0.04
+
+
+@dataclass
+class TrackingLimits:
+    """Past these a run ends ``tracking_lost`` (checked on its logs; the first violation's
+    time and cause are reported). The tracking error is the paper's (position for the
+    multirotor, CoM for the humanoids); tilt is the base's z axis from the vertical;
+    saturation is an actuator command held at a limit (rotor speed range, jet thrust
+    limits, joint effort limits). ``.inf`` switches a check off."""
+
+    max_tracking_error_m: float = float("inf")
+    max_tilt_deg: float = float("inf")
+    max_saturated_s: float = float("inf")  # continuously saturated for longer than this
 
 
 @dataclass
@@ -46,6 +61,7 @@ class RunConfig:
     # Meshcat (live and the replay.html recording): Drake's own visualisation config.
     visualization: VisualizationConfig = field(default_factory=lambda: VisualizationConfig(
         publish_period=DEFAULT_PUBLISH_PERIOD_S))
+    limits: TrackingLimits = field(default_factory=TrackingLimits)
 
 
 @dataclass
@@ -80,6 +96,11 @@ def validate_run(run, prefix="run"):
     if run.simulator.integration_scheme not in schemes:
         raise ConfigError(f"{prefix}.simulator.integration_scheme", f"one of {', '.join(schemes)}",
                           run.simulator.integration_scheme)
+    for name in ("max_tracking_error_m", "max_tilt_deg", "max_saturated_s"):
+        value = getattr(run.limits, name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            raise ConfigError(f"{prefix}.limits.{name}", "a positive number, or .inf (off)",
+                              value)
     for name in ("max_step_size", "accuracy"):
         check_positive(getattr(run.simulator, name), f"{prefix}.simulator.{name}",
                        "a positive number")
@@ -87,3 +108,31 @@ def validate_run(run, prefix="run"):
             or run.simulator.target_realtime_rate < 0:
         raise ConfigError(f"{prefix}.simulator.target_realtime_rate", "a number >= 0",
                           run.simulator.target_realtime_rate)
+
+
+def first_violation(time, signals, limits):
+    """(time s, cause) of the first sample past ``limits`` (a ``TrackingLimits``), or None.
+
+    ``signals``: any of ``tracking_error_m`` (N,), ``tilt_deg`` (N,), ``saturated`` (N,
+    bool) sampled at ``time`` (N,)."""
+    found = []
+    checks = (("tracking_error_m", limits.max_tracking_error_m, "tracking error", "m"),
+              ("tilt_deg", limits.max_tilt_deg, "tilt", "deg"))
+    for key, bound, what, unit in checks:
+        if key in signals and np.isfinite(bound):
+            over = np.nonzero(np.asarray(signals[key]) > bound)[0]
+            if len(over):
+                i = over[0]
+                found.append((time[i], f"{what} {signals[key][i]:.3g} {unit} above the limit "
+                              f"run.limits.max_{key} = {bound:g} {unit}"))
+    if "saturated" in signals and np.isfinite(limits.max_saturated_s):
+        saturated = np.asarray(signals["saturated"], bool)
+        start = None
+        for i, s in enumerate(saturated):
+            start = (time[i] if start is None else start) if s else None
+            if start is not None and time[i] - start > limits.max_saturated_s:
+                found.append((time[i], f"actuators saturated for more than "
+                              f"run.limits.max_saturated_s = {limits.max_saturated_s:g} s "
+                              f"(since t = {start:.2f} s)"))
+                break
+    return min(found, key=lambda f: f[0]) if found else None

@@ -125,11 +125,14 @@ def run_simulator(*, diagram, loggers, set_initial_conditions, duration_s, rando
             if divergence_check is not None:
                 cause = divergence_check(context)
                 if cause:
-                    raise SimulationFailure(context.get_time(), cause)
+                    raise SimulationFailure(context.get_time(), cause, status="diverged")
             if bar is not None:
                 bar.update(t - bar.n)
     except SimulationFailure as e:
         result.failure = e
+    except KeyboardInterrupt:  # Ctrl-C: stop here, keep what was logged
+        result.failure = SimulationFailure(context.get_time(), "interrupted (Ctrl-C)",
+                                           status="interrupted")
     except Exception as e:  # noqa: BLE001 -- Drake wraps Python errors raised in callbacks
         message = " ".join(str(e).split())
         if len(message) > 400:

@@ -49,3 +49,9 @@ def spatial_jacobian_to_paper(J_drake, order):
     """A Drake spatial Jacobian (rows [w; v], columns Drake v) in the paper's order
     (rows [v; w], columns nu)."""
     return np.vstack([J_drake[3:6], J_drake[0:3]])[:, order]
+
+
+def tilt_deg(quaternions):
+    """Angle (deg) of the body z axis from the world vertical, per (w, x, y, z) row."""
+    _, x, y, _ = np.asarray(quaternions, float).T
+    return np.rad2deg(np.arccos(np.clip(1 - 2 * (x * x + y * y), -1, 1)))

@@ -16,4 +16,4 @@ PAPER = Paper(
     schema=config.FlyingHumanoidScenario, validate=config.validate_flying_humanoid,
     build=diagram.build_flying_humanoid_diagram, simulate=diagram.simulate_flying_humanoid,
     report=report.report, default_run=config.default_run, random_sources=False,
-    live_panels=report.LIVE_PANELS)
+    live_panels=report.LIVE_PANELS, tracking=report.tracking)

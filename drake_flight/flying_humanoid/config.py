@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 
-from drake_flight.core.scenario import RunConfig
+from drake_flight.core.scenario import RunConfig, TrackingLimits
 
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.validation import check_non_negative, check_positive, check_vector
@@ -59,8 +59,11 @@ class FlyingHumanoidScenario:
 
 
 def default_run():
-    """Run-block defaults: 20 s (Sec. IV), a 1 ms discrete plant (no contact)."""
-    return RunConfig(duration_s=20.0, plant=MultibodyPlantConfig(time_step=0.001))
+    """Run-block defaults: 20 s (Sec. IV), a 1 ms discrete plant (no contact); tracking
+    limits: 3 m of CoM error (simulation 2's model error alone leaves ~1 m), 2 s with a
+    jet at a thrust limit."""
+    return RunConfig(duration_s=20.0, plant=MultibodyPlantConfig(time_step=0.001),
+                     limits=TrackingLimits(max_tracking_error_m=3.0, max_saturated_s=2.0))
 
 
 def validate_flying_humanoid(s, prefix="flying_humanoid"):

@@ -180,8 +180,6 @@ def flying_humanoid_signals(raw, built):
     ``joint_position`` and ``joint_velocity`` from the logged state."""
     m = built.model
     logs, x = humanoid_signals(raw, m)
-    logs["base_quaternion"] = x[:, 0:4]
-    logs["base_position"] = x[:, 4:7]
     logs["joint_velocity"] = x[:, m.nq:][:, m.joint_v]
     return logs
 

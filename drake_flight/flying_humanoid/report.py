@@ -134,3 +134,15 @@ def report(result, scenario, out_dir):
 LIVE_PANELS = (("|CoM error| [m]", lambda logs: np.linalg.norm(
     logs["com_position"] - logs["com_reference"], axis=1)),
                ("thrust [N]", lambda logs: logs["thrust"]))
+
+
+def tracking(result, scenario):
+    """Registry hook: CoM error and jet saturation (any jet at a thrust limit) for
+    ``run.limits``."""
+    logs, robot = result.logs, result.built.robot
+    T = logs["thrust"]
+    lo = np.array([t.min_thrust_N for t in robot.thrusters])
+    hi = np.array([t.max_thrust_N for t in robot.thrusters])
+    return {"tracking_error_m": np.linalg.norm(logs["com_position"] - logs["com_reference"],
+                                               axis=1),
+            "saturated": np.any((T <= lo + 1e-6) | (T >= hi - 1e-6), axis=1)}

@@ -101,14 +101,16 @@ def posed_context(plant, model, joint_positions_rad=None, state=None):
 
 def humanoid_signals(raw, model):
     """The signals both humanoid papers log, from the raw loggers' arrays: ``state`` is
-    taken out and ``com_position``, ``joint_position`` (controlled joints, rad) and the
-    position part of ``com_reference`` are added; returns (logs, states (N, nq + nv)).
+    taken out and ``com_position``, ``joint_position`` (controlled joints, rad),
+    ``base_quaternion`` (w, x, y, z), ``base_position`` and the position part of
+    ``com_reference`` are added; returns (logs, states (N, nq + nv)).
     ``model``: a humanoid model (``plant``, ``context``, ``model``, ``joint_q``)."""
     logs = dict(raw)
     x = logs.pop("state")
     logs["com_position"] = com_positions(model.plant, model.context, model.model, x)
     logs["com_reference"] = logs["com_reference"][:, 0:3]
     logs["joint_position"] = x[:, model.joint_q]
+    logs["base_quaternion"], logs["base_position"] = x[:, 0:4], x[:, 4:7]
     return logs, x
 
 

@@ -10,7 +10,7 @@ from typing import List
 
 import numpy as np
 from drake_flight.core.errors import ConfigError
-from drake_flight.core.scenario import RunConfig
+from drake_flight.core.scenario import RunConfig, TrackingLimits
 from drake_flight.multirotor.vehicle import (
     control_matrices, load_vehicle, zero_moment_allocation)
 from drake_flight.core.validation import (
@@ -113,8 +113,10 @@ class MultirotorScenario:
 
 def default_run():
     """Run-block defaults: 30 s (Sec. 7), a 1 ms discrete plant with SAP contact (the
-    landing gear on the ground)."""
-    return RunConfig(duration_s=30.0)
+    landing gear on the ground); tracking limits: 3 m of position error (the experiment's
+    steps are 1.4 m), 90 deg of tilt (upside down), 1 s of ESC saturation."""
+    return RunConfig(duration_s=30.0, limits=TrackingLimits(
+        max_tracking_error_m=3.0, max_tilt_deg=90.0, max_saturated_s=1.0))
 
 
 def validate_multirotor(s, prefix="multirotor"):

@@ -13,6 +13,7 @@ from drake_flight.core.run import run_status, write_single_run
 from drake_flight.core.metrics import attitude_error_angle, settling_time, window_mean
 from drake_flight.core.quaternion import quat_to_rpy, rpy_to_quat
 from drake_flight.core.constants import GRAVITY
+from drake_flight.core.state import tilt_deg
 from drake_flight.multirotor.diagram import simulate_multirotor
 
 POSITION_TOLERANCE_M = 0.05
@@ -199,7 +200,7 @@ def write_run(scenario, out, *, duration_s, meshcat, progress, log, realtime_rat
     if not section.initial_attitude_grid_rpy_rad:
         return write_single_run(simulate_multirotor, report, scenario, out,
                                 duration_s=duration_s, meshcat=meshcat, progress=progress,
-                                realtime_rate=realtime_rate, **interactive)
+                                realtime_rate=realtime_rate, tracking=tracking, **interactive)
     if interactive:
         raise ConfigError("--interactive", "a single run (this scenario is a grid of "
                           "initial attitudes)", scenario.name)
@@ -213,7 +214,8 @@ def write_run(scenario, out, *, duration_s, meshcat, progress, log, realtime_rat
         run_dir.mkdir(parents=True, exist_ok=True)
         save_log(run_dir / "log.npz", result.logs)
         metrics = multirotor_metrics(result.logs, section, result.built.vehicle)
-        entry = {"initial_rpy_rad": rpy, "label": label, **metrics, **run_status(result)}
+        entry = {"initial_rpy_rad": rpy, "label": label, **metrics,
+                 **run_status(result, tracking, scenario)}
         save_summary(run_dir / "summary.json", entry)
         results.append(entry)
         runs.append((label, result.logs))
@@ -228,9 +230,13 @@ def write_run(scenario, out, *, duration_s, meshcat, progress, log, realtime_rat
     plot_fig5(runs, section, result.built.vehicle, out / "fig5.png")
     settle = [r["phases"][0]["position_settling_time_s"] for r in results]
     all_ok = all(r["status"] == "ok" for r in results)
+    worst = next((r for r in results if r["status"] != "ok"), None)
     return {"results": {"runs": results, "max_position_settling_time_s": float(np.max(settle)),
                         "all_ok": all_ok},
-            "status": "ok" if all_ok else "failed"}
+            "status": "ok" if worst is None else worst["status"],
+            "failure": None if worst is None else {
+                "time_s": worst["failure"]["time_s"],
+                "cause": f"grid run {worst['label']}: {worst['failure']['cause']}"}}
 
 
 def position_error(logs):
@@ -240,3 +246,14 @@ def position_error(logs):
 #: The interactive run's live.png: position error and rotor speeds.
 LIVE_PANELS = (("|e_p| [m]", position_error),
                ("rotor speed [Hz]", lambda logs: logs["rotor_speed"] / (2 * np.pi)))
+
+
+def tracking(result, scenario):
+    """Registry hook: position error, tilt and ESC saturation (a command outside the
+    vehicle's speed range) for ``run.limits``."""
+    logs, vehicle = result.logs, result.built.vehicle
+    u = logs["rotor_command"]
+    saturated = np.any((u < vehicle.min_rotor_speed_rad_s ** 2 - 1e-9)
+                       | (u > vehicle.max_rotor_speed_rad_s ** 2 + 1e-9), axis=1)
+    return {"tracking_error_m": position_error(logs), "tilt_deg": tilt_deg(logs["quaternion"]),
+            "saturated": saturated}
