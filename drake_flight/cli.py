@@ -7,16 +7,16 @@
     drake-flight sweep SCENARIO --grid KEY=V1,V2,... [--grid ...] [--seeds N]
                      [--workers K] [--scheduler ADDRESS] [--set KEY=VALUE ...] --out DIR
 
-SCENARIO is a built-in name (see ``list``) or a path to a YAML file. Bad input exits
-with status 2 and a message naming the field; a run that fails exits with status 1
-after writing what it logged.
+SCENARIO is a built-in name (see ``list``) or a path to a YAML file. Exit status: 0 ok,
+1 the run failed (diverged, tracking_lost, qp_failed, failed; what it logged is kept),
+2 bad input (the message names the field), 130 interrupted (Ctrl-C; logs kept).
 """
 
 import argparse
 import sys
 from pathlib import Path
 
-from drake_flight.core.errors import ConfigError
+from drake_flight.core.errors import EXIT_CODES, ConfigError
 
 
 def _parser():
@@ -29,7 +29,8 @@ def _parser():
     r.add_argument("scenario", metavar="SCENARIO",
                    help="built-in scenario name or path to a scenario YAML file")
     r.add_argument("--out", type=Path, default=None,
-                   help="output folder (default: runs/<scenario name>)")
+                   help="output folder (default: runs/<scenario name>); a previous run "
+                   "there is replaced, a folder with other files refused")
     r.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated duration in seconds (default: the scenario's "
                    "run.duration_s)")
@@ -121,16 +122,19 @@ def main(argv=None):
     except ConfigError as e:  # found while building the diagram, before the simulation
         print(f"drake-flight: invalid scenario: {e}", file=sys.stderr)
         return 2
-    if summary.get("status") == "interrupted":
-        say(f"stopped at t = {summary['failure']['time_s']:.2f} s; wrote "
-            f"{', '.join(sorted(p.name for p in Path(out).iterdir()))} in {out}")
-        return 0
-    if summary.get("status") != "ok":
-        failure = summary.get("failure") or {}
-        print(f"drake-flight: run failed at t = {failure.get('time_s', float('nan')):.3f} s: "
-              f"{failure.get('cause', 'see summary.json')}; logs kept in {out}",
+    except KeyboardInterrupt:  # outside the simulation loop (building, writing figures)
+        print("drake-flight: interrupted", file=sys.stderr)
+        return EXIT_CODES["interrupted"]
+    status, failure = summary.get("status"), summary.get("failure") or {}
+    if status == "interrupted":
+        say(f"{failure.get('cause')} at t = {failure['time_s']:.2f} s; wrote "
+            f"{', '.join(summary['files'])} in {out}")
+        return 0 if "operator" in failure.get("cause", "") else EXIT_CODES["interrupted"]
+    if status != "ok":
+        print(f"drake-flight: run {status} at t = {failure.get('time_s', float('nan')):.3f} "
+              f"s: {failure.get('cause', 'see summary.json')}; logs kept in {out}",
               file=sys.stderr)
-        return 1
+        return EXIT_CODES.get(status, 1)
     say(f"wrote {', '.join(sorted(p.name for p in Path(out).iterdir()))} in {out}")
     return 0
 

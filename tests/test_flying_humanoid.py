@@ -145,7 +145,7 @@ def test_theorem_1_lyapunov_derivative(rng):
         T = rng.uniform(60, 95, 4)
         integral = rng.normal(size=6) * 0.1
         terms = ctrl.terms(x, T, ref(0.0), np.array([1.0, 0, 0, 0]), integral)
-        u1, u2, _ = ctrl.solve(0.0, terms, T, None)
+        u1, u2, _, _ = ctrl.solve(0.0, terms, T, None)
         x_star = x.copy()
         x_star[nq:][jv] = u2  # Assumption 1: s_dot = u2
         terms = ctrl.terms(x_star, T, ref(0.0), np.array([1.0, 0, 0, 0]), integral)

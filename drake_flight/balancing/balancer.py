@@ -39,7 +39,8 @@ from pydrake.systems.framework import LeafSystem
 from drake_flight.core.linalg import solve_spd
 from drake_flight.core.quaternion import skew
 from drake_flight.core.constants import GRAVITY
-from drake_flight.core.osqp import osqp
+from drake_flight.core.errors import qp_failure_cause
+from drake_flight.core.osqp import osqp, qp_failure_policy
 from drake_flight.core.scratch import declare_scratch
 
 E3 = np.array([0, 0, 1.0, 0, 0, 0])
@@ -69,6 +70,11 @@ class ContactLimits:
     # the sole's edge leaves a compliant foot on the verge of tilting; 0.5 keeps a margin.
     center_of_pressure_fraction: float = 0.5
     regularisation: float = 1e-6  # weight of |f|^2 next to |tau|^2
+    # a failed solve keeps the previous wrenches, at most this many ticks in a row; one
+    # more stops the run (qp_failed). A push beyond the contact limits leaves (16)
+    # infeasible for a while (100 N for 0.1 s on two feet: 291 ticks) and holding the
+    # last wrenches recovers, hence 0.5 s at 1 kHz.
+    max_qp_failure_ticks: int = 500
 
 
 class MomentumBalancer(LeafSystem):
@@ -79,14 +85,18 @@ class MomentumBalancer(LeafSystem):
     tick; unconnected: ``variant``). Output ports (held discrete state): ``joint_torque`` (n,
     N m), ``momentum_error`` (6), ``joint_error_norm`` (1, rad), ``contact_wrench`` (6 per
     foot, force then torque, world axes at the sole), ``qp_status`` (1; 1 = closed form
-    solved). (No wall-clock values: tick times are the benchmarks' to measure.)
+    or QP solved, 0 failed) and ``qp_failures`` (2: failed ticks in a row, in total; a
+    failed QP keeps the previous wrenches at most ``contact.max_qp_failure_ticks`` ticks
+    in a row, one more stops the run with a ``QpFailure``). (No wall-clock values: tick
+    times are the benchmarks' to measure.)
 
     ``variant``: "classical" or "stable"; ``feet``: names of the contact feet (1 or 2);
     ``contact``: ``ContactLimits`` of the two-feet QP;
     ``initial_state``: the plant state at q_j^d (for J_bar_G^omega(q_j^d) of (22)).
     """
 
-    OUTPUTS = (("momentum_error", 6), ("joint_error_norm", 1), ("qp_status", 1))
+    OUTPUTS = (("momentum_error", 6), ("joint_error_norm", 1), ("qp_status", 1),
+               ("qp_failures", 2))
 
     def __init__(self, *, model, gains, variant, feet, initial_state, period_s=0.001,
                  contact=None, pseudo_inverse="inertia_weighted"):
@@ -142,7 +152,7 @@ class MomentumBalancer(LeafSystem):
     def new_workspace(self):
         """Scratch of one context: the model's plant scratch and, on two feet, the QP (16)
         over the 12 contact-wrench components (built once, updated in place)."""
-        ws = SimpleNamespace(plant=self.model.new_scratch(), prog=None)
+        ws = SimpleNamespace(plant=self.model.new_scratch(), prog=None, failure_cause="")
         if len(self.feet) == 2:
             ws.prog = MathematicalProgram()
             ws.f = ws.prog.NewContinuousVariables(12, "f")
@@ -191,6 +201,7 @@ class MomentumBalancer(LeafSystem):
         ws.inequality.evaluator().UpdateCoefficients(C, self.no_lower_bounds, d)
         result = self.osqp.Solve(ws.prog, warm_start, self.options)
         if not result.is_success():
+            ws.failure_cause = qp_failure_cause(result.get_solution_result())
             return warm_start, 0.0
         return result.GetSolution(ws.f), 1.0
 
@@ -265,16 +276,21 @@ class MomentumBalancer(LeafSystem):
         variant = None
         if self._law.HasValue(context):
             variant = "stable" if self._law.Eval(context)[0] >= 0.5 else "classical"
+        ws = self._scratch(context)
         tau, f, H_tilde, _, q, status = self.control(
             self._state.Eval(context), self._ref.Eval(context), integral, context.get_time(),
-            context.get_discrete_state(self._wrench).get_value(), self._scratch(context),
-            variant)
+            context.get_discrete_state(self._wrench).get_value(), ws, variant)
+        failures = qp_failure_policy(
+            context.get_time(), status > 0.5,
+            context.get_discrete_state(self._out["qp_failures"]).get_value(),
+            max_ticks=self.contact.max_qp_failure_ticks, what="the contact QP (16)",
+            cause=ws.failure_cause)
         state.set_value(self._integral, integral + self.period_s * H_tilde[3:6])
         state.set_value(self._tau, tau)
         state.set_value(self._wrench, f)
         for name, value in (("momentum_error", H_tilde),
                             ("joint_error_norm", [np.linalg.norm(q.q_j - self.q_d)]),
-                            ("qp_status", [status])):
+                            ("qp_status", [status]), ("qp_failures", failures)):
             state.set_value(self._out[name], np.asarray(value, float))
 
 

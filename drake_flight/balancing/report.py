@@ -25,7 +25,7 @@ def balancing_metrics(logs):
         "min_normal_force_N": float(logs["contact_wrench"][:, 2].min()),
         "max_sole_displacement_m": float(logs["sole_motion"][:, 0::2].max()),
         "max_sole_rotation_rad": float(logs["sole_motion"][:, 1::2].max()),
-        "qp_failures": int(np.sum(logs["qp_status"][1:, 0] < 0.5)),
+        "qp_failures": int(logs["qp_failures"][-1, 1]),  # failed ticks in total
     }
 
 

@@ -6,6 +6,8 @@ self-contained recording). A failed run still writes everything it logged. The p
 entry in the registry supplies the simulation and the report.
 """
 
+import json
+import shutil
 import time
 from pathlib import Path
 
@@ -82,6 +84,36 @@ def operator_options(paper, scenario, out, meshcat, interactive, recorded_contro
             "live_panel": LivePanel(out / "live.png", paper.live_panels)}
 
 
+#: What a run folder written before runs listed their files may hold.
+RUN_FILES = ("log.npz", "summary.json", "replay.html", "*.png", "runs")
+
+
+def prepare_folder(out):
+    """Make ``out`` ready for a run: a new or empty folder, or a previous run's folder
+    (it has ``summary.json``), whose files -- those its summary lists -- are removed first,
+    so no other run's files stay beside the new ones (anything else in it is kept). A
+    non-empty folder that is not a run's is refused."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError("--out", "a folder (new, empty, or a previous run's)", str(out))
+    if not out.exists() or not any(out.iterdir()):
+        return
+    summary_path = out / "summary.json"
+    if not summary_path.is_file():
+        raise ConfigError("--out", "a new or empty folder, or a previous run's folder "
+                          "(this one holds other files)", str(out))
+    try:
+        files = json.loads(summary_path.read_text()).get("files")
+    except (OSError, ValueError):
+        files = None
+    paths = [out / name for name in files] if files else [
+        p for pattern in RUN_FILES for p in out.glob(pattern)]
+    for path in paths + [summary_path]:
+        if path.is_dir():
+            shutil.rmtree(path)
+        elif path.exists():
+            path.unlink()
+
+
 def run(*, scenario, out_dir, duration_s=None, meshcat=None, progress=True, log=print,
         interactive=False, realtime_rate=1.0, recorded_controls=None):
     """Simulate a ``Scenario`` and write its run folder; returns the summary dict.
@@ -92,11 +124,13 @@ def run(*, scenario, out_dir, duration_s=None, meshcat=None, progress=True, log=
     paper's sliders and buttons steer the run through the diagram's input ports, with
     pause/resume and stop-and-save buttons and ``live.png`` redrawn every second; the log
     keeps the controls as ``operator_controls``. ``recorded_controls``: a ``log.npz`` of
-    an interactive run whose controls are replayed (no Meshcat needed).
+    an interactive run whose controls are replayed (no Meshcat needed). A previous run
+    in ``out_dir`` is replaced (``prepare_folder``).
     """
     out = Path(out_dir)
     paper = get_paper(scenario.paper)
     extra = operator_options(paper, scenario, out, meshcat, interactive, recorded_controls)
+    prepare_folder(out)
     out.mkdir(parents=True, exist_ok=True)
     live = meshcat is not None
     meshcat = meshcat if live else new_meshcat()
@@ -114,5 +148,6 @@ def run(*, scenario, out_dir, duration_s=None, meshcat=None, progress=True, log=
     summary.update(entries)
     save_replay(out / "replay.html", meshcat)
     summary["wall_time_s"] = time.perf_counter() - start
+    summary["files"] = sorted(p.name for p in out.iterdir()) + ["summary.json"]
     save_summary(out / "summary.json", summary)
     return summary

@@ -32,6 +32,9 @@ class FlightControllerConfig:
     integral_form: str = "18"  # "18", "20" or "21"
     model_error_factor: float = 1.0  # 1.1: Sec. IV-C's over-estimated model
     solver: str = "qp"  # "qp": (23) with OSQP; "exact": (15) exactly, no bounds
+    # a failed QP keeps the last (u1, u2), at most this many ticks in a row; one more
+    # stops the run (qp_failed); 0.1 s at 1 kHz
+    max_qp_failure_ticks: int = 100
     gains: FlightGains = field(default_factory=FlightGains)
 
 

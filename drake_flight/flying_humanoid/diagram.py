@@ -104,7 +104,8 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
         model=controller_model(), gains=gains, period_s=c.period_s,
         integral_form=c.integral_form, model_error_factor=c.model_error_factor,
         posture_reference=x0[sim_model.joint_q], min_thrust_N=lo, max_thrust_N=hi,
-        joint_limits=joint_limits(plant, robot), solver=c.solver))
+        joint_limits=joint_limits(plant, robot), solver=c.solver,
+        max_qp_failure_ticks=c.max_qp_failure_ticks))
     loop = builder.AddNamedSystem("torque_loop", JointVelocityTorqueLoop(
         model=controller_model(), period_s=scenario.torque_loop.period_s,
         k_i=scenario.torque_loop.k_i, model_error_factor=c.model_error_factor))

@@ -52,7 +52,7 @@ def flying_humanoid_metrics(logs, scenario, robot, mass_kg, R_d_quaternion):
         "thrust_to_weight_max": float((thrust.sum(axis=1) / (mass_kg * GRAVITY)).max()),
         "final_orientation_error_deg": float(np.rad2deg(angle[-1])),
         "max_orientation_error_after_5s_deg": float(np.rad2deg(angle[late].max())),
-        "qp_failures": int(np.sum(logs["qp_status"][1:] < 0.5)),
+        "qp_failures": int(logs["qp_failures"][-1, 1]),  # failed ticks in total
     }
 
 

@@ -20,10 +20,10 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
-from drake_flight.core.errors import SimulationFailure
+from drake_flight.core.errors import qp_failure_cause
 from drake_flight.core.quaternion import rotation
 from drake_flight.core.constants import GRAVITY
-from drake_flight.core.osqp import osqp
+from drake_flight.core.osqp import osqp, qp_failure_policy
 from drake_flight.core.scratch import declare_scratch
 
 E3 = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
@@ -89,9 +89,11 @@ class MomentumFlightController(LeafSystem):
     Output ports (held discrete state): ``thrust_rate`` u1* (k, N/s),
     ``joint_velocity_reference`` u2* (n, rad/s), ``momentum`` h and
     ``momentum_reference`` h_d (6, linear first), ``momentum_error`` h_tilde (6),
-    ``xi`` xi_tilde (6), ``integral_term`` I (6), ``qp_status`` (1: 1 solved; a failed
-    solve stops the run with a ``SimulationFailure``) and ``qp_iterations`` (1, OSQP
-    iterations). (No wall-clock values: solve times are the benchmarks' to measure.)
+    ``xi`` xi_tilde (6), ``integral_term`` I (6), ``qp_status`` (1: 1 solved, 0 failed),
+    ``qp_failures`` (2: failed ticks in a row, in total) and ``qp_iterations`` (1, OSQP
+    iterations). A failed solve keeps the last good (u1, u2) for at most
+    ``max_qp_failure_ticks`` ticks in a row; one more stops the run with a ``QpFailure``
+    naming the likely cause. (No wall-clock values: solve times are the benchmarks'.)
 
     ``model``: a ``FlyingHumanoidModel`` of the controller's own plant;
     ``model_error_factor`` scales its mass, M, C v + G and J_h (1.1 in Sec. IV-C);
@@ -103,16 +105,18 @@ class MomentumFlightController(LeafSystem):
     JOINT_LIMIT_HORIZON_S = 0.2
 
     OUTPUTS = (("momentum", 6), ("momentum_reference", 6), ("momentum_error", 6), ("xi", 6),
-               ("integral_term", 6), ("qp_status", 1), ("qp_iterations", 1))
+               ("integral_term", 6), ("qp_status", 1), ("qp_failures", 2),
+               ("qp_iterations", 1))
 
     def __init__(self, *, model, gains, period_s=0.001, integral_form="18",
                  model_error_factor=1.0, posture_reference, min_thrust_N, max_thrust_N,
-                 joint_limits=None, solver="qp"):
+                 joint_limits=None, solver="qp", max_qp_failure_ticks=100):
         super().__init__()
         if integral_form not in ("18", "20", "21"):
             raise ValueError("integral_form must be '18', '20' or '21'")
         self.model, self.gains, self.period_s = model, gains, float(period_s)
         self.form, self.factor, self.solver = integral_form, float(model_error_factor), solver
+        self.max_qp_failure_ticks = int(max_qp_failure_ticks)
         self.k, self.n = len(model.jets), len(model.joint_v)
         self.nq = model.nq
         self.s_r = np.asarray(posture_reference, float)
@@ -202,7 +206,9 @@ class MomentumFlightController(LeafSystem):
                     quantities=mq)
 
     def solve(self, t, terms, T, warm_start, s=None, workspace=None):
-        """(u1, u2, iterations): the QP (23), or (15) exactly (0 iterations)."""
+        """(u1, u2, iterations, failure cause): the QP (23), or (15) exactly (0
+        iterations); a failed solve returns the ``warm_start`` and its cause ("" if
+        solved)."""
         g, k, n = self.gains, self.k, self.n
         ws = workspace or self._offline
         G = np.hstack([terms["A"], terms["B"]])
@@ -210,7 +216,7 @@ class MomentumFlightController(LeafSystem):
             G_pinv = np.linalg.pinv(G)
             z = np.concatenate([np.zeros(k), terms["p"]])
             u = -G_pinv @ terms["delta"] + (np.eye(k + n) - G_pinv @ G) @ z
-            return u[:k], u[k:], 0
+            return u[:k], u[k:], 0, ""
         H = 2 * (g.lambda_m * G.T @ G + self.Q)
         c = 2 * (g.lambda_m * G.T @ terms["delta"]
                  - np.concatenate([np.zeros(k), g.lambda_p * terms["p"]]))
@@ -227,11 +233,12 @@ class MomentumFlightController(LeafSystem):
         hi = np.concatenate([np.minimum(g.max_thrust_rate_N_s, (self.T_hi - T) / h), v_hi])
         ws.bounds.evaluator().set_bounds(lo, np.maximum(hi, lo))
         result = self.osqp.Solve(ws.prog, warm_start, self.options)
+        iterations = result.get_solver_details().iter
         if not result.is_success():
-            raise SimulationFailure(t, "the momentum QP (23) failed: "
-                                       f"{result.get_solution_result()}")
+            return warm_start[:k], warm_start[k:], iterations, qp_failure_cause(
+                result.get_solution_result())
         u = result.GetSolution(ws.u)
-        return u[:k], u[k:], result.get_solver_details().iter
+        return u[:k], u[k:], iterations, ""
 
     def _update(self, context, state):
         x, T = self._state.Eval(context), self._thrust.Eval(context)
@@ -240,14 +247,19 @@ class MomentumFlightController(LeafSystem):
         terms = self.terms(x, T, self._ref.Eval(context), self._R_d.Eval(context), integral, ws)
         warm = np.concatenate([context.get_discrete_state(self._u1).get_value(),
                                context.get_discrete_state(self._u2).get_value()])
-        u1, u2, iterations = self.solve(context.get_time(), terms, T, warm,
-                                        x[self.model.joint_q], ws)
+        u1, u2, iterations, cause = self.solve(context.get_time(), terms, T, warm,
+                                               x[self.model.joint_q], ws)
+        failures = qp_failure_policy(
+            context.get_time(), not cause,
+            context.get_discrete_state(self._out["qp_failures"]).get_value(),
+            max_ticks=self.max_qp_failure_ticks, what="the momentum QP (23)", cause=cause)
         state.set_value(self._integral, integral + self.period_s * terms["h_tilde"])
         state.set_value(self._u1, u1)
         state.set_value(self._u2, u2)
         for name, value in (("momentum", terms["h"]), ("momentum_reference", terms["h_d"]),
                             ("momentum_error", terms["h_tilde"]), ("xi", terms["xi"]),
-                            ("integral_term", terms["I"]), ("qp_status", [1.0]),
+                            ("integral_term", terms["I"]),
+                            ("qp_status", [0.0 if cause else 1.0]), ("qp_failures", failures),
                             ("qp_iterations", [iterations])):
             state.set_value(self._out[name], np.asarray(value, float))
 
