@@ -151,7 +151,13 @@ def _sweep(args, say):
         from drake_flight.core.config import load_scenario, resolve_scenario_path
 
         resolve_scenario_path(args.scenario)
-        load_scenario(args.scenario, args.overrides)
+        base = load_scenario(args.scenario, args.overrides)
+        from drake_flight.core.registry import get_paper
+
+        if args.seeds > 1 and not get_paper(base.paper).random_sources(base):
+            raise ConfigError("--seeds", "1: this scenario draws no random numbers (every "
+                              "seed would give the same run; switch a noise source on)",
+                              args.seeds)
     except ConfigError as e:
         print(f"drake-flight: invalid sweep: {e}", file=sys.stderr)
         return 2
@@ -161,8 +167,14 @@ def _sweep(args, say):
     counts = {}
     for row in rows:
         counts[row["status"]] = counts.get(row["status"], 0) + 1
-    say(f"{len(rows)} runs: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
-        + f"; results in {args.out / 'results.csv'}")
+    summary = (f"{len(rows)} runs: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+               + f"; results in {args.out / 'results.csv'}, index {args.out / 'index.html'}")
+    bad = len(rows) - counts.get("ok", 0)
+    if bad:
+        print(f"drake-flight: {bad} of {len(rows)} sweep runs did not end ok ({summary})",
+              file=sys.stderr)
+        return 1
+    say(summary)
     return 0
 
 

@@ -38,7 +38,7 @@ def test_same_seed_same_logs_bit_for_bit(name, horizon):
         np.testing.assert_array_equal(first.logs[key], second.logs[key], err_msg=key)
     other = paper.simulate(scenario=load_scenario(name, ["run.random_seed=4"]),
                            duration_s=horizon)
-    if paper.random_sources:  # and the seed does reach the random sources
+    if paper.random_sources(scenario):  # and the seed does reach the random sources
         assert not np.array_equal(first.logs["position"], other.logs["position"])
 
 

@@ -34,33 +34,68 @@ def test_grid_parsing_and_points():
 
 def test_local_sweep_with_failures_and_resume(tmp_path, capsys):
     out = tmp_path / "sweep"
-    args = ["sweep", "hexarotor_three_phase_ideal", *BASE,
+    args = ["sweep", "hexarotor_three_phase", *BASE,
             "--grid", "multirotor.controller.gains.k_ad=2.5,500,-1",
             "--seeds", "2", "--workers", "2", "--out", str(out), "--quiet"]
-    assert main(args) == 0
+    assert main(args) == 1  # some rows did not end ok
+    assert "4 of 6 sweep runs did not end ok" in capsys.readouterr().err
     rows = read_rows(out / "results.csv")
-    assert len(rows) == 6
+    assert len(rows) == 6 and len({r["run_id"] for r in rows}) == 6
     status = {(r["multirotor.controller.gains.k_ad"], r["seed"]): r["status"] for r in rows}
     assert status[("2.5", "0")] == status[("2.5", "1")] == "ok"
-    assert status[("500", "0")] == "failed"  # the discrete plant solver gives up
+    assert status[("500", "0")] == "tracking_lost"  # k_ad = 500 N m s: it tumbles
     assert status[("-1", "0")] == "invalid"  # rejected before simulating
-    failed = next(r for r in rows if r["status"] == "failed")
+    failed = next(r for r in rows if r["status"] == "tracking_lost")
+    assert "run.limits" in failed["message"]
     assert failed["message"].startswith("t = ")
     invalid = next(r for r in rows if r["status"] == "invalid")
-    assert "k_ad" in invalid["message"]
-    ok = next(r for r in rows if r["status"] == "ok")
-    assert float(ok["final_position_error_m"]) >= 0 and float(ok["wall_time_s"]) > 0
-    run_dir = out / "runs" / ok["run_id"]
+    assert invalid["field"] == "multirotor.controller.gains.k_ad"
+    assert "positive gain" in invalid["message"]
+    ok = [r for r in rows if r["status"] == "ok"]
+    assert ok[0]["final_position_error_m"] != ok[1]["final_position_error_m"]  # 2 seeds
+    assert float(ok[0]["final_position_error_m"]) >= 0 and float(ok[0]["wall_time_s"]) > 0
+    run_dir = out / "runs" / ok[0]["run_id"]
     assert {"log.npz", "summary.json", "replay.html", "row.json"} <= {
         p.name for p in run_dir.iterdir()}
     assert (out / "sweep_multirotor.controller.gains.k_ad.png").exists()
+    assert (out / "index.html").exists()
     # Resume: the completed rows are reused, not recomputed.
     stamps = {r["run_id"]: (out / "runs" / r["run_id"] / "row.json").stat().st_mtime_ns
               for r in rows}
-    assert main(args) == 0
+    assert main(args) == 1
     for run_id, stamp in stamps.items():
         assert (out / "runs" / run_id / "row.json").stat().st_mtime_ns == stamp
     assert read_rows(out / "results.csv") == rows
+    # Another --set is another configuration: new runs, not the old rows.
+    changed = args[:2] + ["--set", "run.duration_s=1.0"] + args[4:]
+    main(changed)
+    new_rows = read_rows(out / "results.csv")
+    assert not {r["run_id"] for r in new_rows} & set(stamps)
+    assert all(float(r["wall_time_s"]) > 0 for r in new_rows)
+
+
+def test_swept_seed_is_honoured_and_seeds_need_a_random_source(tmp_path, capsys):
+    out = tmp_path / "seeds"
+    assert main(["sweep", "hexarotor_three_phase", *BASE, "--grid", "run.random_seed=5,9",
+                 "--workers", "1", "--out", str(out), "--quiet"]) == 0
+    rows = read_rows(out / "results.csv")
+    assert [r["seed"] for r in rows] == ["5", "9"]
+    for row in rows:
+        summary = json.loads((out / "runs" / row["run_id"] / "summary.json").read_text())
+        assert summary["configuration"]["run"]["random_seed"] == int(row["seed"])
+    assert main(["sweep", "hexarotor_three_phase_ideal", *BASE, "--grid",
+                 "multirotor.controller.gains.k_pp=6,12", "--seeds", "3",
+                 "--out", str(tmp_path / "x"), "--quiet"]) == 2
+    assert "draws no random numbers" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_long_values_give_distinct_run_ids():
+    grid = {"multirotor.initial_rpy_rad": [[0.1234567890123, 0.1234567890123, 0.01],
+                                           [0.1234567890123, 0.1234567890123, 0.02]]}
+    points = sweep_points(grid, 1, "hexarotor_three_phase_ideal")
+    assert points[0]["run_id"].split("__")[0] == points[1]["run_id"].split("__")[0]
+    assert points[0]["run_id"] != points[1]["run_id"]  # the hash tells them apart
 
 
 def free_port():

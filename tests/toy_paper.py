@@ -81,4 +81,4 @@ def report(result, scenario, out_dir):
 PAPER = Paper(key="point_mass", title="A point mass under PD (registry test)",
               schema=PointMassScenario, validate=validate, build=build, simulate=simulate,
               report=report, default_run=lambda: RunConfig(duration_s=8.0),
-              random_sources=False)
+              random_sources=lambda scenario: False)

@@ -4,6 +4,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from drake_flight.core.scenario import RunConfig, TrackingLimits
+from drake_flight.humanoid.robot import load_robot
+from drake_flight.humanoid.sensors import SensorNoise, validate_sensor_noise
 
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.validation import check_positive, check_vector
@@ -42,6 +44,13 @@ class BalancingScenario:
     contact: ContactLimits = field(default_factory=ContactLimits)
     controller_period_s: float = 0.001
     reference: ComSinusoidConfig = field(default_factory=ComSinusoidConfig)
+    # measurement noise on what the balancer reads (off: the paper)
+    sensor_noise: SensorNoise = field(default_factory=SensorNoise)
+
+
+def draws_random_numbers(scenario):
+    """Whether the diagram has a random source (sensor noise)."""
+    return scenario.section.sensor_noise.enabled()
 
 
 def default_run():
@@ -53,9 +62,9 @@ def default_run():
 
 
 def validate_balancing(s, prefix="balancing"):
-    from drake_flight.humanoid.robot import load_robot
-
+    """Every check that can fail before simulating; raises ``ConfigError``."""
     robot, _ = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
+    validate_sensor_noise(s.sensor_noise, f"{prefix}.sensor_noise")
     if s.variant not in ("classical", "stable"):
         raise ConfigError(f"{prefix}.variant", "'classical' or 'stable'", s.variant)
     if s.pseudo_inverse not in ("inertia_weighted", "moore_penrose"):

@@ -25,6 +25,7 @@ from drake_flight.core.errors import ConfigError
 from drake_flight.humanoid.plant import (
     add_robot, connect_joint_torques, humanoid_signals, posed_context)
 from drake_flight.humanoid.robot import load_robot
+from drake_flight.humanoid.sensors import measured_state
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
 from drake_flight.balancing.balancer import ComSinusoid, MomentumBalancer, SteeredComSinusoid
 from drake_flight.balancing.interactive import operator_controls
@@ -238,7 +239,9 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False, operat
         connect_joint_torques(builder, plant, model, robot, zero.get_output_port())
     else:
         builder.AddNamedSystem("balancer", controller)
-        builder.Connect(state, controller.GetInputPort("state"))
+        builder.Connect(measured_state(builder, state, sim_model, scenario.sensor_noise,
+                                       scenario.controller_period_s),
+                        controller.GetInputPort("state"))
         builder.Connect(reference.get_output_port(), controller.GetInputPort("com_reference"))
         if operator_block is not None:
             builder.Connect(operator_block.GetOutputPort("law"), controller.GetInputPort("law"))

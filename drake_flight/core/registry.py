@@ -34,7 +34,8 @@ class Paper:
     - ``write_run(scenario, out_dir, *, duration_s, meshcat, progress, log)``: optional,
       replaces the generic simulate + log + report of ``core.run`` (e.g. a grid of runs);
       returns the summary entries (``results``, ``status``, ...).
-    - ``random_sources``: whether the diagram draws random numbers (seeds matter).
+    - ``random_sources(scenario)``: whether its diagram draws random numbers (then seeds
+      matter; ``sweep --seeds`` is refused otherwise).
     - ``tracking(result, scenario)``: the signals ``run.limits`` bounds (any of
       ``tracking_error_m``, ``tilt_deg``, ``saturated``, sampled at ``logs["time"]``).
     - ``live_panels``: the key signals of an interactive run's ``live.png``, a list of
@@ -51,7 +52,7 @@ class Paper:
     report: Callable
     default_run: Callable = RunConfig
     write_run: Optional[Callable] = None
-    random_sources: bool = True
+    random_sources: Callable = lambda scenario: True
     tracking: Optional[Callable] = None
     live_panels: tuple = ()
 

@@ -1,16 +1,19 @@
 """Parameter sweeps: the Cartesian product of a grid (x seeds), run in parallel with Dask.
 
-Each run is identified by its parameters (``run_id``), loads the scenario itself from
-its path and overrides (plain, picklable data), runs it with ``run`` into
-``DIR/runs/<run_id>/`` and returns one row: its parameters, seed, the scenario's scalar
-metrics, status (``ok``, ``failed``: the run stopped early, ``invalid``: rejected before
-simulating, ``error``: anything else) with its message, and wall time. A run whose
-``row.json`` exists is complete and is not run again (re-running resumes a sweep).
+Each run is identified by its parameters and a short hash of its resolved configuration
+(``run_id``), loads the scenario itself from its path and overrides (plain, picklable
+data), runs it with ``run`` into ``DIR/runs/<run_id>/`` and returns one row: its
+parameters, seed, the scenario's scalar metrics, status (a run status of
+``core.errors``, ``invalid``: rejected before simulating, with the ``field``, or
+``error``: anything else) with its message, and wall time. A run whose ``row.json``
+exists with the same configuration hash is complete and is not run again (re-running
+the same command resumes a sweep; a changed ``--set`` or scenario runs anew).
 Workers are processes (Drake Python systems are not thread-safe): a local cluster by
 default, or an existing Dask scheduler.
 """
 
 import csv
+import hashlib
 import html
 import itertools
 import json
@@ -21,7 +24,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from drake_flight.core.config import load_scenario, scenario_tree
 from drake_flight.core.errors import ConfigError
+from drake_flight.core.run import run
 
 #: The override a sweep sets per seed.
 SEED_KEY = "run.random_seed"
@@ -55,16 +60,46 @@ def _slug(value):
     return re.sub(r"[^A-Za-z0-9.+-]+", "_", text).strip("_")[:40]
 
 
-def sweep_points(grid, seeds=1):
-    """One dict per run: ``run_id``, ``params`` {key: value}, ``seed``."""
+def point_overrides(overrides, point):
+    """The ``--set`` list of one sweep point: the sweep's overrides, its grid values and
+    (unless the grid sweeps it) its seed."""
+    sets = list(overrides) + [f"{k}={json.dumps(v)}" for k, v in point["params"].items()]
+    if SEED_KEY not in point["params"]:
+        sets.append(f"{SEED_KEY}={point['seed']}")
+    return sets
+
+
+def sweep_points(grid, seeds=1, scenario=None, overrides=()):
+    """One dict per run: ``run_id`` (the readable grid values and seed, and a short hash
+    of the resolved configuration), ``params`` {key: value}, ``seed``, ``key`` (that
+    hash: a completed run is reused only if its key matches) and, for a point the
+    scenario rejects, ``invalid`` (the ``ConfigError``'s message) and ``field``.
+
+    A swept ``run.random_seed`` is the point's seed (``seeds`` must then be 1)."""
+    if SEED_KEY in grid and seeds != 1:
+        raise ConfigError("--seeds", f"1 when the grid sweeps {SEED_KEY} itself", seeds)
     keys = list(grid)
     points = []
     for values in itertools.product(*(grid[k] for k in keys)):
         for seed in range(seeds):
             params = dict(zip(keys, values))
-            name = "__".join(f"{k.split('.')[-1]}={_slug(v)}" for k, v in params.items())
-            points.append({"run_id": f"{name}__seed={seed}" if name else f"seed={seed}",
-                           "params": params, "seed": seed})
+            if SEED_KEY in params:
+                seed = params[SEED_KEY]
+            point = {"params": params, "seed": seed}
+            resolved = {"scenario": str(scenario), "overrides": point_overrides(overrides,
+                                                                                 point)}
+            if scenario is not None:
+                try:
+                    resolved = scenario_tree(load_scenario(scenario, resolved["overrides"]))
+                except ConfigError as e:
+                    point.update(invalid=str(e), field=e.field)
+            point["key"] = hashlib.sha1(json.dumps(resolved, sort_keys=True, default=str)
+                                        .encode()).hexdigest()[:8]
+            name = "__".join(f"{k.split('.')[-1]}={_slug(v)}" for k, v in params.items()
+                             if k != SEED_KEY)
+            readable = f"{name}__seed={seed}" if name else f"seed={seed}"
+            point["run_id"] = f"{readable}__{point['key']}"
+            points.append(point)
     return points
 
 
@@ -87,23 +122,22 @@ def flatten_metrics(results, prefix=""):
 
 def run_point(scenario, overrides, point, out_dir):
     """Run one sweep point in this process; returns its row (never raises)."""
-    from drake_flight.core.config import load_scenario
-    from drake_flight.core.run import run
-
     start = time.perf_counter()
     run_dir = Path(out_dir) / "runs" / point["run_id"]
-    row = {"run_id": point["run_id"], **point["params"], "seed": point["seed"]}
+    row = {"run_id": point["run_id"], **point["params"], "seed": point["seed"],
+           "key": point["key"]}
     try:
-        sets = list(overrides) + [f"{k}={json.dumps(v)}" for k, v in point["params"].items()]
-        sets.append(f"{SEED_KEY}={point['seed']}")
-        loaded = load_scenario(scenario, sets)
+        if "invalid" in point:
+            raise ConfigError(point["field"], point["invalid"])
+        loaded = load_scenario(scenario, point_overrides(overrides, point))
         summary = run(scenario=loaded, out_dir=run_dir, progress=False)
         failure = summary.get("failure")
         row.update(status=summary["status"], message="" if not failure else
                    f"t = {failure['time_s']:.4f} s: {failure['cause']}")
         row.update(flatten_metrics(summary.get("results")))
     except ConfigError as e:
-        row.update(status="invalid", message=str(e))
+        row.update(status="invalid", field=e.field,
+                   message=point.get("invalid", str(e)))
     except Exception as e:  # noqa: BLE001 -- a sweep reports, it does not stop
         row.update(status="error", message=f"{type(e).__name__}: {e}")
     row["wall_time_s"] = time.perf_counter() - start
@@ -113,19 +147,22 @@ def run_point(scenario, overrides, point, out_dir):
 
 
 def _completed(out_dir, point):
+    """The row of a completed run of this very configuration, or None."""
     path = Path(out_dir) / "runs" / point["run_id"] / "row.json"
-    return json.loads(path.read_text()) if path.exists() else None
+    if not path.exists():
+        return None
+    row = json.loads(path.read_text())
+    return row if row.get("key") == point["key"] else None
 
 
 def sweep(*, scenario, grid, out_dir, seeds=1, workers=2, scheduler=None, overrides=(),
           progress=True):
-    """Run the sweep; writes ``results.csv`` and summary plots; returns the rows."""
-    from drake_flight.core.config import load_scenario
-
+    """Run the sweep; writes ``results.csv``, ``index.html`` and summary plots; returns
+    the rows."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     load_scenario(scenario, list(overrides))  # validate the base first
-    points = sweep_points(grid, seeds)
+    points = sweep_points(grid, seeds, scenario, overrides)
     rows = {p["run_id"]: r for p in points if (r := _completed(out, p)) is not None}
     todo = [p for p in points if p["run_id"] not in rows]
     if todo:

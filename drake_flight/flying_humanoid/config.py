@@ -6,6 +6,8 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from drake_flight.core.scenario import RunConfig, TrackingLimits
+from drake_flight.humanoid.robot import load_robot
+from drake_flight.humanoid.sensors import SensorNoise, validate_sensor_noise
 
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.validation import check_non_negative, check_positive, check_vector
@@ -59,6 +61,13 @@ class FlyingHumanoidScenario:
     torque_loop: TorqueLoopConfig = field(default_factory=TorqueLoopConfig)
     reference: ComReferenceConfig = field(default_factory=ComReferenceConfig)
     orientation_yaw_offset_deg: float = 0.0  # R_d = Rz(offset) R_B(0)
+    # measurement noise on what the controller and the torque loop read (off: the paper)
+    sensor_noise: SensorNoise = field(default_factory=SensorNoise)
+
+
+def draws_random_numbers(scenario):
+    """Whether the diagram has a random source (sensor noise)."""
+    return scenario.section.sensor_noise.enabled()
 
 
 def default_run():
@@ -71,8 +80,6 @@ def default_run():
 
 def validate_flying_humanoid(s, prefix="flying_humanoid"):
     """Checks that can fail before simulating (the robot's names are checked on load)."""
-    from drake_flight.humanoid.robot import load_robot
-
     robot, _ = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
     if not robot.thrusters:
         raise ConfigError(f"{prefix}.robot.thrusters", "at least one thruster (a flying robot)")
@@ -110,6 +117,7 @@ def validate_flying_humanoid(s, prefix="flying_humanoid"):
                               name)
     if s.initial_posture not in ("given", "hover"):
         raise ConfigError(f"{prefix}.initial_posture", "'given' or 'hover'", s.initial_posture)
+    validate_sensor_noise(s.sensor_noise, f"{prefix}.sensor_noise")
     r = s.reference
     if r.kind == "velocity_steps":
         for i, v in enumerate(r.velocities_m_s):

@@ -22,6 +22,7 @@ from drake_flight.core.constants import GRAVITY
 from drake_flight.humanoid.plant import (
     add_robot, connect_joint_torques, humanoid_signals, posed_context, thruster_frame_pose)
 from drake_flight.humanoid.robot import load_robot
+from drake_flight.humanoid.sensors import measured_state
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
 from drake_flight.core.interactive import ElementwiseProduct, OperatorInputs
 from drake_flight.flying_humanoid.interactive import operator_controls
@@ -139,9 +140,10 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
         infos.append(PropellerInfo(body.index(), X_BP, 1.0, 0.0))
     jets = builder.AddNamedSystem("jets", Propeller(infos))
     state = plant.get_state_output_port(model)
+    measured = measured_state(builder, state, sim_model, scenario.sensor_noise, c.period_s)
     thrust = integrator.GetOutputPort("thrust")
     for system in (controller, loop):
-        builder.Connect(state, system.GetInputPort("state"))
+        builder.Connect(measured, system.GetInputPort("state"))
         builder.Connect(thrust, system.GetInputPort("thrust"))
     builder.Connect(reference.get_output_port(), controller.GetInputPort("com_reference"))
     builder.Connect(orientation, controller.GetInputPort("orientation_reference"))

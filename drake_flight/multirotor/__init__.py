@@ -18,4 +18,5 @@ PAPER = Paper(
     schema=config.MultirotorScenario, validate=config.validate_multirotor,
     build=diagram.build_multirotor_diagram, simulate=diagram.simulate_multirotor,
     report=report.report, default_run=config.default_run, write_run=report.write_run,
-    live_panels=report.LIVE_PANELS, tracking=report.tracking)
+    live_panels=report.LIVE_PANELS, tracking=report.tracking,
+    random_sources=config.draws_random_numbers)

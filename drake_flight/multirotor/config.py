@@ -119,6 +119,15 @@ def default_run():
         max_tracking_error_m=3.0, max_tilt_deg=90.0, max_saturated_s=1.0))
 
 
+def draws_random_numbers(scenario):
+    """Whether the multirotor diagram has a random source (measurement or rotor noise)."""
+    n = scenario.section.nonidealities
+    return (n.measurement_noise.enabled and any(
+        getattr(n.measurement_noise, k) > 0 for k in ("position_m", "velocity_m_s",
+                                                      "quaternion", "angular_velocity_rad_s"))
+        or n.rotor_noise.enabled and n.rotor_noise.relative_std > 0)
+
+
 def validate_multirotor(s, prefix="multirotor"):
     """Every check that can fail before simulating; raises ``ConfigError``."""
     vehicle = load_vehicle(s.vehicle) if isinstance(s.vehicle, str) else s.vehicle
