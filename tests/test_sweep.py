@@ -91,8 +91,9 @@ def test_swept_seed_is_honoured_and_seeds_need_a_random_source(tmp_path, capsys)
 
 
 def test_long_values_give_distinct_run_ids():
-    grid = {"multirotor.initial_rpy_rad": [[0.1234567890123, 0.1234567890123, 0.01],
-                                           [0.1234567890123, 0.1234567890123, 0.02]]}
+    long = [0.12345678901234, 0.12345678901234]
+    grid = {"multirotor.initial_rpy_rad": [long + [0.12345678901234],
+                                           long + [0.12345678901235]]}
     points = sweep_points(grid, 1, "hexarotor_three_phase_ideal")
     assert points[0]["run_id"].split("__")[0] == points[1]["run_id"].split("__")[0]
     assert points[0]["run_id"] != points[1]["run_id"]  # the hash tells them apart
