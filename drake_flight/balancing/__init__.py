@@ -10,6 +10,7 @@
 
 from drake_flight.balancing import config, diagram, report
 from drake_flight.core.registry import Paper
+from drake_flight.humanoid.plant import PUSH
 
 PAPER = Paper(
     key="balancing",
@@ -17,4 +18,4 @@ PAPER = Paper(
     schema=config.BalancingScenario, validate=config.validate_balancing,
     build=diagram.build_balancing_diagram, simulate=diagram.simulate_balancing,
     report=report.report, default_run=config.default_run, random_sources=config.draws_random_numbers,
-    live_panels=report.LIVE_PANELS, tracking=report.tracking)
+    live_panels=report.LIVE_PANELS, tracking=report.tracking, fault_kinds={"push": PUSH})

@@ -23,13 +23,14 @@ from pydrake.systems.primitives import ConstantVectorSource
 from drake_flight.balancing.model import BalancingModel
 from drake_flight.core.errors import ConfigError
 from drake_flight.humanoid.plant import (
-    add_robot, connect_joint_torques, humanoid_signals, posed_context)
+    add_base_force, add_robot, connect_joint_torques, humanoid_signals, posed_context)
 from drake_flight.humanoid.robot import load_robot
 from drake_flight.humanoid.sensors import measured_state
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
 from drake_flight.balancing.balancer import ComSinusoid, MomentumBalancer, SteeredComSinusoid
 from drake_flight.balancing.interactive import operator_controls
-from drake_flight.core.interactive import BodyForce, OperatorInputs
+from drake_flight.core.faults import FaultActivity, with_dropout
+from drake_flight.core.interactive import OperatorInputs
 
 
 @dataclass
@@ -173,7 +174,7 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False, operat
 
     ``zero_torque``: the balancer's torques replaced by a C++ zero source (the
     benchmark's floor; the balancer and its loggers are left out)."""
-    run, scenario = scenario.run, scenario.section
+    run, faults, scenario = scenario.run, scenario.faults, scenario.section
     robot, model_path = load_robot(scenario.robot, scenario.robot_model_file or None,
                                    "balancing.robot")
     control_plant = MultibodyPlant(0.0)
@@ -225,11 +226,14 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False, operat
         reference = builder.AddNamedSystem("com_reference", SteeredComSinusoid(
             start=com0, axis=r.axis, period_s=scenario.controller_period_s))
         builder.Connect(operator_block.GetOutputPort("sinusoid"), reference.get_input_port())
-        push = builder.AddNamedSystem("push", BodyForce(
-            plant.GetBodyByName(robot.base_link, model).index()))
-        builder.Connect(operator_block.GetOutputPort("push_force"), push.get_input_port())
-        builder.Connect(push.get_output_port(), plant.get_applied_spatial_force_input_port())
     ports = {"state": state, "com_reference": reference.get_output_port()}
+    push = add_base_force(builder, plant, faults, None if operator_block is None
+                          else operator_block.GetOutputPort("push_force"))
+    if push is not None:
+        ports["base_force"] = push
+    if faults:
+        ports["fault_active"] = builder.AddNamedSystem(
+            "faults", FaultActivity(faults)).get_output_port()
     if operator_block is not None:
         ports["operator_controls"] = operator_block.GetOutputPort("controls")
         for name in ("push_force", "law"):
@@ -239,8 +243,9 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False, operat
         connect_joint_torques(builder, plant, model, robot, zero.get_output_port())
     else:
         builder.AddNamedSystem("balancer", controller)
-        builder.Connect(measured_state(builder, state, sim_model, scenario.sensor_noise,
-                                       scenario.controller_period_s),
+        measured = measured_state(builder, state, sim_model, scenario.sensor_noise,
+                                  scenario.controller_period_s)
+        builder.Connect(with_dropout(builder, measured, faults, scenario.controller_period_s),
                         controller.GetInputPort("state"))
         builder.Connect(reference.get_output_port(), controller.GetInputPort("com_reference"))
         if operator_block is not None:

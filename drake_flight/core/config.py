@@ -11,18 +11,25 @@ naming their dotted path.
 import dataclasses
 import types
 import typing
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from drake_flight.core.errors import ConfigError
+from drake_flight.core.faults import Fault, validate_faults
 from drake_flight.core.registry import papers
 from drake_flight.core.resources import DIAGRAMS_DIR
 from drake_flight.core.scenario import RunConfig, Scenario, validate_run
 
 #: Keys a scenario file may have besides its one paper section.
-TOP_LEVEL_KEYS = ("name", "description", "run")
+TOP_LEVEL_KEYS = ("name", "description", "run", "faults")
+
+
+@dataclass
+class _FaultList:
+    faults: list[Fault] = field(default_factory=list)
 
 
 def builtin_scenarios():
@@ -152,16 +159,23 @@ def scenario_from_tree(tree, default_name="scenario"):
     check_known_keys(section_tree, paper.schema, key)
     run = _typed(RunConfig, run_tree, "run", defaults=paper.default_run())
     section = _typed(paper.schema, section_tree, key)
+    fault_tree = {"faults": tree.get("faults") or []}
+    check_known_keys(fault_tree, _FaultList)
+    faults = _typed(_FaultList, fault_tree, "faults").faults
     validate_run(run)
     paper.validate(section, key)
+    validate_faults(faults, paper.fault_kinds, paper.fault_targets(section))
     return Scenario(name=tree.get("name") or default_name,
                     description=tree.get("description", ""), paper=key, run=run,
-                    section=section)
+                    section=section, faults=sorted(faults, key=lambda f: f.time_s))
 
 
 def scenario_tree(scenario):
     """The resolved configuration of a ``Scenario`` as a plain YAML tree (the inverse of
     ``scenario_from_tree``; written into ``summary.json``)."""
-    return {"name": scenario.name, "description": scenario.description,
+    tree = {"name": scenario.name, "description": scenario.description,
             "run": yaml.safe_load(yaml_dump_typed(scenario.run)),
             scenario.paper: yaml.safe_load(yaml_dump_typed(scenario.section))}
+    if scenario.faults:
+        tree["faults"] = yaml.safe_load(yaml_dump_typed(_FaultList(scenario.faults)))["faults"]
+    return tree

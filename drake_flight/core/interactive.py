@@ -8,17 +8,14 @@ them (a reference position, a rotor mask, a push force, ...). The controls come 
 ``operator_controls``): replaying the log gives the same discrete updates, so an
 interactive session is reproducible from its run folder.
 
-Also here: ``ElementwiseProduct`` (a signal masked by another, e.g. failed rotors or jets)
-and ``BodyForce`` (a world-frame force on one body, e.g. a push), and ``SessionButtons``
-(pause/resume and stop-and-save, polled by the simulation loop).
+Also here: ``ElementwiseProduct`` (a signal masked by another, e.g. failed rotors or jets),
+``SessionButtons`` (pause/resume and stop-and-save, polled by the simulation loop) and
+``LivePanel`` (the live plot).
 """
 
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import LeafSystem
 
 #: How often the operator's controls are read (s).
@@ -148,26 +145,6 @@ class ElementwiseProduct(LeafSystem):
         mask = self.DeclareVectorInputPort("mask", n)
         self.DeclareVectorOutputPort("product", n, lambda context, out: out.SetFromVector(
             signal.Eval(context) * mask.Eval(context)))
-
-
-class BodyForce(LeafSystem):
-    """Input ``force`` (3, N, world axes) applied at the origin of the body with index
-    ``body_index``; output ``spatial_forces`` for a plant's applied-spatial-force input."""
-
-    def __init__(self, body_index):
-        super().__init__()
-        self.body_index = body_index
-        self._force = self.DeclareVectorInputPort("force", 3)
-        self.DeclareAbstractOutputPort(
-            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-            self._calc)
-
-    def _calc(self, context, output):
-        applied = ExternallyAppliedSpatialForce()
-        applied.body_index = self.body_index
-        applied.p_BoBq_B = np.zeros(3)
-        applied.F_Bq_W = SpatialForce(np.zeros(3), self._force.Eval(context))
-        output.set_value([applied])
 
 
 class SessionButtons:

@@ -10,7 +10,7 @@ calling ``register`` directly.
 
 import importlib
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib.metadata import entry_points
 from typing import Callable, Optional
 
@@ -38,6 +38,9 @@ class Paper:
       matter; ``sweep --seeds`` is refused otherwise).
     - ``tracking(result, scenario)``: the signals ``run.limits`` bounds (any of
       ``tracking_error_m``, ``tilt_deg``, ``saturated``, sampled at ``logs["time"]``).
+    - ``fault_kinds``: {kind: ``core.faults.FaultKind``} the paper's blocks inject (every
+      paper also has ``sensor_dropout``); ``fault_targets(section)``: {"rotor": n} or
+      {"jet": k}, how many targets there are.
     - ``live_panels``: the key signals of an interactive run's ``live.png``, a list of
       (y label, fn(logs) -> array); empty if the paper has no Meshcat controls (its
       ``build``/``simulate`` then take no ``operator``).
@@ -55,6 +58,8 @@ class Paper:
     random_sources: Callable = lambda scenario: True
     tracking: Optional[Callable] = None
     live_panels: tuple = ()
+    fault_kinds: dict = field(default_factory=dict)
+    fault_targets: Callable = lambda section: {}
 
 
 _PAPERS = {}

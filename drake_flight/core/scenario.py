@@ -76,6 +76,7 @@ class Scenario:
     paper: str
     run: RunConfig
     section: object
+    faults: list = field(default_factory=list)  # core.faults.Fault, in time order
 
 
 def validate_run(run, prefix="run"):

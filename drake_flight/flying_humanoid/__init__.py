@@ -8,7 +8,8 @@
 """
 
 from drake_flight.core.registry import Paper
-from drake_flight.flying_humanoid import config, diagram, report
+from drake_flight.flying_humanoid import config, diagram, report, systems
+from drake_flight.humanoid.plant import PUSH
 
 PAPER = Paper(
     key="flying_humanoid",
@@ -16,4 +17,5 @@ PAPER = Paper(
     schema=config.FlyingHumanoidScenario, validate=config.validate_flying_humanoid,
     build=diagram.build_flying_humanoid_diagram, simulate=diagram.simulate_flying_humanoid,
     report=report.report, default_run=config.default_run, random_sources=config.draws_random_numbers,
-    live_panels=report.LIVE_PANELS, tracking=report.tracking)
+    live_panels=report.LIVE_PANELS, tracking=report.tracking,
+    fault_kinds={**systems.JET_FAULTS, "push": PUSH}, fault_targets=config.fault_targets)

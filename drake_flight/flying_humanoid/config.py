@@ -65,6 +65,12 @@ class FlyingHumanoidScenario:
     sensor_noise: SensorNoise = field(default_factory=SensorNoise)
 
 
+def fault_targets(section):
+    """How many jets a fault may name."""
+    robot, _ = load_robot(section.robot, section.robot_model_file or None)
+    return {"jet": len(robot.thrusters)}
+
+
 def draws_random_numbers(scenario):
     """Whether the diagram has a random source (sensor noise)."""
     return scenario.section.sensor_noise.enabled()

@@ -20,14 +20,15 @@ from drake_flight.flying_humanoid.model import FlyingHumanoidModel, hover_postur
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.constants import GRAVITY
 from drake_flight.humanoid.plant import (
-    add_robot, connect_joint_torques, humanoid_signals, posed_context, thruster_frame_pose)
+    add_base_force, add_robot, connect_joint_torques, humanoid_signals, posed_context, thruster_frame_pose)
 from drake_flight.humanoid.robot import load_robot
 from drake_flight.humanoid.sensors import measured_state
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
+from drake_flight.core.faults import FaultActivity, of_kind, with_dropout
 from drake_flight.core.interactive import ElementwiseProduct, OperatorInputs
 from drake_flight.flying_humanoid.interactive import operator_controls
 from drake_flight.flying_humanoid.systems import (
-    ComReference, JointVelocityTorqueLoop, MomentumFlightController,
+    JET_FAULTS, ComReference, JetFaults, JointVelocityTorqueLoop, MomentumFlightController,
     ThrustRateIntegrator, VelocityComReference)
 
 
@@ -68,7 +69,7 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
     ``operator``: ``make_source(controls)`` of ``core.interactive`` (live Meshcat or a
     recorded session): the CoM velocity reference, R_d's yaw and jet failures then come
     from the operator's controls (``flying_humanoid.interactive``)."""
-    run, scenario = scenario.run, scenario.section
+    run, faults, scenario = scenario.run, scenario.faults, scenario.section
     robot, model_path = load_robot(scenario.robot, scenario.robot_model_file or None,
                                    "flying_humanoid.robot")
     builder = DiagramBuilder()
@@ -140,7 +141,8 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
         infos.append(PropellerInfo(body.index(), X_BP, 1.0, 0.0))
     jets = builder.AddNamedSystem("jets", Propeller(infos))
     state = plant.get_state_output_port(model)
-    measured = measured_state(builder, state, sim_model, scenario.sensor_noise, c.period_s)
+    measured = with_dropout(builder, measured_state(
+        builder, state, sim_model, scenario.sensor_noise, c.period_s), faults, c.period_s)
     thrust = integrator.GetOutputPort("thrust")
     for system in (controller, loop):
         builder.Connect(measured, system.GetInputPort("state"))
@@ -151,13 +153,29 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
         "thrust_rate"))
     builder.Connect(controller.GetOutputPort("joint_velocity_reference"),
                     loop.GetInputPort("joint_velocity_reference"))
+    applied = thrust
     if operator_ports:  # failed jets give no thrust
         masked = builder.AddNamedSystem("jet_failures", ElementwiseProduct(len(infos)))
-        builder.Connect(thrust, masked.GetInputPort("signal"))
+        builder.Connect(applied, masked.GetInputPort("signal"))
         builder.Connect(operator_ports["jet_mask"], masked.GetInputPort("mask"))
-        builder.Connect(masked.GetOutputPort("product"), jets.get_command_input_port())
-    else:
-        builder.Connect(thrust, jets.get_command_input_port())
+        applied = masked.GetOutputPort("product")
+    fault_ports = {}
+    if of_kind(faults, *JET_FAULTS):  # the scenario's injected jet faults
+        jet_faults = builder.AddNamedSystem("jet_faults", JetFaults(max_thrust_N=hi,
+                                                                    faults=faults))
+        builder.Connect(applied, jet_faults.GetInputPort("thrust"))
+        applied = fault_ports["applied_thrust"] = jet_faults.GetOutputPort("applied")
+        if any(f.controller_knows for f in of_kind(faults, *JET_FAULTS)):
+            known = fault_ports["max_thrust"] = jet_faults.GetOutputPort("max_thrust")
+            builder.Connect(known, controller.GetInputPort("max_thrust"))
+            builder.Connect(known, integrator.GetInputPort("max_thrust"))
+    push = add_base_force(builder, plant, faults)
+    if push is not None:
+        fault_ports["base_force"] = push
+    if faults:
+        fault_ports["fault_active"] = builder.AddNamedSystem(
+            "faults", FaultActivity(faults)).get_output_port()
+    builder.Connect(applied, jets.get_command_input_port())
     builder.Connect(plant.get_body_poses_output_port(), jets.get_body_poses_input_port())
     builder.Connect(jets.get_output_port(), plant.get_applied_spatial_force_input_port())
     connect_joint_torques(builder, plant, model, robot, loop.GetOutputPort("joint_torque"))
@@ -168,6 +186,7 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
     for name, _ in MomentumFlightController.OUTPUTS:
         ports[name] = controller.GetOutputPort(name)
     ports.update(operator_ports)
+    ports.update(fault_ports)
     loggers = add_logs_and_visualization(builder, ports, run, meshcat=meshcat)
     diagram = builder.Build()
     diagram.set_name("flying_humanoid")

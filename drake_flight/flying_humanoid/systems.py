@@ -21,6 +21,7 @@ from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
 from drake_flight.core.errors import qp_failure_cause
+from drake_flight.core.faults import FaultKind
 from drake_flight.core.quaternion import rotation
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.osqp import osqp, qp_failure_policy
@@ -38,8 +39,9 @@ def _vee_skew(R):
 class ThrustRateIntegrator(LeafSystem):
     """Jet thrusts T (k, N) integrating the rate input u1 = T_dot (N/s) every ``period_s``.
 
-    Ports: input ``thrust_rate`` (k), output ``thrust`` (k, held state). The thrust stays in
-    [min_thrust_N, max_thrust_N] per jet.
+    Ports: input ``thrust_rate`` (k) and optional ``max_thrust`` (k, N: a lower upper
+    limit, e.g. a jet fault the controller is told of), output ``thrust`` (k, held
+    state). The thrust stays in [min_thrust_N, max_thrust_N] per jet.
     """
 
     def __init__(self, *, min_thrust_N, max_thrust_N, period_s, initial_thrust_N):
@@ -48,14 +50,17 @@ class ThrustRateIntegrator(LeafSystem):
         self.period_s = float(period_s)
         k = len(self.lo)
         self._u1 = self.DeclareVectorInputPort("thrust_rate", k)
+        self._max = self.DeclareVectorInputPort("max_thrust", k)
         self._T = self.DeclareDiscreteState(np.clip(initial_thrust_N, self.lo, self.hi))
         self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("thrust", self._T)
 
     def _update(self, context, state):
         T = context.get_discrete_state(self._T).get_value()
+        hi = np.minimum(self.hi, self._max.Eval(context)) if self._max.HasValue(context) \
+            else self.hi
         state.set_value(self._T, np.clip(T + self.period_s * self._u1.Eval(context), self.lo,
-                                         self.hi))
+                                         hi))
 
 
 @dataclass
@@ -85,7 +90,8 @@ class MomentumFlightController(LeafSystem):
 
     Input ports: ``state`` (plant state, nq + nv), ``thrust`` (k, N),
     ``com_reference`` (12: r, r_dot, r_ddot, r_dddot), ``orientation_reference`` (4,
-    quaternion of R_d; used by I of (20), (21)).
+    quaternion of R_d; used by I of (20), (21)), ``max_thrust`` (k, N, optional: the
+    jets' upper limits when a fault is known; unconnected: ``max_thrust_N``).
     Output ports (held discrete state): ``thrust_rate`` u1* (k, N/s),
     ``joint_velocity_reference`` u2* (n, rad/s), ``momentum`` h and
     ``momentum_reference`` h_d (6, linear first), ``momentum_error`` h_tilde (6),
@@ -140,6 +146,8 @@ class MomentumFlightController(LeafSystem):
         self._thrust = self.DeclareVectorInputPort("thrust", k)
         self._ref = self.DeclareVectorInputPort("com_reference", 12)
         self._R_d = self.DeclareVectorInputPort("orientation_reference", 4)
+        # optional: the jets' upper thrust limits as the controller knows them (faults)
+        self._max_thrust = self.DeclareVectorInputPort("max_thrust", k)
         self._integral = self.DeclareDiscreteState(6)  # integral of h_tilde
         self._u1 = self.DeclareDiscreteState(k)
         self._u2 = self.DeclareDiscreteState(self.n)
@@ -205,7 +213,7 @@ class MomentumFlightController(LeafSystem):
         return dict(delta=delta, A=A, B=B, p=p, h=h, h_d=h_d, h_tilde=h_tilde, xi=xi, I=I,
                     quantities=mq)
 
-    def solve(self, t, terms, T, warm_start, s=None, workspace=None):
+    def solve(self, t, terms, T, warm_start, s=None, workspace=None, T_max=None):
         """(u1, u2, iterations, failure cause): the QP (23), or (15) exactly (0
         iterations); a failed solve returns the ``warm_start`` and its cause ("" if
         solved)."""
@@ -230,7 +238,8 @@ class MomentumFlightController(LeafSystem):
             v_lo, v_hi = -v_max, v_max
         h = self.period_s
         lo = np.concatenate([np.maximum(-g.max_thrust_rate_N_s, (self.T_lo - T) / h), v_lo])
-        hi = np.concatenate([np.minimum(g.max_thrust_rate_N_s, (self.T_hi - T) / h), v_hi])
+        T_hi = self.T_hi if T_max is None else T_max
+        hi = np.concatenate([np.minimum(g.max_thrust_rate_N_s, (T_hi - T) / h), v_hi])
         ws.bounds.evaluator().set_bounds(lo, np.maximum(hi, lo))
         result = self.osqp.Solve(ws.prog, warm_start, self.options)
         iterations = result.get_solver_details().iter
@@ -247,8 +256,10 @@ class MomentumFlightController(LeafSystem):
         terms = self.terms(x, T, self._ref.Eval(context), self._R_d.Eval(context), integral, ws)
         warm = np.concatenate([context.get_discrete_state(self._u1).get_value(),
                                context.get_discrete_state(self._u2).get_value()])
+        T_max = np.minimum(self.T_hi, self._max_thrust.Eval(context)) \
+            if self._max_thrust.HasValue(context) else None
         u1, u2, iterations, cause = self.solve(context.get_time(), terms, T, warm,
-                                               x[self.model.joint_q], ws)
+                                               x[self.model.joint_q], ws, T_max)
         failures = qp_failure_policy(
             context.get_time(), not cause,
             context.get_discrete_state(self._out["qp_failures"]).get_value(),
@@ -369,3 +380,37 @@ class VelocityComReference(LeafSystem):
     def _calc(self, context, output):
         output.SetFromVector(np.concatenate([context.get_discrete_state(self._r).get_value(),
                                              self._velocity.Eval(context), np.zeros(6)]))
+
+
+#: The flying humanoid's jet fault kinds (targets are jet numbers, in the robot YAML's order).
+JET_FAULTS = {
+    "jet_off": FaultKind("the jet gives no thrust", "jet", can_be_known=True),
+    "jet_cap": FaultKind("the jet's thrust is capped at this fraction of its maximum", "jet",
+                         1, "the fraction, in [0, 1]", can_be_known=True),
+}
+
+
+class JetFaults(LeafSystem):
+    """The scenario's jet faults between the thrust state and the jets: input ``thrust``
+    (k, N), outputs ``applied`` (k: min(T, cap), 0 when off) and ``max_thrust`` (k: the
+    caps the controller is told of, else ``max_thrust_N``)."""
+
+    def __init__(self, *, max_thrust_N, faults):
+        super().__init__()
+        self.max_thrust = np.asarray(max_thrust_N, float)
+        self.faults = tuple(f for f in faults if f.kind in JET_FAULTS)
+        k = len(self.max_thrust)
+        self._T = self.DeclareVectorInputPort("thrust", k)
+        self.DeclareVectorOutputPort("applied", k, lambda c, out: out.SetFromVector(
+            np.minimum(self._T.Eval(c), self.caps(c.get_time()))))
+        self.DeclareVectorOutputPort("max_thrust", k, lambda c, out: out.SetFromVector(
+            self.caps(c.get_time(), known_only=True)))
+
+    def caps(self, t, known_only=False):
+        caps = self.max_thrust.copy()
+        for f in self.faults:
+            if f.active(t) and (f.controller_knows or not known_only):
+                fraction = 0.0 if f.kind == "jet_off" else f.value[0]
+                caps[f.target - 1] = min(caps[f.target - 1], fraction * self.max_thrust[
+                    f.target - 1])
+        return caps

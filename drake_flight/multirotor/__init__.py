@@ -10,7 +10,7 @@ multirotors with generically tilted propellers.
 """
 
 from drake_flight.core.registry import Paper
-from drake_flight.multirotor import config, diagram, report
+from drake_flight.multirotor import config, diagram, report, rotor_drive
 
 PAPER = Paper(
     key="multirotor",
@@ -19,4 +19,5 @@ PAPER = Paper(
     build=diagram.build_multirotor_diagram, simulate=diagram.simulate_multirotor,
     report=report.report, default_run=config.default_run, write_run=report.write_run,
     live_panels=report.LIVE_PANELS, tracking=report.tracking,
-    random_sources=config.draws_random_numbers)
+    random_sources=config.draws_random_numbers, fault_kinds=rotor_drive.ROTOR_FAULTS,
+    fault_targets=config.fault_targets)

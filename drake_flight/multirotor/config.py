@@ -128,6 +128,11 @@ def draws_random_numbers(scenario):
         or n.rotor_noise.enabled and n.rotor_noise.relative_std > 0)
 
 
+def fault_targets(section):
+    """How many rotors a fault may name."""
+    return {"rotor": len(load_vehicle(section.vehicle).rotors)}
+
+
 def validate_multirotor(s, prefix="multirotor"):
     """Every check that can fail before simulating; raises ``ConfigError``."""
     vehicle = load_vehicle(s.vehicle) if isinstance(s.vehicle, str) else s.vehicle

@@ -27,13 +27,13 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from drake_flight.core.errors import SimulationFailure
+from drake_flight.core.errors import ConfigError, SimulationFailure
 from drake_flight.core.quaternion import IDENTITY, quat_exp
 from drake_flight.core.vec3 import (
     conj as _conj, cross as _cross, dot as _dot, qmul as _qmul, rotate as _rotate)
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.state import STATE_SIZE, split_free_body_state
-from drake_flight.multirotor.vehicle import zero_moment_allocation
+from drake_flight.multirotor.vehicle import ZeroMomentAllocation, zero_moment_allocation
 
 
 @dataclass
@@ -73,16 +73,32 @@ class ZeroMomentLaw:
         self.gains = gains
         self._allocations = {}
 
-    def allocation(self, d_star):
-        """``ZeroMomentAllocation`` for d* (memoised: it depends on d* only)."""
-        key = tuple(np.asarray(d_star, dtype=float).tolist())
-        alloc = self._allocations.get(key)
+    def allocation(self, d_star, health=None):
+        """``ZeroMomentAllocation`` for d* (memoised: it depends on d* only), or, with
+        ``health`` (n: each rotor's thrust fraction, 0 for a lost one), the allocation of
+        the commands over the remaining rotors (F, M with columns scaled by ``health``;
+        ``ConfigError`` if Assumption 1 or d* fails for them)."""
+        d = tuple(np.asarray(d_star, dtype=float).tolist())
+        h = None if health is None or all(x == 1.0 for x in health) else tuple(
+            float(x) for x in health)
+        alloc = self._allocations.get((d, h))
         if alloc is None:
-            alloc = self._allocations[key] = zero_moment_allocation(self.F, self.M,
-                                                                    np.asarray(key))
+            if h is None:
+                alloc = zero_moment_allocation(self.F, self.M, d)
+            else:
+                alive = np.nonzero(np.asarray(h) > 0)[0]
+                scale = np.asarray(h)[alive]
+                reduced = zero_moment_allocation(self.F[:, alive] * scale,
+                                                 self.M[:, alive] * scale, d)
+                u_bar, M_K_pinv = np.zeros(len(h)), np.zeros((len(h), 3))
+                u_bar[alive], M_K_pinv[alive] = reduced.u_bar, reduced.M_K_pinv
+                alloc = ZeroMomentAllocation(d_star=reduced.d_star, u_bar=u_bar,
+                                             M_K_pinv=M_K_pinv)
+            self._allocations[(d, h)] = alloc
         return alloc
 
-    def evaluate(self, *, q_d, f, p, q, v, omega, p_r, d_star, q_r=IDENTITY, k_q=0.0):
+    def evaluate(self, *, q_d, f, p, q, v, omega, p_r, d_star, q_r=IDENTITY, k_q=0.0,
+                 health=None):
         """u (22), dx_c/dt (26), (29) and diagnostics, for omega in the body frame.
 
         Quaternions are (w, x, y, z) and taken as unit. Scalar float arithmetic on
@@ -92,7 +108,7 @@ class ZeroMomentLaw:
         """
         G, m, g = self.gains, self.m, self.g
         kpp, kpd, kD, f = G.k_pp, G.k_pd, G.k_delta, float(f)
-        alloc = self.allocation(d_star)
+        alloc = self.allocation(d_star, health)
         d = alloc.d_star.tolist()
         q, q_d = q.tolist(), q_d.tolist()
         e_p = [a - b for a, b in zip(p.tolist(), p_r.tolist())]
@@ -161,6 +177,9 @@ class ZeroMomentController(LeafSystem):
       - ``reference_orientation`` (4, optional): q_r (w,x,y,z) of Remark 3; unconnected:
         identity.
       - ``orientation_gain`` (1, optional): k_q (1/s) of (67); unconnected: gains.k_q.
+      - ``rotor_health`` (n, optional): each rotor's thrust fraction as the controller
+        knows it (0: lost); the allocation is then over the remaining rotors (a fault-
+        aware controller); a set for which Assumption 1 fails stops the run.
     Output ports (in discrete mode all are discrete-state outputs, held between ticks):
       - ``rotor_command`` (n): u of (22), (rad/s)^2, u_i = sigma_i |omega_i| omega_i.
       - ``controller_state`` (5): x_c = [q_d (4), f (N)].
@@ -193,6 +212,7 @@ class ZeroMomentController(LeafSystem):
         self._d_in = self.DeclareVectorInputPort("zero_moment_direction", 3)
         self._q_r_in = self.DeclareVectorInputPort("reference_orientation", 4)
         self._k_q_in = self.DeclareVectorInputPort("orientation_gain", 1)
+        self._health_in = self.DeclareVectorInputPort("rotor_health", self.n)
         if self.period_s > 0:
             self._xc = self.DeclareDiscreteState(x_c0)
             u0 = law.allocation(self.d_star).u_bar * f0
@@ -257,8 +277,14 @@ class ZeroMomentController(LeafSystem):
                                     "is singular there)")
         # q_d is normalised (continuous mode lets its norm drift); q_r is taken as unit.
         q_d = x_c[:4] / float(x_c[:4] @ x_c[:4]) ** 0.5
-        return self.law.evaluate(q_d=q_d, f=f, p=p, q=q, v=v, omega=omega,
-                                 p_r=self._p_r_in.Eval(context), d_star=d, q_r=q_r, k_q=k_q)
+        health = self._health_in.Eval(context) if self._health_in.HasValue(context) else None
+        try:
+            return self.law.evaluate(q_d=q_d, f=f, p=p, q=q, v=v, omega=omega,
+                                     p_r=self._p_r_in.Eval(context), d_star=d, q_r=q_r,
+                                     k_q=k_q, health=health)
+        except ConfigError as e:  # the known rotor set cannot produce the allocation
+            raise SimulationFailure(context.get_time(), f"with rotor health "
+                                    f"{np.round(health, 3).tolist()}: {e}") from e
 
     def _update(self, context, discrete_state):
         out = self._law(context)

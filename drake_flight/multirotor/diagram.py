@@ -20,6 +20,7 @@ from pydrake.systems.primitives import (
     TrajectorySource, ZeroOrderHold)
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_flight.core.faults import FaultActivity, of_kind, with_dropout
 from drake_flight.core.interactive import ElementwiseProduct, OperatorInputs
 from drake_flight.core.model_files import add_model_file
 from drake_flight.core.quaternion import rpy_to_quat
@@ -28,7 +29,8 @@ from drake_flight.multirotor.vehicle import (
     control_matrices, inertia_matrix, load_vehicle, rotor_arrays, rotor_frame_rotation)
 from drake_flight.multirotor.sdf import vehicle_sdf
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
-from drake_flight.multirotor.rotor_drive import EscQuantizer, make_motor, make_thrust_command
+from drake_flight.multirotor.rotor_drive import (
+    ROTOR_FAULTS, EscQuantizer, RotorFaults, make_motor, make_thrust_command)
 from drake_flight.multirotor.controller import ZeroMomentController, ZeroMomentLaw
 from drake_flight.multirotor.interactive import operator_controls
 
@@ -70,7 +72,7 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
     recorded session): the references and a rotor mask then come from the operator's
     controls (``multirotor.interactive``) instead of the phase schedule.
     """
-    run, scenario = scenario.run, scenario.section
+    run, faults, scenario = scenario.run, scenario.faults, scenario.section
     vehicle = load_vehicle(scenario.vehicle)
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(run.plant, builder)
@@ -169,7 +171,8 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
         builder.Connect(feedback, delay.get_input_port())
         feedback = delay.get_output_port()
         held.append(delay)
-    controller_inputs["measured_state"] = feedback
+    controller_inputs["measured_state"] = with_dropout(builder, feedback, faults,
+                                                       c.period_s or 0.001)
 
     # Actuation path: ESC -> motor -> rotor noise -> Propeller.
     n = len(vehicle.rotors)
@@ -217,6 +220,17 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
         builder.Connect(command, masked.GetInputPort("signal"))
         builder.Connect(rotor_mask, masked.GetInputPort("mask"))
         command = masked.GetOutputPort("product")
+    if of_kind(faults, *ROTOR_FAULTS):  # the scenario's injected rotor faults
+        rotor_faults = builder.AddNamedSystem("rotor_faults", RotorFaults(n=n, faults=faults))
+        builder.Connect(command, rotor_faults.GetInputPort("command"))
+        command = loggers["applied_rotor_command"] = rotor_faults.GetOutputPort("applied")
+        if any(f.controller_knows for f in faults) and not constant_command:
+            builder.Connect(rotor_faults.GetOutputPort("rotor_health"),
+                            controller.GetInputPort("rotor_health"))
+            loggers["rotor_health"] = rotor_faults.GetOutputPort("rotor_health")
+    if faults:
+        loggers["fault_active"] = builder.AddNamedSystem(
+            "faults", FaultActivity(faults)).get_output_port()
     builder.Connect(command, propeller.get_command_input_port())
 
     # Logging (Drake's LogVectorOutput) and visualisation.

@@ -14,6 +14,8 @@ from pydrake.symbolic import MakeVectorVariable
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import LinearSystem, SymbolicVectorSystem
 
+from drake_flight.core.faults import FaultKind
+
 
 class EscQuantizer(LeafSystem):
     """ESC: latches the rotor input u (n, (rad/s)^2) and outputs a speed command (rad/s).
@@ -89,3 +91,47 @@ def make_thrust_command(*, n, relative_noise_std):
     system = SymbolicVectorSystem(input=inputs, output=out)
     system.set_name("rotor_thrust_command")
     return system
+
+
+#: The multirotor's fault kinds (``faults:`` of a scenario; targets are rotor numbers).
+ROTOR_FAULTS = {
+    "rotor_off": FaultKind("the rotor gives no thrust and no drag", "rotor",
+                           can_be_known=True),
+    "rotor_efficiency": FaultKind("the rotor gives this fraction of its thrust and drag",
+                                  "rotor", 1, "the fraction, in [0, 1]", can_be_known=True),
+    "rotor_stuck": FaultKind("the rotor turns at a fixed speed whatever its command",
+                             "rotor", 1, "the speed, rad/s"),
+}
+
+
+class RotorFaults(LeafSystem):
+    """The scenario's rotor faults between the thrust command and Drake's ``Propeller``.
+
+    Input ``command`` (n, (rad/s)^2: u_i, thrust c_f u_i); outputs ``applied`` (n: u_i
+    times the rotor's efficiency, 0 when off, s^2 when stuck at s) and ``rotor_health``
+    (n: the thrust fraction of every rotor the controller is told about, else 1)."""
+
+    def __init__(self, *, n, faults):
+        super().__init__()
+        self.faults = tuple(f for f in faults if f.kind in ROTOR_FAULTS)
+        self._u = self.DeclareVectorInputPort("command", n)
+        self.n = n
+        self.DeclareVectorOutputPort("applied", n, self._applied)
+        self.DeclareVectorOutputPort("rotor_health", n, lambda c, out: out.SetFromVector(
+            self.efficiency(c.get_time(), known_only=True)))
+
+    def efficiency(self, t, known_only=False):
+        gain = np.ones(self.n)
+        for f in self.faults:
+            if f.active(t) and f.kind != "rotor_stuck" and (f.controller_knows
+                                                             or not known_only):
+                gain[f.target - 1] *= 0.0 if f.kind == "rotor_off" else f.value[0]
+        return gain
+
+    def _applied(self, context, output):
+        t = context.get_time()
+        u = self._u.Eval(context) * self.efficiency(t)
+        for f in self.faults:
+            if f.kind == "rotor_stuck" and f.active(t):
+                u[f.target - 1] = f.value[0] ** 2
+        output.SetFromVector(u)
