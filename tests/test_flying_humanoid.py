@@ -208,9 +208,8 @@ def test_missing_thruster_frame_and_bad_limits_are_rejected(tmp_path):
     from drake_flight.flying_humanoid.diagram import build_flying_humanoid_diagram
 
     bad_frame = robot_variant(tmp_path, lambda t: t.replace("l_hand_jet", "l_hand_jat", 1))
-    scenario = load_scenario("flying_humanoid_sim1", [f"flying_humanoid.robot={bad_frame}"])
     with pytest.raises(ConfigError, match=r"thrusters\[0\].frame.*l_hand_jat"):
-        build_flying_humanoid_diagram(scenario)
+        load_scenario("flying_humanoid_sim1", [f"flying_humanoid.robot={bad_frame}"])
     bad_limits = robot_variant(tmp_path, lambda t: t.replace("min_thrust_N: 0.0",
                                                              "min_thrust_N: 150.0", 1))
     with pytest.raises(ConfigError, match=r"thrusters\[0\].*min_thrust_N < max_thrust_N"):

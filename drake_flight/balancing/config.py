@@ -4,11 +4,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from drake_flight.core.scenario import RunConfig, TrackingLimits
-from drake_flight.humanoid.robot import load_robot
+from drake_flight.humanoid.plant import check_robot_model
+from drake_flight.humanoid.robot import check_joint_values, load_robot
 from drake_flight.humanoid.sensors import SensorNoise, validate_sensor_noise
 
 from drake_flight.core.errors import ConfigError
-from drake_flight.core.validation import check_positive, check_vector
+from drake_flight.core.validation import (
+    check_count, check_non_negative, check_positive, check_vector)
 from drake_flight.balancing.balancer import BalancingGains, ContactLimits
 
 
@@ -63,7 +65,8 @@ def default_run():
 
 def validate_balancing(s, prefix="balancing"):
     """Every check that can fail before simulating; raises ``ConfigError``."""
-    robot, _ = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
+    robot, model_path = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
+    check_robot_model(robot, model_path, f"{prefix}.robot")
     validate_sensor_noise(s.sensor_noise, f"{prefix}.sensor_noise")
     if s.variant not in ("classical", "stable"):
         raise ConfigError(f"{prefix}.variant", "'classical' or 'stable'", s.variant)
@@ -90,11 +93,7 @@ def validate_balancing(s, prefix="balancing"):
         if not getattr(c, name) >= 0:
             raise ConfigError(f"{prefix}.contact.{name}", "a number >= 0", getattr(c, name))
     for key in ("initial_joint_positions_rad", "initial_joint_velocities_rad_s"):
-        for name, value in getattr(s, key).items():
-            if name not in robot.joint_names():
-                raise ConfigError(f"{prefix}.{key}", "names of controlled joints", name)
-            if not np.isfinite(value):
-                raise ConfigError(f"{prefix}.{key}.{name}", "a finite number", value)
+        check_joint_values(getattr(s, key), robot, f"{prefix}.{key}")
     for name, size in (("k_p", 6), ("k_i", 6)):
         values = check_vector(getattr(s.gains, name), size, f"{prefix}.gains.{name}",
                               "diagonal entries")
@@ -107,6 +106,12 @@ def validate_balancing(s, prefix="balancing"):
     check_positive(s.controller_period_s, f"{prefix}.controller_period_s", "a positive period")
     check_positive(s.reference.frequency_hz, f"{prefix}.reference.frequency_hz",
                    "a positive frequency (Hz)")
+    check_non_negative(s.reference.amplitude_m, f"{prefix}.reference.amplitude_m",
+                       "an amplitude >= 0 (m)")
+    check_non_negative(s.reference.ramp_s, f"{prefix}.reference.ramp_s",
+                       "a ramp time >= 0 (s)")
+    c = s.contact
+    check_count(c.max_qp_failure_ticks, f"{prefix}.contact.max_qp_failure_ticks")
     if s.reference.axis not in (0, 1, 2):
         raise ConfigError(f"{prefix}.reference.axis", "0, 1 or 2", s.reference.axis)
     return robot

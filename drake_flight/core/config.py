@@ -98,26 +98,56 @@ def _schema_fields(schema):
     if dataclasses.is_dataclass(schema):
         hints = typing.get_type_hints(schema)
         return {f.name: hints.get(f.name) for f in dataclasses.fields(schema)}
-    if hasattr(schema, "__fields__"):
-        return {f.name: None for f in schema.__fields__}
+    if hasattr(schema, "__fields__"):  # a Drake config struct: types from its defaults
+        default = schema()
+        return {f.name: type(getattr(default, f.name)) if type(getattr(
+            default, f.name)) in _SCALARS else None for f in schema.__fields__}
     return None
 
 
+_SCALARS = {float: ("a number", (int, float)), int: ("an integer", (int,)),
+            bool: ("true or false", (bool,)), str: ("a string", (str,))}
+
+
+def _check_scalar(value, schema, where):
+    """``ConfigError`` when a YAML scalar cannot be the schema's float/int/bool/str."""
+    expected, kinds = _SCALARS[schema]
+    is_bool = isinstance(value, bool)
+    if not isinstance(value, kinds) or (is_bool and schema is not bool) or (
+            schema is bool and not is_bool):
+        raise ConfigError(where, expected, value)
+
+
 def check_known_keys(tree, schema, path=""):
-    """``ConfigError`` naming the dotted path of the first key the schema does not have."""
+    """``ConfigError`` naming the dotted path of the first key the schema does not have,
+    or of the first scalar of the wrong type (a string for a number, a list for a
+    mapping, ...)."""
     origin = typing.get_origin(schema)
     if origin in (typing.Union, types.UnionType):
         for arg in typing.get_args(schema):
             if arg is not type(None):
                 return check_known_keys(tree, arg, path)
-    if origin is list and isinstance(tree, list):
+    if schema in _SCALARS:
+        return _check_scalar(tree, schema, path)
+    if origin is list or schema is list:
+        if not isinstance(tree, list):
+            raise ConfigError(path, "a list", tree)
         (item,) = typing.get_args(schema) or (None,)
         for i, value in enumerate(tree):
             check_known_keys(value, item, f"{path}[{i}]")
         return
-    fields = _schema_fields(schema) if isinstance(schema, type) else None
-    if fields is None or not isinstance(tree, dict):
+    if origin is dict:
+        if not isinstance(tree, dict):
+            raise ConfigError(path, "a mapping", tree)
+        _, item = typing.get_args(schema)
+        for key, value in tree.items():
+            check_known_keys(value, item, f"{path}.{key}")
         return
+    fields = _schema_fields(schema) if isinstance(schema, type) else None
+    if fields is None:
+        return
+    if not isinstance(tree, dict):
+        raise ConfigError(path, f"a mapping with keys of {schema.__name__}", tree)
     for key, value in tree.items():
         where = f"{path}.{key}" if path else str(key)
         if key not in fields:

@@ -33,3 +33,13 @@ def check_non_negative(value, field_name, what="a number >= 0"):
     if isinstance(value, bool) or not isinstance(value, (int, float)) \
             or not np.isfinite(value) or value < 0:
         raise ConfigError(field_name, what, value)
+
+
+def check_finite(value, field_name, what="a finite number"):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+        raise ConfigError(field_name, what, value)
+
+
+def check_count(value, field_name, what="an integer >= 0"):
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ConfigError(field_name, what, value)

@@ -6,11 +6,13 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from drake_flight.core.scenario import RunConfig, TrackingLimits
-from drake_flight.humanoid.robot import load_robot
+from drake_flight.humanoid.plant import check_robot_model
+from drake_flight.humanoid.robot import check_joint_values, load_robot
 from drake_flight.humanoid.sensors import SensorNoise, validate_sensor_noise
 
 from drake_flight.core.errors import ConfigError
-from drake_flight.core.validation import check_non_negative, check_positive, check_vector
+from drake_flight.core.validation import (
+    check_count, check_finite, check_non_negative, check_positive, check_vector)
 from drake_flight.flying_humanoid.systems import FlightGains
 
 
@@ -86,7 +88,8 @@ def default_run():
 
 def validate_flying_humanoid(s, prefix="flying_humanoid"):
     """Checks that can fail before simulating (the robot's names are checked on load)."""
-    robot, _ = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
+    robot, model_path = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
+    check_robot_model(robot, model_path, f"{prefix}.robot")
     if not robot.thrusters:
         raise ConfigError(f"{prefix}.robot.thrusters", "at least one thruster (a flying robot)")
     c = s.controller
@@ -101,6 +104,7 @@ def validate_flying_humanoid(s, prefix="flying_humanoid"):
         raise ConfigError(f"{prefix}.controller.solver", "'qp' or 'exact'", c.solver)
     check_positive(c.model_error_factor, f"{prefix}.controller.model_error_factor",
                    "a positive factor")
+    check_count(c.max_qp_failure_ticks, f"{prefix}.controller.max_qp_failure_ticks")
     g, p = c.gains, f"{prefix}.controller.gains"
     for name in ("k_p", "k_o") + (("k_d",) if g.k_d else ()):
         values = check_vector(getattr(g, name), 6, f"{p}.{name}", "diagonal entries")
@@ -116,11 +120,10 @@ def validate_flying_humanoid(s, prefix="flying_humanoid"):
                  "max_joint_velocity_rad_s"):
         check_positive(getattr(g, name), f"{p}.{name}", "a positive number")
     check_non_negative(g.w_s_norm, f"{p}.w_s_norm", "a norm >= 0")
-    for name in s.initial_joint_positions_rad:
-        if name not in robot.joint_names():
-            raise ConfigError(f"{prefix}.initial_joint_positions_rad",
-                              f"names of controlled joints ({', '.join(robot.joint_names())})",
-                              name)
+    check_joint_values(s.initial_joint_positions_rad, robot,
+                       f"{prefix}.initial_joint_positions_rad")
+    check_finite(s.orientation_yaw_offset_deg, f"{prefix}.orientation_yaw_offset_deg",
+                 "a finite angle (deg)")
     if s.initial_posture not in ("given", "hover"):
         raise ConfigError(f"{prefix}.initial_posture", "'given' or 'hover'", s.initial_posture)
     validate_sensor_noise(s.sensor_noise, f"{prefix}.sensor_noise")
@@ -128,14 +131,18 @@ def validate_flying_humanoid(s, prefix="flying_humanoid"):
     if r.kind == "velocity_steps":
         for i, v in enumerate(r.velocities_m_s):
             check_vector(v, 3, f"{prefix}.reference.velocities_m_s[{i}]", "components (m/s)")
-        if len(r.switch_times_s) != len(r.velocities_m_s) - 1 or list(
-                r.switch_times_s) != sorted(r.switch_times_s):
+        times = np.asarray(r.switch_times_s, float)
+        if len(times) != len(r.velocities_m_s) - 1 or not np.isfinite(times).all() or (
+                len(times) and (times[0] <= 0 or np.any(np.diff(times) <= 0))):
             raise ConfigError(f"{prefix}.reference.switch_times_s",
-                              "increasing times, one fewer than velocities_m_s",
+                              "positive increasing times (s), one fewer than velocities_m_s",
                               r.switch_times_s)
     elif r.kind == "helix":
         check_positive(r.radius_m, f"{prefix}.reference.radius_m", "a positive radius (m)")
         check_positive(r.ramp_s, f"{prefix}.reference.ramp_s", "a positive time (s)")
+        check_finite(r.angular_rate_rad_s, f"{prefix}.reference.angular_rate_rad_s",
+                     "a finite rate (rad/s)")
+        check_finite(r.climb_m_s, f"{prefix}.reference.climb_m_s", "a finite speed (m/s)")
     else:
         raise ConfigError(f"{prefix}.reference.kind", "'velocity_steps' or 'helix'", r.kind)
     return robot

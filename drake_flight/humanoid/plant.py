@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import MatrixGain
 
@@ -62,6 +63,13 @@ def model_actuators(plant, model):
     where ``GetJointActuatorIndices(model)`` is still empty)."""
     actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
     return [a for a in actuators if a.joint().model_instance() == model]
+
+
+def check_robot_model(robot, model_path, prefix="robot"):
+    """Parse the robot into a scratch plant: the model file, its frames, joints and base
+    link are checked (``ConfigError``) before any diagram is built."""
+    plant = MultibodyPlant(0.0)
+    add_robot(plant, robot, model_path, prefix)
 
 
 def connect_joint_torques(builder, plant, model, robot, torque_port):

@@ -122,3 +122,15 @@ def load_robot(name_or_path, model_file=None, prefix="robot"):
     check_non_negative(material.hunt_crossley_dissipation_s_per_m,
                        f"{prefix}.sole_material.hunt_crossley_dissipation_s_per_m")
     return config, model
+
+
+def check_joint_values(values, robot, field):
+    """``ConfigError`` unless ``values`` ({joint name: number}) names controlled joints of
+    ``robot`` with finite numbers."""
+    for name, value in values.items():
+        if name not in robot.joint_names():
+            raise ConfigError(field, f"names of controlled joints "
+                              f"({', '.join(robot.joint_names())})", name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not np.isfinite(value):
+            raise ConfigError(f"{field}.{name}", "a finite number", value)

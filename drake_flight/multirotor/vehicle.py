@@ -278,7 +278,7 @@ def validate_vehicle(vehicle, prefix="vehicle"):
             raise ConfigError(f"{name}.c_tau", "a positive drag coefficient (N m/(rad/s)^2)",
                               r.c_tau)
         rotor_spin_axis(r, name)
-    if not 0 <= vehicle.min_rotor_speed_rad_s < vehicle.max_rotor_speed_rad_s:
+    if not 0 <= vehicle.min_rotor_speed_rad_s < vehicle.max_rotor_speed_rad_s < np.inf:
         raise ConfigError(f"{prefix}.max_rotor_speed_rad_s",
                           "0 <= min_rotor_speed_rad_s < max_rotor_speed_rad_s",
                           [vehicle.min_rotor_speed_rad_s, vehicle.max_rotor_speed_rad_s])
@@ -292,6 +292,8 @@ def validate_vehicle(vehicle, prefix="vehicle"):
 def inertia_matrix(vehicle, prefix="vehicle"):
     """J (3x3) from ``inertia_kg_m2`` given as a diagonal (3) or a full row-major (9) list."""
     J = np.asarray(vehicle.inertia_kg_m2, dtype=float)
+    if not np.isfinite(J).all():
+        J = np.zeros(0)  # rejected below
     if J.shape == (3,):
         return np.diag(J)
     if J.shape == (9,):
