@@ -161,9 +161,13 @@ def _sweep(args, say):
     except ConfigError as e:
         print(f"drake-flight: invalid sweep: {e}", file=sys.stderr)
         return 2
-    rows = sweep(scenario=args.scenario, grid=grid, out_dir=args.out, seeds=args.seeds,
-                 workers=args.workers, scheduler=args.scheduler, overrides=args.overrides,
-                 progress=not args.quiet)
+    try:
+        rows = sweep(scenario=args.scenario, grid=grid, out_dir=args.out, seeds=args.seeds,
+                     workers=args.workers, scheduler=args.scheduler,
+                     overrides=args.overrides, progress=not args.quiet)
+    except ConfigError as e:
+        print(f"drake-flight: invalid sweep: {e}", file=sys.stderr)
+        return 2
     counts = {}
     for row in rows:
         counts[row["status"]] = counts.get(row["status"], 0) + 1

@@ -160,7 +160,7 @@ def _typed(schema, tree, field, defaults=None):
     """``yaml_load_typed`` of a (key-checked) YAML tree; type errors name ``field``."""
     try:
         return yaml_load_typed(schema=schema, data=yaml.safe_dump(tree), defaults=defaults)
-    except (RuntimeError, ValueError, TypeError) as e:
+    except (RuntimeError, ValueError, TypeError, yaml.YAMLError) as e:
         raise ConfigError(field, f"the keys and types of {schema.__name__} (see "
                           "diagrams/*.yaml)", " ".join(str(e).split())) from e
 

@@ -160,9 +160,9 @@ def sweep(*, scenario, grid, out_dir, seeds=1, workers=2, scheduler=None, overri
     """Run the sweep; writes ``results.csv``, ``index.html`` and summary plots; returns
     the rows."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     load_scenario(scenario, list(overrides))  # validate the base first
     points = sweep_points(grid, seeds, scenario, overrides)
+    out.mkdir(parents=True, exist_ok=True)
     rows = {p["run_id"]: r for p in points if (r := _completed(out, p)) is not None}
     todo = [p for p in points if p["run_id"] not in rows]
     if todo:

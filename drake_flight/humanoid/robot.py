@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from drake_flight.core.errors import ConfigError
@@ -90,7 +91,7 @@ def load_robot(name_or_path, model_file=None, prefix="robot"):
                           "YAML file", str(name_or_path))
     try:
         config = yaml_load_typed(schema=RobotConfig, filename=str(path))
-    except RuntimeError as e:
+    except (RuntimeError, ValueError, TypeError, yaml.YAMLError) as e:
         raise ConfigError(str(path), "a robot YAML (model_file, base_link, thrusters, "
                           "joint_groups)", str(e)) from e
     model = Path(model_file or config.model_file)

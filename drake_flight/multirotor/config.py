@@ -135,7 +135,8 @@ def fault_targets(section):
 
 def validate_multirotor(s, prefix="multirotor"):
     """Every check that can fail before simulating; raises ``ConfigError``."""
-    vehicle = load_vehicle(s.vehicle) if isinstance(s.vehicle, str) else s.vehicle
+    vehicle = load_vehicle(s.vehicle, f"{prefix}.vehicle") if isinstance(s.vehicle, str) \
+        else s.vehicle
     check_vector(s.initial_position_m, 3, f"{prefix}.initial_position_m", "coordinates (m)")
     check_vector(s.initial_rpy_rad, 3, f"{prefix}.initial_rpy_rad", "angles (rad)")
     c = s.controller

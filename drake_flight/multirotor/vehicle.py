@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import List
 
 import numpy as np
+import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlant
 
@@ -83,7 +84,7 @@ def load_vehicle(name_or_path, prefix="vehicle"):
                           str(name_or_path))
     try:
         vehicle = yaml_load_typed(schema=VehicleConfig, filename=str(path))
-    except (RuntimeError, ValueError, TypeError) as e:
+    except (RuntimeError, ValueError, TypeError, yaml.YAMLError) as e:
         raise ConfigError(f"{prefix} ({path})", "a vehicle YAML (name, mass_kg, "
                           "inertia_kg_m2, rotors, ...)", " ".join(str(e).split())) from e
     if vehicle.model_file:
