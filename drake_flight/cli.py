@@ -88,6 +88,11 @@ def main(argv=None):
             sys.stderr.close()
         return 0
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
+    if args.quiet:  # Drake's info lines (Meshcat's URL of a private recorder) and Dask's
+        import logging
+
+        logging.getLogger("drake").setLevel(logging.WARNING)
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
     if args.command == "sweep":
         return _sweep(args, say)
     try:

@@ -9,6 +9,7 @@ naming their dotted path.
 """
 
 import dataclasses
+import re
 import types
 import typing
 from dataclasses import dataclass, field
@@ -22,6 +23,20 @@ from drake_flight.core.faults import Fault, validate_faults
 from drake_flight.core.registry import papers
 from drake_flight.core.resources import DIAGRAMS_DIR
 from drake_flight.core.scenario import RunConfig, Scenario, validate_run
+
+class _Yaml12Floats(yaml.SafeLoader):
+    """PyYAML's safe loader, reading 1e6 and 1.5E-3 as numbers (YAML 1.2), not strings."""
+
+
+_Yaml12Floats.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$"),
+    list("-+0123456789."))
+
+
+def read_yaml(text):
+    """A YAML document as Python data (1e6 is a number)."""
+    return yaml.load(text, Loader=_Yaml12Floats)
+
 
 #: Keys a scenario file may have besides its one paper section.
 TOP_LEVEL_KEYS = ("name", "description", "run", "faults")
@@ -55,7 +70,7 @@ def parse_override(text):
         raise ConfigError("--set", "KEY=VALUE (e.g. multirotor.controller.gains.k_pp=10)", text)
     key, value = text.split("=", 1)
     try:
-        parsed = yaml.safe_load(value)
+        parsed = read_yaml(value)
     except yaml.YAMLError as e:
         raise ConfigError(f"--set {key}", "a YAML value", value) from e
     return key.strip().split("."), parsed
@@ -84,7 +99,7 @@ def load_scenario(name_or_path, overrides=()):
     """Load, override, type and validate a scenario; returns a ``Scenario``."""
     path = resolve_scenario_path(name_or_path)
     try:
-        tree = yaml.safe_load(path.read_text()) or {}
+        tree = read_yaml(path.read_text()) or {}
     except (yaml.YAMLError, UnicodeDecodeError) as e:
         raise ConfigError(str(path), "a scenario YAML file", " ".join(str(e).split())) from e
     for text in overrides:

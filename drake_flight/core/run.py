@@ -132,6 +132,7 @@ def run(*, scenario, out_dir, duration_s=None, meshcat=None, progress=True, log=
     extra = operator_options(paper, scenario, out, meshcat, interactive, recorded_controls)
     prepare_folder(out)
     out.mkdir(parents=True, exist_ok=True)
+    others = {p.name for p in out.iterdir()}  # not this run's: kept, not listed
     live = meshcat is not None
     meshcat = meshcat if live else new_meshcat()
     summary = {"scenario": scenario.name, "description": scenario.description,
@@ -148,6 +149,6 @@ def run(*, scenario, out_dir, duration_s=None, meshcat=None, progress=True, log=
     summary.update(entries)
     save_replay(out / "replay.html", meshcat)
     summary["wall_time_s"] = time.perf_counter() - start
-    summary["files"] = sorted(p.name for p in out.iterdir()) + ["summary.json"]
+    summary["files"] = sorted({p.name for p in out.iterdir()} - others) + ["summary.json"]
     save_summary(out / "summary.json", summary)
     return summary

@@ -17,6 +17,7 @@ import hashlib
 import html
 import itertools
 import json
+import logging
 import re
 import time
 from pathlib import Path
@@ -24,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from drake_flight.core.config import load_scenario, scenario_tree
+from drake_flight.core.config import load_scenario, read_yaml, scenario_tree
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.run import run
 
@@ -44,9 +45,9 @@ def parse_grid(texts):
                               "k_delta=0.5,1.3,3)", text)
         key, values = text.split("=", 1)
         try:
-            parsed = yaml.safe_load(values)
+            parsed = read_yaml(values)
             if not isinstance(parsed, list):
-                parsed = [yaml.safe_load(v) for v in values.split(",")]
+                parsed = [read_yaml(v) for v in values.split(",")]
         except yaml.YAMLError as e:
             raise ConfigError(f"--grid {key}", "YAML values", values) from e
         if not parsed:
@@ -183,7 +184,8 @@ def _run_parallel(scenario, overrides, points, out, workers, scheduler, progress
         client, cluster = Client(scheduler), None
     else:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=None,
+                               silence_logs=logging.ERROR if progress else logging.CRITICAL)
         client = Client(cluster)
     bar = None
     if progress:

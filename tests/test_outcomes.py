@@ -1,0 +1,91 @@
+"""Honest run outcomes: each status with its time and cause and exit code, Ctrl-C keeps
+the partial run, a run folder never keeps another run's files, --quiet is quiet."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from drake_flight.cli import main
+
+HOVER = ["--set", "multirotor.ground=false", "--set", "multirotor.initial_position_m=[0,0,1]",
+         "--set", "multirotor.controller.initial_force_fraction=1.0"]
+
+
+def summary(folder):
+    return json.loads((folder / "summary.json").read_text())
+
+
+@pytest.mark.parametrize("argv,status,cause", [
+    (["flying_humanoid_sim1", "--duration", "2", "--set",
+      "flying_humanoid.controller.gains.k_p=[1e6, 1e6, 1e6, 50, 50, 50]"],
+     "tracking_lost", "tracking error"),
+    (["hexarotor_three_phase_ideal", "--duration", "2", *HOVER, "--set",
+      "multirotor.initial_rpy_rad=[3.14159, 0, 0]"], "tracking_lost", "tilt"),
+    (["balancing_two_feet_stable", "--duration", "1", "--set",
+      "balancing.contact.friction_coefficient=0.000001"], "qp_failed",
+     "infeasible constraint set"),
+    (["hexarotor_three_phase_ideal", "--duration", "5", "--set", "multirotor.ground=false",
+      "--set", "multirotor.initial_position_m=[0,0,999.8]", "--set",
+      "multirotor.controller.initial_force_fraction=1.0", "--set",
+      "multirotor.phases=[{start_s: 0, reference_position_m: [0, 0, 1001]}]"],
+     "diverged", "more than 1000 m from the origin"),
+])
+def test_statuses_and_exit_codes(tmp_path, capsys, argv, status, cause):
+    out = tmp_path / "run"
+    assert main(["run", *argv, "--out", str(out), "--quiet"]) == 1
+    s = summary(out)
+    assert s["status"] == status and cause in s["failure"]["cause"], s["failure"]
+    assert s["failure"]["time_s"] < s["configuration"]["run"]["duration_s"] + 1e-9
+    assert (out / "log.npz").exists()  # what was logged is kept
+    assert status in capsys.readouterr().err
+
+
+def test_ctrl_c_stops_cleanly_and_keeps_the_partial_run(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "drake_flight.cli", "run",
+                             "hexarotor_three_phase", "--duration", "300", "--out", str(out),
+                             "--quiet"], stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (out / "summary.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+        if out.exists() and proc.poll() is None:
+            time.sleep(3.0)  # well into the simulation
+            proc.send_signal(signal.SIGINT)
+            break
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    s = summary(out)
+    assert s["status"] == "interrupted" and "Ctrl-C" in s["failure"]["cause"]
+    with np.load(out / "log.npz") as log:
+        assert 0.5 < log["time"][-1] < 300
+    assert (out / "replay.html").exists() and (out / "fig4.png").exists()
+
+
+def test_a_run_folder_never_keeps_another_runs_files(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "hexarotor_three_phase_ideal", "--duration", "1", "--out", str(out),
+                 "--quiet"]) == 0
+    (out / "my_notes.txt").write_text("kept: not a run's file")
+    assert main(["run", "balancing_one_foot_stable", "--duration", "0.5", "--out", str(out),
+                 "--quiet"]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert "fig4.png" not in names  # the hexarotor's figure is gone
+    assert {"balancing.png", "stability.png", "log.npz", "my_notes.txt"} <= names
+    assert summary(out)["scenario"] == "balancing_one_foot_stable"
+    assert set(summary(out)["files"]) == names - {"my_notes.txt"}
+
+
+def test_quiet_is_quiet(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "drake_flight.cli", "run",
+                           "hexarotor_three_phase_ideal", "--duration", "0.5", "--out",
+                           str(tmp_path / "r"), "--quiet"], capture_output=True, text=True,
+                          timeout=300, env={k: v for k, v in os.environ.items()})
+    assert proc.returncode == 0
+    assert proc.stderr.strip() == "" and proc.stdout.strip() == "", proc.stderr
