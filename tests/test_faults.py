@@ -153,3 +153,17 @@ def test_bad_faults_name_the_field(fault, field, expected):
         load_scenario("hexarotor_three_phase", [f"faults=[{json.dumps(fault)}]"])
     assert err.value.field == field
     assert expected in str(err.value)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,survived_N,failed_N", [
+    ("balancing_two_feet_contact_classical", 84.0, 94.0),
+    ("balancing_two_feet_contact_stable", 103.0, 113.0)])
+def test_largest_surviving_push_as_the_readme_states(name, survived_N, failed_N):
+    """The README's push table: each law survives its push and not 10 N more."""
+    from drake_flight.balancing.robustness import survives
+
+    scenario = load_scenario(name, ["balancing.reference.amplitude_m=0.0"])
+    assert survives(scenario, survived_N)[0]
+    ok, status = survives(scenario, failed_N)
+    assert not ok and status["status"] == "tracking_lost"
