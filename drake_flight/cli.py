@@ -25,7 +25,10 @@ def _parser():
     sub.add_parser("list", help="list the built-in scenarios")
     r = sub.add_parser("run", help="run a scenario and write its folder",
                        description="Run a scenario; writes log.npz, summary.json, figures "
-                       "(PNG) and replay.html into --out.")
+                       "(PNG) and replay.html into --out.",
+                       epilog="exit status: 0 ok, 1 the run failed (diverged, tracking_lost, "
+                       "qp_failed, failed; what it logged is kept), 2 bad input (the "
+                       "message names the field), 130 interrupted (Ctrl-C; logs kept)")
     r.add_argument("scenario", metavar="SCENARIO",
                    help="built-in scenario name or path to a scenario YAML file")
     r.add_argument("--out", type=Path, default=None,
@@ -52,8 +55,10 @@ def _parser():
     r.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     w = sub.add_parser("sweep", help="run a grid of scenario variants in parallel (Dask)",
                        description="Run the Cartesian product of --grid values (x --seeds) "
-                       "in parallel; writes DIR/results.csv, DIR/runs/<run>/ and summary "
-                       "plots. Re-running the same command skips completed runs.")
+                       "in parallel; writes DIR/results.csv, DIR/index.html, DIR/runs/<run>/ "
+                       "and summary plots. Re-running the same command skips completed runs.",
+                       epilog="exit status: 0 every run ok, 1 some runs failed or were "
+                       "invalid (counted on stderr), 2 bad input")
     w.add_argument("scenario", metavar="SCENARIO",
                    help="built-in scenario name or path to a scenario YAML file")
     w.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",

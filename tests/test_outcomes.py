@@ -28,7 +28,8 @@ def summary(folder):
     (["hexarotor_three_phase_ideal", "--duration", "2", *HOVER, "--set",
       "multirotor.initial_rpy_rad=[3.14159, 0, 0]"], "tracking_lost", "tilt"),
     (["balancing_two_feet_stable", "--duration", "1", "--set",
-      "balancing.contact.friction_coefficient=0.000001"], "qp_failed",
+      "balancing.contact.friction_coefficient=0.000001", "--set",
+      "balancing.contact.max_qp_failure_ticks=10"], "qp_failed",
      "infeasible constraint set"),
     (["hexarotor_three_phase_ideal", "--duration", "5", "--set", "multirotor.ground=false",
       "--set", "multirotor.initial_position_m=[0,0,999.8]", "--set",
@@ -44,6 +45,9 @@ def test_statuses_and_exit_codes(tmp_path, capsys, argv, status, cause):
     assert s["failure"]["time_s"] < s["configuration"]["run"]["duration_s"] + 1e-9
     assert (out / "log.npz").exists()  # what was logged is kept
     assert status in capsys.readouterr().err
+    if status == "qp_failed":  # the last wrenches held for 10 ticks, the 11th stops it
+        assert s["failure"]["time_s"] == pytest.approx(0.010, abs=1e-9)
+        assert "11 ticks in a row" in s["failure"]["cause"] and s["results"]["qp_failures"] == 10
 
 
 def test_ctrl_c_stops_cleanly_and_keeps_the_partial_run(tmp_path):

@@ -128,7 +128,11 @@ def test_live_page_shows_the_sliders(tmp_path):
     shot = tmp_path / "live.png"
     rgb = screenshot((tmp_path / "live.html").as_uri(), shot, timeout_ms=8000,
                      size="1200,750")
-    assert_hexarotor_rendered(rgb)
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    discs = np.sum((b > 150) & (r < 90) & (g < 120)) + np.sum((r > 150) & (g < 90) & (b < 90))
+    assert rgb.std() > 10 and discs > 200, discs  # the vehicle is in the 3-D view
+    panel = np.sum(np.all(rgb[:, 900:] < 45, axis=-1))  # the open controls panel (dark)
+    assert panel > 50_000, panel
     if os.environ.get("DRAKE_FLIGHT_UPDATE_SCREENSHOT") == "1":
         SCREENSHOT.parent.mkdir(exist_ok=True)
         shutil.copy(shot, SCREENSHOT)
