@@ -126,13 +126,20 @@ def test_live_page_shows_the_sliders(tmp_path):
         .replace("make_connection(url, reconnect_ms);",
                  "make_connection(url, reconnect_ms); viewer.gui.open();"))
     shot = tmp_path / "live.png"
-    rgb = screenshot((tmp_path / "live.html").as_uri(), shot, timeout_ms=8000,
-                     size="1200,750")
-    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
-    discs = np.sum((b > 150) & (r < 90) & (g < 120)) + np.sum((r > 150) & (g < 90) & (b < 90))
-    assert rgb.std() > 10 and discs > 200, discs  # the vehicle is in the 3-D view
-    panel = np.sum(np.all(rgb[:, 900:] < 45, axis=-1))  # the open controls panel (dark)
-    assert panel > 50_000, panel
+    for _ in range(4):  # the scene and controls arrive over the websocket after the load
+        shot.unlink(missing_ok=True)
+        rgb = screenshot((tmp_path / "live.html").as_uri(), shot, timeout_ms=10000,
+                         size="1200,750")
+        r, g, b = (rgb[..., k] for k in range(3))
+        view = np.s_[:, :900]  # the 3-D view; the controls panel is on the right
+        discs = np.sum(((b > 150) & (r < 90) & (g < 120))[view]) \
+            + np.sum(((r > 150) & (g < 90) & (b < 90))[view])
+        slider_blue = (np.abs(r - 47) < 25) & (np.abs(g - 161) < 25) & (np.abs(b - 214) < 25)
+        sliders = np.sum(slider_blue[:, 900:])
+        if discs > 200 and sliders > 2000:
+            break
+    assert discs > 200, discs  # the hexarotor's rotor discs in the 3-D view
+    assert sliders > 2000, sliders  # the open controls panel shows the slider bars
     if os.environ.get("DRAKE_FLIGHT_UPDATE_SCREENSHOT") == "1":
         SCREENSHOT.parent.mkdir(exist_ok=True)
         shutil.copy(shot, SCREENSHOT)
