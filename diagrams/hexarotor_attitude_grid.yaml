@@ -1,7 +1,8 @@
 # Michieletto et al. 2020, Fig. 5: phase 2 of the three-phase experiment (d* tilted
-# pi/18 about x_W, reference 1 m along x and y) started in hover at the phase-1
-# reference (0, 0, 1) m with f(0) = m g, q_d(0) = q(0) and the nine initial attitudes
-# (phi0, theta0) in {-pi/3, 0, pi/3}^2, psi0 = 0. All non-idealities on.
+# pi/18 about x_W, reference 1 m along x and y) started at the phase-1 reference
+# (0, 0, 1) m with f(0) = m g, q_d(0) the phase-1 hover attitude (level: as phase 2 of the
+# experiment starts) and the nine initial attitudes (phi0, theta0) in {-pi/3, 0, pi/3}^2,
+# psi0 = 0, so that q_Delta starts large. All non-idealities on.
 description: "Tilted hexarotor, Fig. 5: phase 2 from nine initial attitudes (roll, pitch in {-60, 0, 60} deg), 15 s each"
 run:
   duration_s: 15.0
@@ -10,6 +11,7 @@ multirotor:
   vehicle: tilted_hexarotor
   ground: false
   initial_position_m: [0.0, 0.0, 1.0]
+  initial_desired_rpy_rad: [0.0, 0.0, 0.0]
   controller:
     initial_force_fraction: 1.0
   phases:

@@ -109,3 +109,5 @@ def test_attitude_grid_all_converge_within_10_s():
         assert e_p[after].max() < 0.05, (rpy, e_p[after].max())
         assert q_delta_angle[after].max() < np.deg2rad(2.0), rpy
         assert e_p[0] > 1.0  # started far away
+        if np.any(np.abs(rpy) > 0.1):  # and with q_Delta large (q_d(0) level)
+            assert q_delta_angle[1] > np.deg2rad(55), rpy  # [0]: before the first tick

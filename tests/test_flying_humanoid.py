@@ -284,3 +284,26 @@ def test_ironcub_mk1_hovers_and_translates():
     limits = np.array([[th.min_thrust_N, th.max_thrust_N] for th in result.built.robot.thrusters])
     assert np.all(logs["thrust"] >= limits[:, 0] - 1e-9)
     assert np.all(logs["thrust"] <= limits[:, 1] + 1e-9)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("factor", [0.9, 1.1, 1.2])
+def test_model_error_offset_is_the_laws_steady_state(factor):
+    """Sec. IV-C: with the controller's model scaled by ``factor`` (mass, M, C v + G, J_h)
+    and I^l = m (c - r) integrating no position error, hovering settles with the CoM
+    above the reference by e_z = (K_D + 1)(1 - 1/factor) g / K_P (below for factor < 1):
+    0.976 m for Sec. IV-C's 10 %. Checked within 10 % after 12 s, sign included."""
+    scenario = load_scenario("flying_humanoid_sim1", [
+        f"flying_humanoid.controller.model_error_factor={factor}",
+        "flying_humanoid.reference.velocities_m_s=[[0, 0, 0]]",
+        "flying_humanoid.reference.switch_times_s=[]", "run.duration_s=12"])
+    from drake_flight.flying_humanoid.diagram import simulate_flying_humanoid
+
+    result = simulate_flying_humanoid(scenario=scenario)
+    assert result.failure is None
+    g = scenario.section.controller.gains
+    k_p, k_d = g.k_p[2], g.k_d_diag()[2]
+    predicted = (k_d + 1) * (1 - 1 / factor) * 9.81 / k_p
+    error = result.logs["com_position"][-1] - result.logs["com_reference"][-1]
+    assert error[2] == pytest.approx(predicted, rel=0.10)
+    assert np.abs(error[:2]).max() < 1e-6

@@ -78,7 +78,9 @@ SOLE_OFFSET_M = -0.05  # sole frame below the ankle (bottom of the foot box)
 FOOT_SIZE_M = LINKS["foot"][2]
 # Foot sole material: compliant hydroelastic, the robot YAML's default ``SoleMaterial``.
 FOOT_CONTACT = SoleMaterial()
-# K_P^p of Pucci (23) for the flyer: torso, arms (shoulders, elbow, wrist), legs (1/s)
+# K_P^p of Pucci (22) for the flyer (1/s): the paper's diag(1,1,1, 5,5,5,10,1, 5,5,5,10,
+# ones(1,12)) has 24 entries for 25 joints; the right wrist's 1 (after its 10) is ours,
+# mirroring the left arm
 FLYER_POSTURE_GAINS = [1, 1, 1, 5, 5, 5, 10, 1, 5, 5, 5, 10, 1] + [1] * 12
 VARIANTS = {"icub_flyer": {"arm_joints": 5, "jets": True},  # Pucci et al. 2017
             "icub_balancer": {"arm_joints": 4, "jets": False}}  # Nava et al. 2016

@@ -100,6 +100,8 @@ class MultirotorScenario:
     vehicle: str = "tilted_hexarotor"  # shipped model name or path to a vehicle YAML
     initial_position_m: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     initial_rpy_rad: List[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # q_d(0) as roll, pitch, yaw (rad); empty: q_d(0) = q(0)
+    initial_desired_rpy_rad: List[float] = field(default_factory=list)
     ground: bool = True  # a ground plane under the landing gear at the initial position
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     phases: List[Phase] = field(default_factory=lambda: [Phase()])
@@ -139,6 +141,9 @@ def validate_multirotor(s, prefix="multirotor"):
         else s.vehicle
     check_vector(s.initial_position_m, 3, f"{prefix}.initial_position_m", "coordinates (m)")
     check_vector(s.initial_rpy_rad, 3, f"{prefix}.initial_rpy_rad", "angles (rad)")
+    if s.initial_desired_rpy_rad:
+        check_vector(s.initial_desired_rpy_rad, 3, f"{prefix}.initial_desired_rpy_rad",
+                     "angles (rad), or none for q_d(0) = q(0)")
     c = s.controller
     check_non_negative(c.period_s, f"{prefix}.controller.period_s",
                        "a period (s) > 0, or 0 for a continuous-time controller")

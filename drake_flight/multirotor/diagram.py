@@ -244,15 +244,18 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
 
     q0 = rpy_to_quat(rpy0)
     x0 = join_free_body_state(p0, q0, np.zeros(3), np.zeros(3))
+    q_d0 = rpy_to_quat(scenario.initial_desired_rpy_rad) if scenario.initial_desired_rpy_rad \
+        else q0
     result = MultirotorDiagram(diagram=diagram, plant=plant, controller=controller,
                                vehicle=vehicle, loggers=sinks, initial_state=x0,
-                               initial_controller_state=(q0, f0), meshcat=meshcat,
+                               initial_controller_state=(q_d0, f0), meshcat=meshcat,
                                held_blocks=held, motor=motor, model_instance=model)
     return result
 
 
 def set_initial_conditions(built, root_context):
-    """Plant at rest at the initial pose; q_d(0) = q(0), f(0); sensor buffers pre-filled."""
+    """Plant at rest at the initial pose; q_d(0) (``initial_desired_rpy_rad``, default
+    q(0)), f(0); sensor buffers pre-filled."""
     plant_context = built.plant.GetMyMutableContextFromRoot(root_context)
     built.plant.SetPositionsAndVelocities(plant_context, built.model_instance, built.initial_state)
     q_d, f = built.initial_controller_state

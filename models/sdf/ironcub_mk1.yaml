@@ -1,7 +1,9 @@
 # Robot description for the public iRonCub-Mk1 URDF (ami-iit/ironcub-mk1-software,
 # BSD-3-Clause), which is not shipped here: point model_file at your copy, e.g.
 #   --set flying_humanoid.robot_model_file=/path/to/iRonCub-Mk1.urdf
-# Jets as in upstream conf/jets.ini: thrust at the frame origin along -z, 100/100/220/220 N.
+# Jets as in upstream conf/jets.ini: thrust at the frame origin along -z, 100/100/220/220 N
+# (also the Mk1 gainsAndParameters.m's maxJetsInt; the 160 N arm jets elsewhere in the
+# authors' code are iRonCub-Mk1_1's).
 # Neck joints are not in a group: they are locked.
 model_file: iRonCub-Mk1.urdf
 base_link: base_link
