@@ -80,3 +80,35 @@ def test_split_spectrum_on_a_known_matrix():
     split = split_spectrum(A, np.array([[1.0], [0.0], [0.0]]))
     assert split.free_residual == 0.0
     assert_allclose(np.sort(split.quotient_eigenvalues.real), [-3.0, -2.0])
+
+
+@pytest.mark.parametrize("form,low,high", [
+    ("exact", -1.1, -1.0),        # the derivative: slowest mode -1.03
+    ("printed", -0.55, -0.45),    # (33)-(38) literally: stable, slowest mode -0.51
+    ("printed_k1", 0.05, 0.15)])  # typos of (35), (36), (38) fixed, k1 of (34): unstable
+def test_omega_dd_readings_at_hover_of_phase_2(form, low, high):
+    """Which reading of the printed omega_dd does what: the largest real part of the
+    ideal loop's spectrum at phase 2's hover (free directions removed)."""
+    scenario = load_scenario("hexarotor_three_phase_ideal",
+                             [f"multirotor.controller.omega_dd_form={form}"])
+    _, split, _ = hover_linearization(scenario, phase=1)
+    assert low < split.quotient_eigenvalues.real.max() < high
+
+
+def test_omega_dd_readings_in_the_ideal_experiment():
+    """The same in the 30 s ideal experiment (phase 2's final position error): the exact
+    derivative to 0.1 mm, the literal print settles slowly (about 1 cm), the fixed print
+    with (34)'s k1 drifts away (tens of cm)."""
+    from drake_flight.multirotor.diagram import simulate_multirotor
+    from drake_flight.multirotor.report import multirotor_metrics
+
+    errors = {}
+    for form in ("exact", "printed", "printed_k1"):
+        scenario = load_scenario("hexarotor_three_phase_ideal", [
+            f"multirotor.controller.omega_dd_form={form}", "run.duration_s=20"])
+        result = simulate_multirotor(scenario=scenario)
+        metrics = multirotor_metrics(result.logs, scenario.section, result.built.vehicle)
+        errors[form] = metrics["phases"][1]["final_position_error_m"]
+    assert errors["exact"] < 1e-3
+    assert 3e-3 < errors["printed"] < 3e-2
+    assert errors["printed_k1"] > 0.2

@@ -15,7 +15,7 @@ from drake_flight.multirotor.vehicle import (
     control_matrices, load_vehicle, zero_moment_allocation)
 from drake_flight.core.validation import (
     check_non_negative, check_positive, check_unit_vector, check_vector)
-from drake_flight.multirotor.controller import ZeroMomentGains
+from drake_flight.multirotor.controller import ZeroMomentGains, ZeroMomentLaw
 
 
 @dataclass
@@ -34,6 +34,8 @@ class ControllerConfig:
     period_s: float = 0.002  # 500 Hz; 0: continuous time (analysis)
     gains: ZeroMomentGains = field(default_factory=ZeroMomentGains)
     initial_force_fraction: float = 0.5  # f(0) / (m g); the paper starts at 1/2
+    # omega_dd (33): "exact" (its derivative), "printed" or "printed_k1" (see README)
+    omega_dd_form: str = "exact"
 
 
 @dataclass
@@ -156,6 +158,9 @@ def validate_multirotor(s, prefix="multirotor"):
         check_positive(getattr(c.gains, name), f"{prefix}.controller.gains.{name}",
                        "a positive gain")
     check_non_negative(c.gains.k_q, f"{prefix}.controller.gains.k_q", "a gain >= 0")
+    if c.omega_dd_form not in ZeroMomentLaw.OMEGA_DD_FORMS:
+        raise ConfigError(f"{prefix}.controller.omega_dd_form",
+                          f"one of {', '.join(ZeroMomentLaw.OMEGA_DD_FORMS)}", c.omega_dd_form)
     check_positive(c.initial_force_fraction, f"{prefix}.controller.initial_force_fraction",
                    "a positive fraction of m g")
     if not s.phases:

@@ -66,7 +66,16 @@ class ZeroMomentOutput:
 class ZeroMomentLaw:
     """The control law; ``F``, ``M`` from ``control_matrices``, mass (kg), J (3x3 kg m^2)."""
 
-    def __init__(self, *, F, M, mass_kg, inertia, gains, gravity=GRAVITY):
+    #: Readings of omega_dd (33)-(38): "exact" (the derivative, see the module docstring),
+    #: "printed" (the coefficients as printed: k1 of (34), k2 = k3 of (35)-(36), k4 of
+    #: (37), kappa of (38)) and "printed_k1" (the typos of (35), (36), (38) fixed, k1 of (34)).
+    OMEGA_DD_FORMS = ("exact", "printed", "printed_k1")
+
+    def __init__(self, *, F, M, mass_kg, inertia, gains, gravity=GRAVITY,
+                 omega_dd_form="exact"):
+        if omega_dd_form not in self.OMEGA_DD_FORMS:
+            raise ValueError(f"omega_dd_form must be one of {self.OMEGA_DD_FORMS}")
+        self.omega_dd_form = omega_dd_form
         self.F, self.M = np.asarray(F, float), np.asarray(M, float)
         self.m, self.J, self.g = float(mass_kg), np.asarray(inertia, float), float(gravity)
         self.J_list = self.J.tolist()
@@ -127,13 +136,19 @@ class ZeroMomentLaw:
         c_q = -k_q * _dot(d, q_dr[1:])
         omega_dp = [c_q * x for x in d]
         omega_d = [x + y for x, y in zip(omega_d0, omega_dp)]  # (66)
-        # (33)-(38), corrected as in the module docstring.
-        k1 = c_v / m - c_f * kpd / m
-        kappa = 2.0 * _dot(d, a) / f
+        # (33)-(38), corrected as in the module docstring (or as printed).
         k1_paper = c_v / m  # (34)
-        k2 = -(k1_paper * kpp + kappa * c_p)
-        k3 = c_p - k1_paper * kpd - kappa * c_v
-        k4 = k1_paper + c_f * kD + kappa * c_f
+        if self.omega_dd_form == "printed":
+            kappa = -2.0 * _dot(d, a) / f  # (38)
+            k1 = k1_paper
+            k2 = k3 = -(kpd * kpd * kpp / m ** 2 + kpp * kpp / m + kappa * c_p)  # (35)-(36)
+            k4 = k1_paper + kpd * kD / m + kD * kD + kappa * c_f  # (37)
+        else:
+            k1 = c_v / m - c_f * kpd / m if self.omega_dd_form == "exact" else k1_paper
+            kappa = 2.0 * _dot(d, a) / f
+            k2 = -(k1_paper * kpp + kappa * c_p)
+            k3 = c_p - k1_paper * kpd - kappa * c_v
+            k4 = k1_paper + c_f * kD + kappa * c_f
         R_d_vec = _rotate(q, d)
         bracket = [k1 * (r - rd) * f + k2 * x + k3 * y + k4 * z
                    for r, rd, x, y, z in zip(R_d_vec, Rd_d, e_p, e_v, f_delta)]

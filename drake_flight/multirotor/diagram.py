@@ -107,7 +107,7 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
     F, M = control_matrices(vehicle)
     c = scenario.controller
     law = ZeroMomentLaw(F=F, M=M, mass_kg=vehicle.mass_kg, inertia=inertia_matrix(vehicle),
-                        gains=c.gains)
+                        gains=c.gains, omega_dd_form=c.omega_dd_form)
     f0 = c.initial_force_fraction * vehicle.mass_kg * law.g
     phases = scenario.phases
     controller = ZeroMomentController(
