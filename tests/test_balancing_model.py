@@ -354,3 +354,32 @@ def test_icub_genova04_runs_the_balancing_scenarios():
     assert report["stable"]["max_real_part"] < 0
     assert report["classical"]["zero_eigenvalues"] == 3
     assert report["stable"]["jacobian_vs_paper_A1_A2"] < 1e-6
+
+
+@pytest.mark.parametrize("variant", ["stable", "classical"])
+def test_forced_response_predicts_the_simulated_joint_swing(variant):
+    """The linearised one-foot loop with the CoM reference as input predicts the
+    steady-state amplitude of every joint that moves (> 10 % of the largest) in the Drake
+    simulation (rigid foot, 1 cm at 0.3 Hz, fitted over the last two periods of 14 s)
+    within 20 %."""
+    from drake_flight.balancing.diagram import simulate_balancing
+    from drake_flight.balancing.stability import (
+        joint_amplitudes, one_foot_loop, reference_jacobians)
+    from drake_flight.core.config import load_scenario
+
+    scenario = load_scenario(f"balancing_one_foot_{variant}", [
+        "balancing.reference.amplitude_m=0.01", "run.duration_s=14"])
+    loop, q_d, com, _, _ = one_foot_loop(scenario)
+    A, B = reference_jacobians(loop, q_d, com)
+    predicted = joint_amplitudes(A, B, 0.3, 0.01, axis=1)
+    result = simulate_balancing(scenario=scenario)
+    t = result.logs["time"]
+    error = result.logs["joint_position"] - result.logs["joint_position_reference"]
+    w, window = 2 * np.pi * 0.3, t > 14 - 2 / 0.3
+    basis = np.column_stack([np.ones(window.sum()), np.sin(w * t[window]),
+                             np.cos(w * t[window])])
+    coefficients, *_ = np.linalg.lstsq(basis, error[window], rcond=None)
+    simulated = np.hypot(coefficients[1], coefficients[2])
+    moving = predicted > 0.1 * predicted.max()
+    assert moving.sum() >= 5
+    assert_allclose(simulated[moving], predicted[moving], rtol=0.20)

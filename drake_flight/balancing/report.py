@@ -4,7 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_flight.balancing.stability import stability_report
+from drake_flight.balancing.stability import forced_response_report, stability_report
 from drake_flight.core.state import tilt_deg
 
 
@@ -70,13 +70,47 @@ def plot_balancing(logs, report, out_dir, title):
     plt.close(fig)
 
 
+def plot_forced_response(forced, path):
+    """``forced_response.png``: per joint the predicted amplitude of q_j - q_j^d at the
+    reference frequency, and the largest joint amplitude against frequency, for both
+    laws and both pseudo-inverses."""
+    import matplotlib.pyplot as plt
+
+    fig, (bars, curve) = plt.subplots(2, 1, figsize=(10, 7))
+    cases = forced["cases"]
+    names = list(next(iter(cases.values()))["joint_amplitude_rad"])
+    width = 0.8 / len(cases)
+    for k, (label, case) in enumerate(cases.items()):
+        amplitudes = [case["joint_amplitude_rad"][n] for n in names]
+        bars.bar(np.arange(len(names)) + k * width, amplitudes, width, label=label)
+        curve.loglog(forced["frequencies_hz"], case["max_joint_amplitude_curve_rad"],
+                     label=label)
+    bars.set_xticks(np.arange(len(names)) + 0.4 - width / 2, names, rotation=60,
+                    fontsize=7)
+    bars.set_ylabel("amplitude of q_j - q_j^d [rad]")
+    bars.set_title(f"Linearised one-foot loop, CoM sinusoid {forced['amplitude_m'] * 100:.1f}"
+                   f" cm at {forced['frequency_hz']:g} Hz (axis {forced['axis']})")
+    bars.legend(fontsize=7)
+    curve.axvline(forced["frequency_hz"], color="k", lw=0.8, ls="--")
+    curve.set(xlabel="frequency [Hz]", ylabel="largest joint amplitude [rad]")
+    curve.legend(fontsize=7)
+    for ax in (bars, curve):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def report(result, scenario, out_dir):
-    """Registry hook: ``balancing.png`` and ``stability.png``; returns the metrics and, as
-    ``stability``, the eigenvalue report of both laws."""
+    """Registry hook: ``balancing.png``, ``stability.png`` and ``forced_response.png``;
+    returns the metrics and, as ``stability``, the eigenvalues of both laws and the
+    predicted forced response of the joints to the CoM sinusoid."""
     section = scenario.section
     stability = stability_report(scenario)
+    stability["forced_response"] = forced_response_report(scenario)
     plot_balancing(result.logs, stability, Path(out_dir),
                    f"{scenario.name} ({section.variant} law)")
+    plot_forced_response(stability["forced_response"], Path(out_dir) / "forced_response.png")
     return {**balancing_metrics(result.logs), "stability": stability}
 
 

@@ -21,6 +21,7 @@ from pydrake.multibody.tree import MultibodyForces
 
 from drake_flight.core.linearization import numeric_jacobian
 from drake_flight.humanoid.centroidal import bias_and_gravity
+from drake_flight.balancing.balancer import PSEUDO_INVERSES
 from drake_flight.balancing.diagram import build_balancing_diagram
 from drake_flight.humanoid.plant import add_robot
 from drake_flight.humanoid.robot import load_robot
@@ -80,6 +81,69 @@ def closed_loop_jacobian(loop, q_d, com_d, eps=1e-6):
     reference = np.concatenate([com_d, np.zeros(6)])
     z0 = np.concatenate([q_d, np.zeros(len(q_d))])
     return numeric_jacobian(lambda z: loop.vector_field(z, reference), z0, eps)
+
+
+def reference_jacobians(loop, q_d, com_d, eps=1e-6):
+    """(A, B) of the fixed-foot loop linearised about (q_j^d, 0) with the CoM reference
+    r = (x_c^d, x_c^d', x_c^d'') as input: z' = A z + B (r - r_0), r_0 = (com_d, 0, 0)."""
+    reference = np.concatenate([com_d, np.zeros(6)])
+    z0 = np.concatenate([q_d, np.zeros(len(q_d))])
+    A = numeric_jacobian(lambda z: loop.vector_field(z, reference), z0, eps)
+    B = numeric_jacobian(lambda r: loop.vector_field(z0, r), reference, eps)
+    return A, B
+
+
+def joint_amplitudes(A, B, frequency_hz, amplitude_m, axis=1):
+    """Steady-state amplitude (rad) of each q_j - q_j^d of the linear loop (A, B) under
+    the CoM reference x_c^d = x_c^d(0) + amplitude sin(2 pi f t) e_axis: |z_j| of
+    z = (i w - A)^-1 B r, r = amplitude (e, i w e, -w^2 e)."""
+    w = 2 * np.pi * frequency_hz
+    e = np.zeros(3)
+    e[axis] = 1.0
+    r = amplitude_m * np.concatenate([e, 1j * w * e, -w * w * e])
+    z = np.linalg.solve(1j * w * np.eye(len(A)) - A, B @ r)
+    return np.abs(z[:len(A) // 2])
+
+
+def one_foot_loop(scenario, variant=None, pseudo_inverse=None):
+    """(loop, q_j^d, CoM(0), joint names) of a balancing ``Scenario``'s first foot, with
+    the law ``variant`` and ``pseudo_inverse`` (default: the scenario's)."""
+    one_foot = copy.deepcopy(scenario)
+    s = one_foot.section
+    s.feet = s.feet[:1]
+    s.variant = variant or s.variant
+    s.pseudo_inverse = pseudo_inverse or s.pseudo_inverse
+    built = build_balancing_diagram(one_foot)
+    robot, path = load_robot(s.robot, s.robot_model_file or None)
+    loop = FixedFootClosedLoop(built.controller, robot, path, s.feet[0])
+    x0 = built.initial_state
+    return (loop, x0[built.model.joint_q], built.model.compute(x0, []).com,
+            robot.joint_names(), built)
+
+
+#: Frequencies (Hz) of the forced-response curves of the stability report.
+FORCED_RESPONSE_FREQUENCIES_HZ = tuple(np.geomspace(0.05, 2.0, 25))
+
+
+def forced_response_report(scenario, frequencies_hz=FORCED_RESPONSE_FREQUENCIES_HZ):
+    """Forced response of the linearised one-foot loop to the scenario's CoM sinusoid, for
+    both laws and both pseudo-inverses: per joint the amplitude (rad) of q_j - q_j^d at
+    the reference frequency, and the largest joint amplitude over ``frequencies_hz``."""
+    r = scenario.section.reference
+    report = {"frequency_hz": r.frequency_hz, "amplitude_m": r.amplitude_m, "axis": r.axis,
+              "frequencies_hz": list(frequencies_hz), "cases": {}}
+    for variant in ("classical", "stable"):
+        for inverse in PSEUDO_INVERSES:
+            loop, q_d, com, names, _ = one_foot_loop(scenario, variant, inverse)
+            A, B = reference_jacobians(loop, q_d, com)
+            at_reference = joint_amplitudes(A, B, r.frequency_hz, r.amplitude_m, r.axis)
+            curve = [float(joint_amplitudes(A, B, f, r.amplitude_m, r.axis).max())
+                     for f in frequencies_hz]
+            report["cases"][f"{variant}, {inverse}"] = {
+                "joint_amplitude_rad": dict(zip(names, at_reference.tolist())),
+                "max_joint_amplitude_rad": float(at_reference.max()),
+                "max_joint_amplitude_curve_rad": curve}
+    return report
 
 
 def paper_jacobian(controller, x_d):

@@ -29,9 +29,9 @@ def state_offsets(diagram):
 
 
 def numeric_jacobian(vector_field, x0, eps=1e-6):
-    """d(vector_field)/dx at x0 by central differences (n x n)."""
+    """d(vector_field)/dx at x0 by central differences (m x n, m = len(vector_field(x0)))."""
     x0 = np.asarray(x0, float)
-    A = np.empty((len(x0), len(x0)))
+    A = np.empty((len(vector_field(x0)), len(x0)))
     for i in range(len(x0)):
         dx = np.zeros(len(x0))
         dx[i] = eps
