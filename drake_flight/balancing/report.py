@@ -29,11 +29,13 @@ def balancing_metrics(logs):
     }
 
 
-def plot_balancing(logs, report, out_dir, title):
+def plot_balancing(logs, report, out_dir, title, joint_names=None, most=5):
+    """``balancing.png`` (momentum error, joint-error norm, the ``most`` joints that move
+    most, CoM, normal force) and ``stability.png`` (eigenvalues of both laws)."""
     import matplotlib.pyplot as plt
 
     t = logs["time"]
-    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    fig, axes = plt.subplots(5, 1, figsize=(8, 12), sharex=True)
     for i, name in enumerate([r"$\tilde H_x$", r"$\tilde H_y$", r"$\tilde H_z$",
                               r"$\tilde H_{\omega x}$", r"$\tilde H_{\omega y}$",
                               r"$\tilde H_{\omega z}$"]):
@@ -42,14 +44,20 @@ def plot_balancing(logs, report, out_dir, title):
     axes[0].legend(ncol=6, fontsize=7)
     axes[1].plot(t, logs["joint_error_norm"][:, 0])
     axes[1].set_ylabel(r"$|q_j - q_j^d|$ [rad]" + "\n(Figs. 2, 4)")
+    error = logs["joint_position"] - logs["joint_position_reference"]
+    for j in np.argsort(np.abs(error).max(axis=0))[::-1][:most]:  # the joints that move most
+        label = joint_names[j] if joint_names is not None else f"joint {j}"
+        axes[2].plot(t, error[:, j], lw=1, label=label)
+    axes[2].set_ylabel(r"$q_j - q_j^d$ [rad]" + f"\n(the {most} that move most)")
+    axes[2].legend(ncol=3, fontsize=7)
     for i, name in enumerate("xyz"):
-        axes[2].plot(t, logs["com_position"][:, i] - logs["com_position"][0, i], label=f"${name}_c$")
-        axes[2].plot(t, logs["com_reference"][:, i] - logs["com_position"][0, i], "--", lw=1)
-    axes[2].set_ylabel("CoM - CoM(0) [m]\n(dashed: reference)")
-    axes[2].legend(fontsize=7)
-    axes[3].plot(t, logs["contact_wrench"][:, 2], label="normal force")
-    axes[3].set_ylabel("contact normal force [N]")
-    axes[3].set_xlabel("time [s]")
+        axes[3].plot(t, logs["com_position"][:, i] - logs["com_position"][0, i], label=f"${name}_c$")
+        axes[3].plot(t, logs["com_reference"][:, i] - logs["com_position"][0, i], "--", lw=1)
+    axes[3].set_ylabel("CoM - CoM(0) [m]\n(dashed: reference)")
+    axes[3].legend(fontsize=7)
+    axes[4].plot(t, logs["contact_wrench"][:, 2], label="normal force")
+    axes[4].set_ylabel("contact normal force [N]")
+    axes[4].set_xlabel("time [s]")
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle(title)
@@ -109,7 +117,7 @@ def report(result, scenario, out_dir):
     stability = stability_report(scenario)
     stability["forced_response"] = forced_response_report(scenario)
     plot_balancing(result.logs, stability, Path(out_dir),
-                   f"{scenario.name} ({section.variant} law)")
+                   f"{scenario.name} ({section.variant} law)", result.built.robot.joint_names())
     plot_forced_response(stability["forced_response"], Path(out_dir) / "forced_response.png")
     return {**balancing_metrics(result.logs), "stability": stability}
 
