@@ -5,7 +5,7 @@ the kinematic tree), the ``MomentumBalancer``'s torques applied to that fixed-fo
 Two routes to the Jacobian about the equilibrium (21) with H^d = 0:
 
 - ``closed_loop_jacobian``: central differences of the closed-loop vector field
-  (``analysis.linearization.numeric_jacobian``);
+  (``core.linearization.numeric_jacobian``);
 - ``paper_jacobian``: the appendix's closed form [[0, 1], [A_1, A_2]] with
   A_1 = -M_j^-1 Lambda^+ J_b M_b^-1 K_i M_b J_b^-1 J_j - M_j^-1 N_Lambda K_p^j,
   A_2 = -M_j^-1 Lambda^+ J_b M_b^-1 K_p M_b J_b^-1 J_j - M_j^-1 N_Lambda K_d^j
@@ -167,7 +167,7 @@ def paper_jacobian(controller, x_d):
 
 def stability_report(scenario):
     """For a balancing ``Scenario``: eigenvalues of the linearised one-foot loop (Assumption 1, on the scenario's first
-    foot) for both laws (both routes of ``analysis.balancing_stability``), with the
+    foot) for both laws (both routes above), with the
     scenario's robot and gains."""
     report = {}
     for variant in ("classical", "stable"):

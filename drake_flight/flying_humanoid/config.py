@@ -57,7 +57,7 @@ class FlyingHumanoidScenario:
     robot_model_file: str = ""  # replaces the robot YAML's model_file if set
     initial_joint_positions_rad: dict[str, float] = field(default_factory=dict)
     # "given": start at initial_joint_positions_rad; "hover": the nearest posture whose
-    # jets can balance the weight within their limits (dynamics.hover_posture)
+    # jets can balance the weight within their limits (flying_humanoid.model.hover_posture)
     initial_posture: str = "given"
     controller: FlightControllerConfig = field(default_factory=FlightControllerConfig)
     torque_loop: TorqueLoopConfig = field(default_factory=TorqueLoopConfig)

@@ -9,7 +9,7 @@ about the centre of mass, world frame.
 ``FlyingHumanoidModel.compute(state, T)`` returns, for one state of the plant:
 
 - ``J_h`` (6 x nv): centroidal momentum matrix, h = J_h v (13)
-  (``dynamics.centroidal.centroidal_momentum_matrix``).
+  (``humanoid.centroidal.centroidal_momentum_matrix``).
 - ``A`` (6 x k): the thrust map of (8), A T = net jet wrench about the CoM.
 - ``Lambda`` (6 x nv): (12), d(A)/dt T = Lambda v.
 - ``M``, ``b`` = C v + G, ``f`` = sum J_i^T i_i T_i: the terms of (3) and (24).
