@@ -6,6 +6,7 @@ import numpy as np
 
 from drake_flight.balancing.stability import forced_response_report, stability_report
 from drake_flight.core.state import tilt_deg
+from drake_flight.humanoid.plant import limit_counts
 
 
 def balancing_metrics(logs):
@@ -119,7 +120,9 @@ def report(result, scenario, out_dir):
     plot_balancing(result.logs, stability, Path(out_dir),
                    f"{scenario.name} ({section.variant} law)", result.built.robot.joint_names())
     plot_forced_response(stability["forced_response"], Path(out_dir) / "forced_response.png")
-    return {**balancing_metrics(result.logs), "stability": stability}
+    counts, _ = limit_counts(result.logs, result.built.plant, result.built.model_instance,
+                             result.built.robot)
+    return {**balancing_metrics(result.logs), **counts, "stability": stability}
 
 
 #: The interactive run's live.png: joint-error norm, momentum error, CoM error.
@@ -133,12 +136,7 @@ def tracking(result, scenario):
     """Registry hook: CoM error, base tilt and joint-torque saturation (at a finite
     actuator effort limit) for ``run.limits``."""
     logs, built = result.logs, result.built
-    plant = built.plant
-    limits = np.array([plant.get_joint_actuator(i).effort_limit()
-                       for i in plant.GetJointActuatorIndices(built.model_instance)])
-    tau = np.abs(logs["joint_torque"]) if "joint_torque" in logs else np.zeros((1, 1))
-    saturated = np.any(tau >= limits - 1e-9, axis=1) if len(limits) == tau.shape[1] \
-        else np.zeros(len(logs["time"]), bool)
+    _, saturated = limit_counts(logs, built.plant, built.model_instance, built.robot)
     return {"tracking_error_m": np.linalg.norm(logs["com_position"] - logs["com_reference"],
                                                axis=1),
             "tilt_deg": tilt_deg(logs["base_quaternion"]), "saturated": saturated}

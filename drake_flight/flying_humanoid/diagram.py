@@ -16,11 +16,12 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 from scipy.optimize import lsq_linear
 
-from drake_flight.flying_humanoid.model import FlyingHumanoidModel, hover_posture, joint_limits
+from drake_flight.flying_humanoid.model import FlyingHumanoidModel, hover_posture
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.constants import GRAVITY
 from drake_flight.humanoid.plant import (
-    add_base_force, add_robot, connect_joint_torques, humanoid_signals, posed_context, thruster_frame_pose)
+    add_base_force, add_robot, connect_joint_torques, humanoid_signals, joint_limits,
+    posed_context, thruster_frame_pose)
 from drake_flight.humanoid.robot import load_robot
 from drake_flight.humanoid.sensors import measured_state
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario

@@ -24,7 +24,7 @@ from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 from drake_flight.humanoid.centroidal import bias_and_gravity, centroidal_momentum_matrix
 from drake_flight.core.quaternion import skew
 from drake_flight.core.constants import GRAVITY
-from drake_flight.humanoid.plant import PlantScratch, thruster_frame_pose
+from drake_flight.humanoid.plant import PlantScratch, joint_limits, thruster_frame_pose
 
 
 @dataclass
@@ -119,15 +119,6 @@ class FlyingHumanoidModel:
             mass=self.mass, com=com, J_h=J_h, A=A, Lambda=Lambda, M=M, b=b, f=f,
             locked_inertia=locked, R_B=X_WB.rotation().matrix(), thrust_axes=axes,
             thrust_points=points)
-
-
-def joint_limits(plant, robot, margin=0.0):
-    """(lower, upper) position limits (rad) of the controlled joints, ``margin`` inside."""
-    lo = np.concatenate([plant.GetJointByName(j).position_lower_limits()
-                         for j in robot.joint_names()])
-    hi = np.concatenate([plant.GetJointByName(j).position_upper_limits()
-                         for j in robot.joint_names()])
-    return lo + margin, hi - margin
 
 
 def hover_posture(model, x0, *, gravity=GRAVITY, margin_rad=0.05, posture_weight=0.3,

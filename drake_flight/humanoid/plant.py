@@ -91,6 +91,35 @@ def connect_joint_torques(builder, plant, model, robot, torque_port):
     builder.Connect(gain.get_output_port(), port)
 
 
+def joint_limits(plant, robot, margin=0.0):
+    """(lower, upper) position limits (rad) of the controlled joints, ``margin`` inside."""
+    lo = np.concatenate([plant.GetJointByName(j).position_lower_limits()
+                         for j in robot.joint_names()])
+    hi = np.concatenate([plant.GetJointByName(j).position_upper_limits()
+                         for j in robot.joint_names()])
+    return lo + margin, hi - margin
+
+
+def effort_limits(plant, model, robot):
+    """Effort limit (N m) of each controlled joint's actuator, in ``robot.joint_names()``
+    order (inf where unlimited)."""
+    limits = {a.joint().name(): a.effort_limit() for a in model_actuators(plant, model)}
+    return np.array([limits.get(name, np.inf) for name in robot.joint_names()])
+
+
+def limit_counts(logs, plant, model, robot, margin_rad=1e-3):
+    """Logged samples (at run.log_period_s) with a controlled joint within ``margin_rad``
+    of a position limit, and with a joint torque at its actuator's effort limit."""
+    lo, hi = joint_limits(plant, robot)
+    q = logs["joint_position"]
+    at_limit = np.any((q <= lo + margin_rad) | (q >= hi - margin_rad), axis=1)
+    tau = logs.get("joint_torque")
+    saturated = np.zeros(len(q), bool) if tau is None else np.any(
+        np.abs(tau) >= effort_limits(plant, model, robot) - 1e-9, axis=1)
+    return {"joint_limit_samples": int(at_limit.sum()),
+            "saturated_torque_samples": int(saturated.sum())}, saturated
+
+
 def thruster_frame_pose(plant, model, thruster):
     """X_BP: pose in its body of a frame whose +z is the thrust direction (for Propeller)."""
     frame = plant.GetFrameByName(thruster.frame, model)
