@@ -18,6 +18,7 @@ from drake_flight.core.config import load_scenario
 from drake_flight.core.faults import Fault
 from drake_flight.core.registry import get_paper
 from drake_flight.core.run import run_status
+from drake_flight.humanoid.plant import com_tracking_error
 
 HOVER = ["multirotor.ground=false", "multirotor.initial_position_m=[0, 0, 1]",
          "multirotor.controller.initial_force_fraction=1.0",
@@ -64,7 +65,7 @@ CASES = [  # (label, scenario, overrides, fault, horizon s)
 def tracking_error(logs):
     if "position" in logs:
         return np.linalg.norm(logs["position"] - logs["reference_position"], axis=1)
-    return np.linalg.norm(logs["com_position"] - logs["com_reference"], axis=1)
+    return com_tracking_error(logs)
 
 
 def outcome_rows():

@@ -17,5 +17,6 @@ PAPER = Paper(
     title="Nava et al. 2016 -- momentum-based balancing with stable zero dynamics",
     schema=config.BalancingScenario, validate=config.validate_balancing,
     build=diagram.build_balancing_diagram, simulate=diagram.simulate_balancing,
-    report=report.report, default_run=config.default_run, random_sources=config.draws_random_numbers,
+    report=report.report, default_run=config.default_run,
+    random_sources=config.draws_random_numbers,
     live_panels=report.LIVE_PANELS, tracking=report.tracking, fault_kinds={"push": PUSH})

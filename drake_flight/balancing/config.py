@@ -2,7 +2,6 @@
 
 from dataclasses import dataclass, field
 
-import numpy as np
 from drake_flight.core.scenario import RunConfig, TrackingLimits
 from drake_flight.humanoid.plant import check_robot_model
 from drake_flight.humanoid.robot import check_joint_values, load_robot

@@ -155,14 +155,10 @@ def exclude_self_collisions(plant, scene_graph, model):
 def kicked_state(plant, model, x0, scenario):
     """``x0`` with the joint velocities of ``initial_joint_velocities_rad_s`` (the plant's
     initial state; the controller's q_j^d stays q_j(0))."""
-    context = _context_at(plant, x0)
+    context = posed_context(plant, None, state=x0)
     for name, value in scenario.initial_joint_velocities_rad_s.items():
         plant.GetJointByName(name, model).set_angular_rate(context, value)
     return plant.GetPositionsAndVelocities(context)
-
-
-def _context_at(plant, x):
-    return posed_context(plant, None, state=x)
 
 
 def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False, operator=None):
@@ -195,7 +191,7 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False, operat
             foot = next(f for f in robot.feet if f.name == name)
             sole = plant.GetFrameByName(foot.frame, model)
             X_W_sole = control_plant.GetFrameByName(
-                foot.frame, control_instance).CalcPoseInWorld(_context_at(control_plant, x0))
+                foot.frame, control_instance).CalcPoseInWorld(posed_context(control_plant, None, state=x0))
             plant.AddWeldConstraint(anchor, X_W_sole, sole.body(),
                                     sole.GetFixedPoseInBodyFrame())
     else:  # "contact": the feet's collision geometry on a rigid-hydroelastic ground slab

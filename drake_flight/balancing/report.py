@@ -6,13 +6,13 @@ import numpy as np
 
 from drake_flight.balancing.stability import forced_response_report, stability_report
 from drake_flight.core.state import tilt_deg
-from drake_flight.humanoid.plant import limit_counts
+from drake_flight.humanoid.plant import com_tracking_error, limit_counts
 
 
 def balancing_metrics(logs):
     t = logs["time"]
     e_q = logs["joint_error_norm"][:, 0]
-    e_c = np.linalg.norm(logs["com_position"] - logs["com_reference"], axis=1)
+    e_c = com_tracking_error(logs)
     early = e_q[(t > 0.5) & (t < 2.0)]
     return {
         "max_momentum_error": float(np.abs(logs["momentum_error"]).max()),
@@ -128,8 +128,7 @@ def report(result, scenario, out_dir):
 #: The interactive run's live.png: joint-error norm, momentum error, CoM error.
 LIVE_PANELS = (("|q_j - q_j^d| [rad]", lambda logs: logs["joint_error_norm"][:, 0]),
                ("|H~|", lambda logs: np.linalg.norm(logs["momentum_error"], axis=1)),
-               ("|CoM error| [m]", lambda logs: np.linalg.norm(
-                   logs["com_position"] - logs["com_reference"], axis=1)))
+               ("|CoM error| [m]", com_tracking_error))
 
 
 def tracking(result, scenario):
@@ -137,6 +136,5 @@ def tracking(result, scenario):
     actuator effort limit) for ``run.limits``."""
     logs, built = result.logs, result.built
     _, saturated = limit_counts(logs, built.plant, built.model_instance, built.robot)
-    return {"tracking_error_m": np.linalg.norm(logs["com_position"] - logs["com_reference"],
-                                               axis=1),
+    return {"tracking_error_m": com_tracking_error(logs),
             "tilt_deg": tilt_deg(logs["base_quaternion"]), "saturated": saturated}

@@ -166,8 +166,8 @@ def paper_jacobian(controller, x_d):
 
 
 def stability_report(scenario):
-    """For a balancing ``Scenario``: eigenvalues of the linearised one-foot loop (Assumption 1, on the scenario's first
-    foot) for both laws (both routes above), with the
+    """For a balancing ``Scenario``: eigenvalues of the linearised one-foot loop
+    (Assumption 1, on the scenario's first foot) for both laws (both routes above), with the
     scenario's robot and gains."""
     report = {}
     for variant in ("classical", "stable"):

@@ -196,9 +196,9 @@ def scenario_from_tree(tree, default_name="scenario"):
                           sections)
     key = sections[0]
     paper = known[key]
-    for field in ("name", "description"):
-        if not isinstance(tree.get(field, ""), str):
-            raise ConfigError(field, "a string", tree[field])
+    for text_key in ("name", "description"):
+        if not isinstance(tree.get(text_key, ""), str):
+            raise ConfigError(text_key, "a string", tree[text_key])
     run_tree, section_tree = tree.get("run") or {}, tree[key] or {}
     check_known_keys(run_tree, RunConfig, "run")
     check_known_keys(section_tree, paper.schema, key)

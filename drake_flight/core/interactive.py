@@ -8,9 +8,9 @@ them (a reference position, a rotor mask, a push force, ...). The controls come 
 ``operator_controls``): replaying the log gives the same discrete updates, so an
 interactive session is reproducible from its run folder.
 
-Also here: ``ElementwiseProduct`` (a signal masked by another, e.g. failed rotors or jets),
-``SessionButtons`` (pause/resume and stop-and-save, polled by the simulation loop) and
-``LivePanel`` (the live plot).
+Also here: ``SessionButtons`` (pause/resume and stop-and-save, polled by the simulation
+loop) and ``LivePanel`` (the live plot). An operator's failed rotors and jets go through the
+papers' fault blocks (``RotorFaults``, ``JetFaults``) as their ``operator_mask``.
 """
 
 from dataclasses import dataclass
@@ -83,10 +83,6 @@ class RecordedControls:
         return self.values[min(i, len(self.values) - 1)].copy()
 
 
-def state_size(controls):
-    return sum(1 if isinstance(c, Slider) else 2 for c in controls)
-
-
 class OperatorInputs(LeafSystem):
     """Operator controls as discrete state, sampled every ``period_s`` from ``source``.
 
@@ -134,17 +130,6 @@ def toggled(button_value):
 def pulse(button_value, t, duration_s):
     """True for ``duration_s`` after the button's last click."""
     return 0.0 <= t - button_value[1] < duration_s
-
-
-class ElementwiseProduct(LeafSystem):
-    """Output ``product`` = input ``signal`` * input ``mask`` element by element (size n)."""
-
-    def __init__(self, n):
-        super().__init__()
-        signal = self.DeclareVectorInputPort("signal", n)
-        mask = self.DeclareVectorInputPort("mask", n)
-        self.DeclareVectorOutputPort("product", n, lambda context, out: out.SetFromVector(
-            signal.Eval(context) * mask.Eval(context)))
 
 
 class SessionButtons:

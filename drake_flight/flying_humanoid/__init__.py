@@ -16,6 +16,7 @@ PAPER = Paper(
     title="Pucci et al. 2017 -- momentum control of a jet-powered flying humanoid",
     schema=config.FlyingHumanoidScenario, validate=config.validate_flying_humanoid,
     build=diagram.build_flying_humanoid_diagram, simulate=diagram.simulate_flying_humanoid,
-    report=report.report, default_run=config.default_run, random_sources=config.draws_random_numbers,
+    report=report.report, default_run=config.default_run,
+    random_sources=config.draws_random_numbers,
     live_panels=report.LIVE_PANELS, tracking=report.tracking,
     fault_kinds={**systems.JET_FAULTS, "push": PUSH}, fault_targets=config.fault_targets)

@@ -10,7 +10,6 @@ The controller and the torque loop evaluate their own copy of the robot model (s
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, Propeller, PropellerInfo
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
@@ -26,11 +25,11 @@ from drake_flight.humanoid.robot import load_robot
 from drake_flight.humanoid.sensors import measured_state
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
 from drake_flight.core.faults import FaultActivity, of_kind, with_dropout
-from drake_flight.core.interactive import ElementwiseProduct, OperatorInputs
+from drake_flight.core.interactive import OperatorInputs
 from drake_flight.flying_humanoid.interactive import operator_controls
 from drake_flight.flying_humanoid.systems import (
     JET_FAULTS, ComReference, JetFaults, JointVelocityTorqueLoop, MomentumFlightController,
-    ThrustRateIntegrator, VelocityComReference)
+    ThrustRateIntegrator, VelocityComReference, yawed_orientation)
 
 
 @dataclass
@@ -115,8 +114,7 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
     integrator = builder.AddNamedSystem("thrust_integrator", ThrustRateIntegrator(
         min_thrust_N=lo, max_thrust_N=hi, period_s=c.period_s, initial_thrust_N=T0))
     r = scenario.reference
-    yaw = RollPitchYaw(0, 0, np.deg2rad(scenario.orientation_yaw_offset_deg)).ToQuaternion()
-    R_d = yaw.multiply(RotationMatrix(q0.R_B).ToQuaternion()).wxyz()
+    R_d = yawed_orientation(scenario.orientation_yaw_offset_deg, q0.R_B)
     operator_ports = {}
     if operator is None:
         reference = builder.AddNamedSystem("com_reference", ComReference(
@@ -155,16 +153,13 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
     builder.Connect(controller.GetOutputPort("joint_velocity_reference"),
                     loop.GetInputPort("joint_velocity_reference"))
     applied = thrust
-    if operator_ports:  # failed jets give no thrust
-        masked = builder.AddNamedSystem("jet_failures", ElementwiseProduct(len(infos)))
-        builder.Connect(applied, masked.GetInputPort("signal"))
-        builder.Connect(operator_ports["jet_mask"], masked.GetInputPort("mask"))
-        applied = masked.GetOutputPort("product")
     fault_ports = {}
-    if of_kind(faults, *JET_FAULTS):  # the scenario's injected jet faults
+    if operator_ports or of_kind(faults, *JET_FAULTS):  # failed or capped jets
         jet_faults = builder.AddNamedSystem("jet_faults", JetFaults(max_thrust_N=hi,
                                                                     faults=faults))
         builder.Connect(applied, jet_faults.GetInputPort("thrust"))
+        if operator_ports:  # the operator's "Fail jet" buttons
+            builder.Connect(operator_ports["jet_mask"], jet_faults.GetInputPort("operator_mask"))
         applied = fault_ports["applied_thrust"] = jet_faults.GetOutputPort("applied")
         if any(f.controller_knows for f in of_kind(faults, *JET_FAULTS)):
             known = fault_ports["max_thrust"] = jet_faults.GetOutputPort("max_thrust")

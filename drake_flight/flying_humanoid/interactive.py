@@ -6,10 +6,8 @@ thrust goes to zero while the controller still believes its own thrust state; a 
 click restores it).
 """
 
-import numpy as np
-from pydrake.math import RollPitchYaw, RotationMatrix
-
 from drake_flight.core.interactive import Button, Slider, toggled
+from drake_flight.flying_humanoid.systems import yawed_orientation
 
 
 def operator_controls(section, robot, R_B0):
@@ -23,11 +21,8 @@ def operator_controls(section, robot, R_B0):
                            section.orientation_yaw_offset_deg))
     jets = [Button(f"Fail jet {i + 1} ({t.frame})") for i, t in enumerate(robot.thrusters)]
     controls += jets
-    R_B0 = RotationMatrix(R_B0).ToQuaternion()
-
     def orientation(v, t):
-        yaw = RollPitchYaw(0, 0, np.deg2rad(v["R_d yaw [deg]"])).ToQuaternion()
-        return yaw.multiply(R_B0).wxyz()
+        return yawed_orientation(v["R_d yaw [deg]"], R_B0)
 
     outputs = {
         "com_velocity": (3, lambda v, t: [v[f"CoM velocity {a} [m/s]"] for a in "xyz"]),

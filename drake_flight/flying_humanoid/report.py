@@ -10,6 +10,7 @@ import numpy as np
 from drake_flight.core.metrics import settling_time, window_mean
 from drake_flight.core.quaternion import rotation
 from drake_flight.core.constants import GRAVITY
+from drake_flight.humanoid.plant import com_tracking_error
 
 COM_TOLERANCE_M = 0.05
 
@@ -24,7 +25,7 @@ def orientation_error_angle(logs, R_d_quaternion):
 
 def flying_humanoid_metrics(logs, scenario, robot, mass_kg, R_d_quaternion):
     t = logs["time"]
-    e_c = np.linalg.norm(logs["com_position"] - logs["com_reference"], axis=1)
+    e_c = com_tracking_error(logs)
     e_s = np.linalg.norm(logs["joint_velocity_reference"] - logs["joint_velocity"], axis=1)
     h_w = np.linalg.norm(logs["momentum_error"][:, 3:6], axis=1)
     starts = [0.0] + [s for s in scenario.reference.switch_times_s if s < t[-1]] \
@@ -131,8 +132,7 @@ def report(result, scenario, out_dir):
 
 
 #: The interactive run's live.png: CoM error and the jet thrusts.
-LIVE_PANELS = (("|CoM error| [m]", lambda logs: np.linalg.norm(
-    logs["com_position"] - logs["com_reference"], axis=1)),
+LIVE_PANELS = (("|CoM error| [m]", com_tracking_error),
                ("thrust [N]", lambda logs: logs["thrust"]))
 
 
@@ -143,6 +143,5 @@ def tracking(result, scenario):
     T = logs["thrust"]
     lo = np.array([t.min_thrust_N for t in robot.thrusters])
     hi = np.array([t.max_thrust_N for t in robot.thrusters])
-    return {"tracking_error_m": np.linalg.norm(logs["com_position"] - logs["com_reference"],
-                                               axis=1),
+    return {"tracking_error_m": com_tracking_error(logs),
             "saturated": np.any((T <= lo + 1e-6) | (T >= hi - 1e-6), axis=1)}

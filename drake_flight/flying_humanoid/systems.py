@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from types import SimpleNamespace
 
 import numpy as np
+from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
@@ -34,6 +35,13 @@ def _vee_skew(R):
     """(skew(R))^vee of Lemma 1, skew(A) = (A - A^T)/2."""
     S = 0.5 * (R - R.T)
     return np.array([S[2, 1], S[0, 2], S[1, 0]])
+
+
+def yawed_orientation(yaw_deg, R_B):
+    """R_d = R_z(yaw) R_B as a quaternion (w, x, y, z): the orientation reference of
+    simulation 2, ``yaw_deg`` away from the base orientation ``R_B`` (3x3)."""
+    yaw = RollPitchYaw(0, 0, np.deg2rad(yaw_deg)).ToQuaternion()
+    return yaw.multiply(RotationMatrix(R_B).ToQuaternion()).wxyz()
 
 
 class ThrustRateIntegrator(LeafSystem):
@@ -391,9 +399,10 @@ JET_FAULTS = {
 
 
 class JetFaults(LeafSystem):
-    """The scenario's jet faults between the thrust state and the jets: input ``thrust``
-    (k, N), outputs ``applied`` (k: min(T, cap), 0 when off) and ``max_thrust`` (k: the
-    caps the controller is told of, else ``max_thrust_N``)."""
+    """The scenario's jet faults between the thrust state and the jets: inputs ``thrust``
+    (k, N) and, optional, ``operator_mask`` (k: 0 for a jet an operator failed, 1
+    otherwise), outputs ``applied`` (k: min(T, cap) times the mask, 0 when off) and
+    ``max_thrust`` (k: the caps the controller is told of, else ``max_thrust_N``)."""
 
     def __init__(self, *, max_thrust_N, faults):
         super().__init__()
@@ -401,10 +410,16 @@ class JetFaults(LeafSystem):
         self.faults = tuple(f for f in faults if f.kind in JET_FAULTS)
         k = len(self.max_thrust)
         self._T = self.DeclareVectorInputPort("thrust", k)
-        self.DeclareVectorOutputPort("applied", k, lambda c, out: out.SetFromVector(
-            np.minimum(self._T.Eval(c), self.caps(c.get_time()))))
+        self._mask = self.DeclareVectorInputPort("operator_mask", k)
+        self.DeclareVectorOutputPort("applied", k, self._applied)
         self.DeclareVectorOutputPort("max_thrust", k, lambda c, out: out.SetFromVector(
             self.caps(c.get_time(), known_only=True)))
+
+    def _applied(self, context, output):
+        applied = np.minimum(self._T.Eval(context), self.caps(context.get_time()))
+        if self._mask.HasValue(context):
+            applied = applied * self._mask.Eval(context)
+        output.SetFromVector(applied)
 
     def caps(self, t, known_only=False):
         caps = self.max_thrust.copy()

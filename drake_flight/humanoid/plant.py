@@ -153,6 +153,11 @@ def humanoid_signals(raw, model):
     return logs, x
 
 
+def com_tracking_error(logs):
+    """|c - r| (N,): distance (m) of the CoM from its reference, per logged sample."""
+    return np.linalg.norm(logs["com_position"] - logs["com_reference"], axis=1)
+
+
 def com_positions(plant, context, model_instance, states):
     """CoM (N, 3) of ``model_instance`` for each logged plant state (N, nq + nv)."""
     com = []

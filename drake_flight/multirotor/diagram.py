@@ -21,7 +21,7 @@ from pydrake.systems.primitives import (
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_flight.core.faults import FaultActivity, of_kind, with_dropout
-from drake_flight.core.interactive import ElementwiseProduct, OperatorInputs
+from drake_flight.core.interactive import OperatorInputs
 from drake_flight.core.model_files import add_model_file
 from drake_flight.core.quaternion import rpy_to_quat
 from drake_flight.core.state import STATE_SIZE, join_free_body_state, split_free_body_log
@@ -215,14 +215,11 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
         else:
             builder.Connect(speed, thrust.get_input_port())
         command = thrust.get_output_port()
-    if rotor_mask is not None:  # failed rotors give neither thrust nor drag
-        masked = builder.AddNamedSystem("rotor_failures", ElementwiseProduct(n))
-        builder.Connect(command, masked.GetInputPort("signal"))
-        builder.Connect(rotor_mask, masked.GetInputPort("mask"))
-        command = masked.GetOutputPort("product")
-    if of_kind(faults, *ROTOR_FAULTS):  # the scenario's injected rotor faults
+    if rotor_mask is not None or of_kind(faults, *ROTOR_FAULTS):  # failed rotors
         rotor_faults = builder.AddNamedSystem("rotor_faults", RotorFaults(n=n, faults=faults))
         builder.Connect(command, rotor_faults.GetInputPort("command"))
+        if rotor_mask is not None:  # the operator's "Fail rotor" buttons
+            builder.Connect(rotor_mask, rotor_faults.GetInputPort("operator_mask"))
         command = loggers["applied_rotor_command"] = rotor_faults.GetOutputPort("applied")
         if any(f.controller_knows for f in faults) and not constant_command:
             builder.Connect(rotor_faults.GetOutputPort("rotor_health"),

@@ -107,14 +107,16 @@ ROTOR_FAULTS = {
 class RotorFaults(LeafSystem):
     """The scenario's rotor faults between the thrust command and Drake's ``Propeller``.
 
-    Input ``command`` (n, (rad/s)^2: u_i, thrust c_f u_i); outputs ``applied`` (n: u_i
-    times the rotor's efficiency, 0 when off, s^2 when stuck at s) and ``rotor_health``
+    Inputs ``command`` (n, (rad/s)^2: u_i, thrust c_f u_i) and, optional, ``operator_mask``
+    (n: 0 for a rotor an operator failed, 1 otherwise); outputs ``applied`` (n: u_i times
+    the rotor's efficiency and mask, 0 when off, s^2 when stuck at s) and ``rotor_health``
     (n: the thrust fraction of every rotor the controller is told about, else 1)."""
 
     def __init__(self, *, n, faults):
         super().__init__()
         self.faults = tuple(f for f in faults if f.kind in ROTOR_FAULTS)
         self._u = self.DeclareVectorInputPort("command", n)
+        self._mask = self.DeclareVectorInputPort("operator_mask", n)
         self.n = n
         self.DeclareVectorOutputPort("applied", n, self._applied)
         self.DeclareVectorOutputPort("rotor_health", n, lambda c, out: out.SetFromVector(
@@ -131,6 +133,8 @@ class RotorFaults(LeafSystem):
     def _applied(self, context, output):
         t = context.get_time()
         u = self._u.Eval(context) * self.efficiency(t)
+        if self._mask.HasValue(context):
+            u = u * self._mask.Eval(context)
         for f in self.faults:
             if f.kind == "rotor_stuck" and f.active(t):
                 u[f.target - 1] = f.value[0] ** 2
