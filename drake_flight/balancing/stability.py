@@ -88,9 +88,8 @@ def reference_jacobians(loop, q_d, com_d, eps=1e-6):
     r = (x_c^d, x_c^d', x_c^d'') as input: z' = A z + B (r - r_0), r_0 = (com_d, 0, 0)."""
     reference = np.concatenate([com_d, np.zeros(6)])
     z0 = np.concatenate([q_d, np.zeros(len(q_d))])
-    A = numeric_jacobian(lambda z: loop.vector_field(z, reference), z0, eps)
     B = numeric_jacobian(lambda r: loop.vector_field(z0, r), reference, eps)
-    return A, B
+    return closed_loop_jacobian(loop, q_d, com_d, eps), B
 
 
 def joint_amplitudes(A, B, frequency_hz, amplitude_m, axis=1):
@@ -106,8 +105,8 @@ def joint_amplitudes(A, B, frequency_hz, amplitude_m, axis=1):
 
 
 def one_foot_loop(scenario, variant=None, pseudo_inverse=None):
-    """(loop, q_j^d, CoM(0), joint names) of a balancing ``Scenario``'s first foot, with
-    the law ``variant`` and ``pseudo_inverse`` (default: the scenario's)."""
+    """(loop, q_j^d, CoM(0), joint names, the built diagram) of a balancing ``Scenario``'s
+    first foot, with the law ``variant`` and ``pseudo_inverse`` (default: the scenario's)."""
     one_foot = copy.deepcopy(scenario)
     s = one_foot.section
     s.feet = s.feet[:1]
@@ -171,15 +170,9 @@ def stability_report(scenario):
     scenario's robot and gains."""
     report = {}
     for variant in ("classical", "stable"):
-        one_foot = copy.deepcopy(scenario)
-        s = one_foot.section
-        s.variant, s.feet = variant, s.feet[:1]
-        built = build_balancing_diagram(one_foot)
-        robot, path = load_robot(s.robot, s.robot_model_file or None)
-        loop = FixedFootClosedLoop(built.controller, robot, path, s.feet[0])
-        x0 = built.initial_state
-        A = closed_loop_jacobian(loop, x0[built.model.joint_q], built.model.compute(x0, []).com)
-        A_paper = paper_jacobian(built.controller, x0)
+        loop, q_d, com, _, built = one_foot_loop(scenario, variant)
+        A = closed_loop_jacobian(loop, q_d, com)
+        A_paper = paper_jacobian(built.controller, built.initial_state)
         eig = np.linalg.eigvals(A)
         report[variant] = {
             "eigenvalues": [[float(z.real), float(z.imag)] for z in sorted(eig, key=lambda z: z.real)],
