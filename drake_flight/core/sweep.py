@@ -128,17 +128,17 @@ def run_point(scenario, overrides, point, out_dir):
     row = {"run_id": point["run_id"], **point["params"], "seed": point["seed"],
            "key": point["key"]}
     try:
-        if "invalid" in point:
-            raise ConfigError(point["field"], point["invalid"])
-        loaded = load_scenario(scenario, point_overrides(overrides, point))
-        summary = run(scenario=loaded, out_dir=run_dir, progress=False)
-        failure = summary.get("failure")
-        row.update(status=summary["status"], message="" if not failure else
-                   f"t = {failure['time_s']:.4f} s: {failure['cause']}")
-        row.update(flatten_metrics(summary.get("results")))
+        if "invalid" in point:  # rejected when the points were made (sweep_points)
+            row.update(status="invalid", field=point["field"], message=point["invalid"])
+        else:
+            loaded = load_scenario(scenario, point_overrides(overrides, point))
+            summary = run(scenario=loaded, out_dir=run_dir, progress=False)
+            failure = summary.get("failure")
+            row.update(status=summary["status"], message="" if not failure else
+                       f"t = {failure['time_s']:.4f} s: {failure['cause']}")
+            row.update(flatten_metrics(summary.get("results")))
     except ConfigError as e:
-        row.update(status="invalid", field=e.field,
-                   message=point.get("invalid", str(e)))
+        row.update(status="invalid", field=e.field, message=str(e))
     except Exception as e:  # noqa: BLE001 -- a sweep reports, it does not stop
         row.update(status="error", message=f"{type(e).__name__}: {e}")
     row["wall_time_s"] = time.perf_counter() - start
@@ -148,12 +148,10 @@ def run_point(scenario, overrides, point, out_dir):
 
 
 def _completed(out_dir, point):
-    """The row of a completed run of this very configuration, or None."""
+    """The row of a completed run of this very configuration (its hash is in the run
+    id), or None."""
     path = Path(out_dir) / "runs" / point["run_id"] / "row.json"
-    if not path.exists():
-        return None
-    row = json.loads(path.read_text())
-    return row if row.get("key") == point["key"] else None
+    return json.loads(path.read_text()) if path.exists() else None
 
 
 def sweep(*, scenario, grid, out_dir, seeds=1, workers=2, scheduler=None, overrides=(),
