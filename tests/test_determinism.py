@@ -10,7 +10,7 @@ from pydrake.systems.analysis import Simulator
 from drake_flight.core.config import load_scenario
 from drake_flight.core.registry import get_paper
 from drake_flight.core.simulation import extract_logs
-from drake_flight.multirotor.diagram import set_initial_conditions
+from floating_states import set_initial_conditions
 
 # (scenario, horizon s): every paper, the QP controllers included
 CASES = [("hexarotor_three_phase", 0.6), ("flying_humanoid_sim2", 0.3),
@@ -19,12 +19,7 @@ CASES = [("hexarotor_three_phase", 0.6), ("flying_humanoid_sim2", 0.3),
 
 def initialise(built, context, seed):
     built.diagram.SetRandomContext(context, RandomGenerator(seed))
-    if hasattr(built, "held_blocks"):  # the multirotor's controller and sensor buffers
-        set_initial_conditions(built, context)
-    else:
-        built.plant.SetPositionsAndVelocities(
-            built.plant.GetMyMutableContextFromRoot(context), built.model_instance,
-            built.initial_state)
+    set_initial_conditions(built, context)
 
 
 @pytest.mark.parametrize("name,horizon", CASES, ids=[c[0] for c in CASES])

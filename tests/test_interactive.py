@@ -16,7 +16,8 @@ from drake_flight.core.logs import load_log
 from drake_flight.core.run import run
 from drake_flight.core.simulation import extract_logs
 from drake_flight.flying_humanoid.diagram import build_flying_humanoid_diagram
-from drake_flight.multirotor.diagram import build_multirotor_diagram, set_initial_conditions
+from drake_flight.multirotor.diagram import build_multirotor_diagram
+from floating_states import set_initial_conditions
 
 HOVER = ["multirotor.ground=false", "multirotor.initial_position_m=[0, 0, 1]",
          "multirotor.controller.initial_force_fraction=1.0"]
@@ -42,13 +43,7 @@ def live(built_fn, scenario, meshcat):
     built = built_fn(scenario, meshcat=meshcat,
                      operator=lambda controls: MeshcatControls(meshcat, controls))
     simulator = Simulator(built.diagram)
-    context = simulator.get_mutable_context()
-    if hasattr(built, "held_blocks"):
-        set_initial_conditions(built, context)
-    else:
-        built.plant.SetPositionsAndVelocities(
-            built.plant.GetMyMutableContextFromRoot(context), built.model_instance,
-            built.initial_state)
+    set_initial_conditions(built, simulator.get_mutable_context())
     return built, simulator
 
 

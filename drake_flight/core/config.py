@@ -209,7 +209,8 @@ def scenario_from_tree(tree, default_name="scenario"):
     faults = _typed(_FaultList, fault_tree, "faults").faults
     validate_run(run)
     paper.validate(section, key)
-    validate_faults(faults, paper.fault_kinds, paper.fault_targets(section))
+    if faults:  # fault_targets loads the robot or vehicle again
+        validate_faults(faults, paper.fault_kinds, paper.fault_targets(section))
     return Scenario(name=tree.get("name") or default_name,
                     description=tree.get("description", ""), paper=key, run=run,
                     section=section, faults=sorted(faults, key=lambda f: f.time_s))
