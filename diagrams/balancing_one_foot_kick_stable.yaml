@@ -9,6 +9,6 @@ balancing:
   variant: stable
   feet: [left]
   setup: rigid
-  initial_joint_positions_rad: {l_knee: -0.2, l_hip_pitch: 0.1, l_ankle_pitch: 0.1, r_hip_pitch: 0.3, r_knee: -0.4, l_shoulder_roll: 0.3, r_shoulder_roll: -0.3}
-  initial_joint_velocities_rad_s: {torso_pitch: 0.3, torso_yaw: -0.3, l_shoulder_pitch: -0.5, r_shoulder_roll: 0.5, r_elbow: 0.5, l_hip_roll: 0.3, r_hip_pitch: -0.5, r_knee: 0.5}
+  initial_joint_positions_rad: {l_knee: 0.2, l_hip_pitch: -0.1, l_ankle_pitch: -0.1, r_hip_pitch: -0.3, r_knee: 0.4, l_shoulder_roll: 0.3, r_shoulder_roll: -0.3, l_elbow: -0.5, r_elbow: -0.5}
+  initial_joint_velocities_rad_s: {torso_pitch: 0.3, torso_yaw: -0.3, l_shoulder_pitch: -0.5, r_shoulder_roll: 0.5, r_elbow: -0.5, l_hip_roll: 0.3, r_hip_pitch: 0.5, r_knee: -0.5}
   reference: {amplitude_m: 0.0}

@@ -8,4 +8,4 @@ balancing:
   variant: stable
   feet: [left, right]
   setup: contact
-  initial_joint_positions_rad: {l_knee: -0.2, l_hip_pitch: 0.1, l_ankle_pitch: 0.1, r_knee: -0.2, r_hip_pitch: 0.1, r_ankle_pitch: 0.1, l_shoulder_roll: 0.3, r_shoulder_roll: -0.3}
+  initial_joint_positions_rad: {l_knee: 0.2, l_hip_pitch: -0.1, l_ankle_pitch: -0.1, r_knee: 0.2, r_hip_pitch: -0.1, r_ankle_pitch: -0.1, l_shoulder_roll: 0.3, r_shoulder_roll: -0.3, l_elbow: -0.5, r_elbow: -0.5}

@@ -229,12 +229,13 @@ def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
     A_eq = np.hstack([contact_jacobian_base(p, q.com).T for p in q.sole_positions])
     assert_allclose(A_eq @ f, H_star + q.mass * GRAVITY * E3, atol=1e-5)  # (16c)
     mu, cop = scenario.section.contact.friction_coefficient, scenario.section.contact.center_of_pressure_fraction
+    tol = 1e-4  # OSQP's accuracy at eps = 1e-6 (an active CoP limit: OSQP solves this one)
     for k, (R, (length, width)) in enumerate(zip(q.sole_rotations, c.sole_sizes)):
         force, torque = R.T @ f[6 * k:6 * k + 3], R.T @ f[6 * k + 3:6 * k + 6]
-        assert force[2] >= scenario.section.contact.min_normal_force_N - 1e-5
-        assert np.hypot(force[0], force[1]) <= mu * force[2] + 1e-5  # inside the cone
-        assert abs(torque[0]) <= cop * width / 2 * force[2] + 1e-5  # CoP along y
-        assert abs(torque[1]) <= cop * length / 2 * force[2] + 1e-5  # CoP along x
+        assert force[2] >= scenario.section.contact.min_normal_force_N - tol
+        assert np.hypot(force[0], force[1]) <= mu * force[2] + tol  # inside the cone
+        assert abs(torque[0]) <= cop * width / 2 * force[2] + tol  # CoP along y
+        assert abs(torque[1]) <= cop * length / 2 * force[2] + tol  # CoP along x
     # Independent construction of a and T_f from the model quantities (17)-(18).
     L = q.lemma1
     J_bar_j = L.jacobian(q.J)[:, 6:]
@@ -259,6 +260,27 @@ def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
     assert solution.success
     assert objective(f) <= objective(solution.x) * (1 + 1e-4) + 1e-9
     assert_allclose(f, solution.x, atol=1e-2 * np.abs(f).max())
+
+
+def test_two_feet_qp_short_cut_equals_osqp(rng, monkeypatch):
+    """Where no inequality of (16) is active, the equality-constrained KKT solve that the
+    balancer uses first is the QP's optimum: its wrenches satisfy every inequality and
+    OSQP on the same problem (the short-cut disabled) agrees to its accuracy."""
+    import drake_flight.balancing.balancer as balancer
+
+    scenario, built = two_feet_balancer()
+    c, m = built.controller, built.model
+    x = built.initial_state.copy()
+    x[m.joint_q] += rng.normal(size=c.n) * 0.01
+    ref = np.concatenate([m.compute(built.initial_state, []).com, np.zeros(6)])
+    _, f, _, _, q, status = c.control(x, ref, np.zeros(3))
+    C, d = c.wrench_constraints(q.sole_rotations)
+    assert status == 1.0 and np.all(C @ f <= d + 1e-9)
+    monkeypatch.setattr(balancer, "equality_constrained_minimum",
+                        lambda H, g, A, b: np.full(len(g), np.inf))  # never feasible
+    _, f_osqp, _, _, _, status = c.control(x, ref, np.zeros(3), workspace=c.new_workspace())
+    assert status == 1.0
+    assert_allclose(f_osqp, f, atol=1e-3)
 
 
 def test_two_feet_qp_failure_keeps_the_previous_wrenches():
@@ -364,12 +386,12 @@ def test_forced_response_predicts_the_simulated_joint_swing(variant):
     within 20 %."""
     from drake_flight.balancing.diagram import simulate_balancing
     from drake_flight.balancing.stability import (
-        joint_amplitudes, one_foot_loop, reference_jacobians)
+        balancing_loop, joint_amplitudes, reference_jacobians)
     from drake_flight.core.config import load_scenario
 
     scenario = load_scenario(f"balancing_one_foot_{variant}", [
         "balancing.reference.amplitude_m=0.01", "run.duration_s=14"])
-    loop, q_d, com, _, _ = one_foot_loop(scenario)
+    loop, q_d, com, _, _ = balancing_loop(scenario)
     A, B = reference_jacobians(loop, q_d, com)
     predicted = joint_amplitudes(A, B, 0.3, 0.01, axis=1)
     result = simulate_balancing(scenario=scenario)

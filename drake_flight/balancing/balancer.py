@@ -11,12 +11,21 @@ Integral terms: I^L = m (x_c - x_c^d) for both (the integral of H~^L with a matc
 initial value); I^omega: classical integrates H~^omega but K_i^omega = 0 (12); stable
 uses (22), whose integral is J_bar_G^omega(q_j^d) (q_j - q_j^d) (24)-(25).
 
-Deviation (default, switchable): the paper's Lambda^+ is Moore-Penrose, i.e. the torques
-of least norm; on the shipped model (and on iCubGenova04) that solution moves the light
-links (arms, the free foot) radians away and the paper's 5 cm sinusoid diverges within
-2-4 s under both laws. ``pseudo_inverse="inertia_weighted"`` uses
-M_j Lambda^T (Lambda M_j Lambda^T)^-1 (least tau^T M_j^-1 tau) and the matching projector;
-the equilibrium, (13)-(15)'s wrench and the constraint are unchanged.
+Deviation (default, switchable): the paper's Lambda^+ is Moore-Penrose (least |tau|).
+Under the stable law's gains (23), K_p^j = K_bar_p N_Lambda M_j, the linearised steady
+state under a slow CoM reference obeys N_Lambda K_bar_p N_Lambda M_j dq = 0, which for
+any positive definite K_bar_p (N_Lambda symmetric) means N_Lambda M_j dq = 0: the joint
+motion that follows the CoM lies in range(M_j^-2 J_j^T), whatever the postural gains.
+With the light links of an iCub (ankle and shoulder-yaw inertias near 1e-3 kg m^2) that
+is radians (the 5 cm sinusoid: 6.3 rad of joint-error amplitude on the shipped model on
+one foot, 11.4 rad on two feet; damping the inverse as the authors do, 0.01, changes it
+by < 0.1 %). A weighted inverse W Lambda^T (Lambda W Lambda^T)^-1 moves that subspace to
+range(M_j^-1 W M_j^-1 J_j^T); ``least_acceleration`` (W = M_j^2, i.e. Lambda^+ =
+M_j J_bar_j^T (J_bar_j J_bar_j^T)^-1: the torques whose joint accelerations have least
+norm) makes it range(J_j^T), the least joint motion that moves the CoM and holds (22)'s
+angular integral: the forced response reaches that lower bound (0.193 rad one foot, 0.385
+rad two feet, ``stability.steady_state_lower_bound``). ``inertia_weighted`` (W = M_j)
+sits between. The equilibrium, (13)-(15)'s wrench and the constraint are unchanged.
 
 Two feet: the torques (17)-(18) are affine in the contact wrenches, tau*(f) = a + T_f f
 (the same expression with the stacked Jacobian); the QP (16) minimises |tau*(f)|^2 (plus
@@ -44,19 +53,41 @@ from drake_flight.core.osqp import osqp, qp_failure_policy
 from drake_flight.core.scratch import declare_scratch
 
 E3 = np.array([0, 0, 1.0, 0, 0, 0])
-PSEUDO_INVERSES = ("inertia_weighted", "moore_penrose")
+PSEUDO_INVERSES = ("inertia_weighted", "moore_penrose", "least_acceleration")
+
+
+def joint_gains(values, n, what):
+    """``values`` (1 entry for all joints or ``n``) as an n-vector."""
+    values = np.asarray(values, float).ravel()
+    if len(values) not in (1, n):
+        raise ValueError(f"{what}: 1 or {n} entries, got {len(values)}")
+    return np.broadcast_to(values, (n,)).copy()
+
+
+#: Postural gains of a robot whose YAML gives none (one value for every joint).
+DEFAULT_POSTURE_KP, DEFAULT_POSTURE_KD = [10.0], [6.3]
+#: Forms of the classical law's postural gains K_p^j, K_d^j of (15c).
+CLASSICAL_POSTURES = ("plain", "inertia_scaled")
 
 
 @dataclass
 class BalancingGains:
-    """Gains of (11), (12), (15c), (23); diagonal entries."""
+    """Gains of (11), (12), (15c), (23); diagonal entries.
+
+    The postural gains ``posture_kp``/``posture_kd`` have one entry per controlled joint
+    (the robot's joint-group order) or one for all; empty: the robot YAML's
+    ``balancing_posture_kp``/``balancing_posture_kd``. Classical law (15c): with
+    ``classical_posture: plain`` (the paper's) K_p^j = diag(posture_kp) (N m/rad) and
+    K_d^j = diag(posture_kd) (N m s/rad); with ``inertia_scaled`` K_p^j =
+    diag(posture_kp) M_j(q_j^d) (1/s^2, 1/s). Stable law (23): K_p^j = K_bar_p N_Lambda M_j
+    with K_bar_p = diag(posture_kp) (1/s^2), K_d^j likewise with diag(posture_kd) (1/s).
+    """
 
     k_p: list[float] = field(default_factory=lambda: [10.0] * 6)  # K_p of (11a), 1/s
     k_i: list[float] = field(default_factory=lambda: [30.0] * 3 + [10.0] * 3)  # 1/s^2
-    # Postural task (1/s^2, 1/s): classical K_p^j = posture_kp M_j(q_j^d), K_d^j =
-    # posture_kd M_j(q_j^d); stable (23) K_p^j = posture_kp N_Lambda M_j, likewise K_d^j.
-    posture_kp: float = 10.0
-    posture_kd: float = 6.3
+    posture_kp: list[float] = field(default_factory=list)
+    posture_kd: list[float] = field(default_factory=list)
+    classical_posture: str = "plain"
 
 
 @dataclass
@@ -99,18 +130,23 @@ class MomentumBalancer(LeafSystem):
                ("qp_failures", 2))
 
     def __init__(self, *, model, gains, variant, feet, initial_state, period_s=0.001,
-                 contact=None, pseudo_inverse="inertia_weighted"):
+                 contact=None, pseudo_inverse="least_acceleration", pseudo_inverse_damping=0.0):
         super().__init__()
         if variant not in ("classical", "stable"):
             raise ValueError("variant must be 'classical' or 'stable'")
         if pseudo_inverse not in PSEUDO_INVERSES:
             raise ValueError(f"pseudo_inverse must be one of {PSEUDO_INVERSES}")
+        if gains.classical_posture not in CLASSICAL_POSTURES:
+            raise ValueError(f"classical_posture must be one of {CLASSICAL_POSTURES}")
         self.pseudo_inverse = pseudo_inverse
+        self.pseudo_inverse_damping = float(pseudo_inverse_damping)
         if len(feet) not in (1, 2):
             raise ValueError("one foot (closed form) or two feet (QP (16)-(19))")
         self.model, self.gains, self.variant, self.feet = model, gains, variant, list(feet)
         self.period_s = float(period_s)
         self.n = len(model.joint_v)
+        self.posture_kp = joint_gains(gains.posture_kp, self.n, "posture_kp")
+        self.posture_kd = joint_gains(gains.posture_kd, self.n, "posture_kd")
         self.K_p = np.diag(gains.k_p)
         k_i = np.asarray(gains.k_i, float)
         self.K_i_of = {"stable": np.diag(k_i),
@@ -192,12 +228,18 @@ class MomentumBalancer(LeafSystem):
 
     def solve_wrenches(self, t, a, T_f, A_eq, b_eq, sole_rotations, warm_start,
                        workspace=None):
-        """f* of (16) (and its status, 1 solved / 0 failed) for tau*(f) = a + T_f f."""
+        """f* of (16) (and its status, 1 solved / 0 failed) for tau*(f) = a + T_f f: the
+        minimiser under the equality (16c) alone when it satisfies every inequality (then
+        it is the QP's optimum, exact), else OSQP."""
         ws = workspace or self._offline
         H = 2 * (T_f.T @ T_f + self.contact.regularisation * np.eye(12))
-        ws.cost.evaluator().UpdateCoefficients(H, 2 * T_f.T @ a, 0.0, True)
-        ws.equality.evaluator().UpdateCoefficients(A_eq, b_eq)
+        g = 2 * T_f.T @ a
         C, d = self.wrench_constraints(sole_rotations)
+        f = equality_constrained_minimum(H, g, A_eq, b_eq)
+        if np.all(C @ f <= d + 1e-9):  # no inequality active: f is the QP's optimum, exactly
+            return f, 1.0
+        ws.cost.evaluator().UpdateCoefficients(H, g, 0.0, True)
+        ws.equality.evaluator().UpdateCoefficients(A_eq, b_eq)
         ws.inequality.evaluator().UpdateCoefficients(C, self.no_lower_bounds, d)
         result = self.osqp.Solve(ws.prog, warm_start, self.options)
         if not result.is_success():
@@ -208,26 +250,41 @@ class MomentumBalancer(LeafSystem):
     def task_inverse(self, Lam, M_j):
         """Lambda^+ of (14) and the projector N_Lambda = 1 - Lambda^+ Lambda.
 
-        "moore_penrose" (the paper's) minimises |tau|; "inertia_weighted"
-        (M_j Lambda^T (Lambda M_j Lambda^T)^-1) minimises tau^T M_j^-1 tau, which does not
-        favour the lightest links (see the module docstring)."""
+        "moore_penrose" (the paper's) minimises |tau|, damped as the authors' code does when
+        ``pseudo_inverse_damping`` (lambda) > 0: Lambda^T (Lambda Lambda^T + lambda^2 1)^-1;
+        "inertia_weighted" (W = M_j) minimises tau^T M_j^-1 tau; "least_acceleration"
+        (W = M_j^2) minimises |M_j^-1 tau|; both W Lambda^T (Lambda W Lambda^T)^-1 (see
+        the module docstring)."""
         if self.pseudo_inverse == "moore_penrose":
-            inverse = np.linalg.pinv(Lam)
-        else:
-            M_Lam_t = M_j @ Lam.T
-            inverse = solve_spd(Lam @ M_Lam_t, M_Lam_t.T).T  # (Lam M_j Lam^T symmetric)
+            damping = self.pseudo_inverse_damping ** 2 * np.eye(len(Lam))
+            inverse = solve_spd(Lam @ Lam.T + damping, Lam).T
+        else:  # W Lambda^T (Lambda W Lambda^T)^-1, W = M_j or M_j^2
+            W_Lam_t = M_j @ Lam.T  # W = M_j
+            if self.pseudo_inverse == "least_acceleration":
+                W_Lam_t = M_j @ W_Lam_t
+            inverse = solve_spd(Lam @ W_Lam_t, W_Lam_t.T).T  # (Lam W Lam^T symmetric)
         return inverse, np.eye(self.n) - inverse @ Lam
 
     def postural_shape(self, N, M_j, variant=None):
-        """The matrix the postural gains scale: N_Lambda M_j for the stable law (23),
-        M_j(q_j^d) for the classical inertia-scaled PD."""
-        return N @ M_j if (variant or self.variant) == "stable" else self.M_j_d
+        """The matrix S the diagonal postural gains multiply (K_p^j = diag(posture_kp) S):
+        N_Lambda M_j for the stable law (23); for the classical law the identity
+        (``plain``) or M_j(q_j^d) (``inertia_scaled``)."""
+        if (variant or self.variant) == "stable":
+            return N @ M_j
+        return self.M_j_d if self.gains.classical_posture == "inertia_scaled" else None
 
-    def postural_gains(self, N, M_j):
-        """(K_p^j, K_d^j) of (15c): ``posture_kp`` and ``posture_kd`` times
-        ``postural_shape``."""
-        shape = self.postural_shape(N, M_j)
-        return self.gains.posture_kp * shape, self.gains.posture_kd * shape
+    def postural_gains(self, N, M_j, variant=None):
+        """(K_p^j, K_d^j) of (15c) as matrices (n x n)."""
+        shape = self.postural_shape(N, M_j, variant)
+        shape = np.eye(self.n) if shape is None else shape
+        return self.posture_kp[:, None] * shape, self.posture_kd[:, None] * shape
+
+    def postural_torque(self, N, M_j, e_q, q_j_dot, variant=None):
+        """K_p^j (q_j - q_j^d) + K_d^j q_dot_j of (15c)."""
+        shape = self.postural_shape(N, M_j, variant)
+        if shape is None:
+            return self.posture_kp * e_q + self.posture_kd * q_j_dot
+        return self.posture_kp * (shape @ e_q) + self.posture_kd * (shape @ q_j_dot)
 
     def control(self, x, ref, integral_omega, t=0.0, warm_start=None, workspace=None,
                 variant=None):
@@ -256,8 +313,7 @@ class MomentumBalancer(LeafSystem):
         M_inv = solve_spd(q.M, np.column_stack([q.h, q.J.T]))  # M^-1 [h, J^T]
         J_M_inv = q.J @ M_inv
         a = Lam_pinv @ (J_M_inv[:, 0] - q.J_dot_nu) + N @ (
-            q.h_bar[6:] - self.postural_shape(N, M_j, variant) @ (  # K_p^j e_q + K_d^j q_dot_j
-                self.gains.posture_kp * e_q + self.gains.posture_kd * q.q_j_dot))
+            q.h_bar[6:] - self.postural_torque(N, M_j, e_q, q.q_j_dot, variant))
         T_f = -Lam_pinv @ J_M_inv[:, 1:] - N @ J_bar_j.T
         b_eq = H_star + m * GRAVITY * E3  # (10), (16c): sum_k J_bar_b,k^T f_k = b_eq
         status = 1.0
@@ -292,6 +348,14 @@ class MomentumBalancer(LeafSystem):
                             ("joint_error_norm", [np.linalg.norm(q.q_j - self.q_d)]),
                             ("qp_status", [status]), ("qp_failures", failures)):
             state.set_value(self._out[name], np.asarray(value, float))
+
+
+def equality_constrained_minimum(H, g, A, b):
+    """argmin 1/2 f^T H f + g^T f subject to A f = b (H positive definite), by its KKT
+    system."""
+    n, m = len(g), len(b)
+    kkt = np.block([[H, A.T], [A, np.zeros((m, m))]])
+    return np.linalg.solve(kkt, np.concatenate([-g, b]))[:n]
 
 
 class ComSinusoid(LeafSystem):

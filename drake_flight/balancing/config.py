@@ -4,13 +4,14 @@ from dataclasses import dataclass, field
 
 from drake_flight.core.scenario import RunConfig, TrackingLimits
 from drake_flight.humanoid.plant import check_robot_model
-from drake_flight.humanoid.robot import check_joint_values, load_robot
+from drake_flight.humanoid.robot import check_joint_gains, check_joint_values, load_robot
 from drake_flight.humanoid.sensors import SensorNoise, validate_sensor_noise
 
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.validation import (
     check_count, check_non_negative, check_positive, check_vector)
-from drake_flight.balancing.balancer import BalancingGains, ContactLimits
+from drake_flight.balancing.balancer import (
+    CLASSICAL_POSTURES, PSEUDO_INVERSES, BalancingGains, ContactLimits)
 
 
 @dataclass
@@ -39,10 +40,18 @@ class BalancingScenario:
     # that would move them); q_j^d stays q_j(0)
     initial_joint_velocities_rad_s: dict[str, float] = field(default_factory=dict)
     gains: BalancingGains = field(default_factory=BalancingGains)
-    # Lambda^+ of (14): "inertia_weighted" (default, see MomentumBalancer) or the paper's
-    # "moore_penrose"
-    pseudo_inverse: str = "inertia_weighted"
+    # Lambda^+ of (14): "least_acceleration" (default), "inertia_weighted" or the paper's
+    # "moore_penrose" (see MomentumBalancer.task_inverse and the module docstring)
+    pseudo_inverse: str = "least_acceleration"
+    # damping lambda of the Moore-Penrose inverse, Lambda^T (Lambda Lambda^T + lambda^2)^-1
+    # (0: the exact one; the authors' code uses 0.01)
+    pseudo_inverse_damping: float = 0.0
     contact: ContactLimits = field(default_factory=ContactLimits)
+    # joint torque saturation (N m) for every controlled joint, applied by the plant to the
+    # balancer's torques (Drake clamps actuation at the effort limit); 0: the robot
+    # model's effort limits (the shipped model: the iCub's, 34-55.5 N m). Saturated
+    # samples are counted in the summary (saturated_torque_samples).
+    joint_torque_limit_N_m: float = 0.0
     controller_period_s: float = 0.001
     reference: ComSinusoidConfig = field(default_factory=ComSinusoidConfig)
     # measurement noise on what the balancer reads (off: the paper)
@@ -65,13 +74,16 @@ def default_run():
 def validate_balancing(s, prefix="balancing"):
     """Every check that can fail before simulating; raises ``ConfigError``."""
     robot, model_path = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
-    check_robot_model(robot, model_path, f"{prefix}.robot")
+    for key in ("initial_joint_positions_rad", "initial_joint_velocities_rad_s"):
+        check_joint_values(getattr(s, key), robot, f"{prefix}.{key}")
+    check_robot_model(robot, model_path, f"{prefix}.robot", s.initial_joint_positions_rad,
+                      f"{prefix}.initial_joint_positions_rad")
     validate_sensor_noise(s.sensor_noise, f"{prefix}.sensor_noise")
     if s.variant not in ("classical", "stable"):
         raise ConfigError(f"{prefix}.variant", "'classical' or 'stable'", s.variant)
-    if s.pseudo_inverse not in ("inertia_weighted", "moore_penrose"):
-        raise ConfigError(f"{prefix}.pseudo_inverse", "'inertia_weighted' or 'moore_penrose'",
-                          s.pseudo_inverse)
+    if s.pseudo_inverse not in PSEUDO_INVERSES:
+        raise ConfigError(f"{prefix}.pseudo_inverse", " or ".join(
+            f"'{p}'" for p in PSEUDO_INVERSES), s.pseudo_inverse)
     if s.setup not in ("rigid", "contact"):
         raise ConfigError(f"{prefix}.setup", "'rigid' or 'contact'", s.setup)
     if not 0 < s.ground_friction_coefficient <= 2:
@@ -91,8 +103,6 @@ def validate_balancing(s, prefix="balancing"):
     for name in ("min_normal_force_N", "torsional_friction_m", "regularisation"):
         if not getattr(c, name) >= 0:
             raise ConfigError(f"{prefix}.contact.{name}", "a number >= 0", getattr(c, name))
-    for key in ("initial_joint_positions_rad", "initial_joint_velocities_rad_s"):
-        check_joint_values(getattr(s, key), robot, f"{prefix}.{key}")
     for name, size in (("k_p", 6), ("k_i", 6)):
         values = check_vector(getattr(s.gains, name), size, f"{prefix}.gains.{name}",
                               "diagonal entries")
@@ -100,8 +110,18 @@ def validate_balancing(s, prefix="balancing"):
             raise ConfigError(f"{prefix}.gains.{name}", "positive diagonal entries (K_i of "
                               "the classical law has its angular block set to 0 by (12))",
                               getattr(s.gains, name))
-    check_positive(s.gains.posture_kp, f"{prefix}.gains.posture_kp", "a positive gain")
-    check_positive(s.gains.posture_kd, f"{prefix}.gains.posture_kd", "a positive gain")
+    n = len(robot.joint_names())
+    check_joint_gains(s.gains.posture_kp, n, f"{prefix}.gains.posture_kp")
+    # Lemma 2 needs K_bar_d positive definite; the classical law may have no damping
+    check_joint_gains(s.gains.posture_kd, n, f"{prefix}.gains.posture_kd",
+                      allow_zero=s.variant == "classical")
+    if s.gains.classical_posture not in CLASSICAL_POSTURES:
+        raise ConfigError(f"{prefix}.gains.classical_posture", " or ".join(
+            f"'{c}'" for c in CLASSICAL_POSTURES), s.gains.classical_posture)
+    check_non_negative(s.joint_torque_limit_N_m, f"{prefix}.joint_torque_limit_N_m",
+                       "a torque limit > 0 (N m), or 0 for the model's effort limits")
+    check_non_negative(s.pseudo_inverse_damping, f"{prefix}.pseudo_inverse_damping",
+                       "a damping >= 0")
     check_positive(s.controller_period_s, f"{prefix}.controller_period_s", "a positive period")
     check_positive(s.reference.frequency_hz, f"{prefix}.reference.frequency_hz",
                    "a positive frequency (Hz)")

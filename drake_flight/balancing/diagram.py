@@ -7,7 +7,7 @@ generalized forces on the joints, and a sinusoidal CoM reference.
 """
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.geometry import (
@@ -23,11 +23,13 @@ from pydrake.systems.primitives import ConstantVectorSource
 from drake_flight.balancing.model import BalancingModel
 from drake_flight.core.errors import ConfigError
 from drake_flight.humanoid.plant import (
-    add_base_force, add_robot, connect_joint_torques, humanoid_signals, posed_context)
+    add_base_force, add_robot, connect_joint_torques, humanoid_signals, model_actuators,
+    posed_context)
 from drake_flight.humanoid.robot import load_robot
 from drake_flight.humanoid.sensors import measured_state
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
-from drake_flight.balancing.balancer import ComSinusoid, MomentumBalancer, SteeredComSinusoid
+from drake_flight.balancing.balancer import (
+    DEFAULT_POSTURE_KD, DEFAULT_POSTURE_KP, ComSinusoid, MomentumBalancer, SteeredComSinusoid)
 from drake_flight.balancing.interactive import operator_controls
 from drake_flight.core.faults import FaultActivity, with_dropout
 from drake_flight.core.interactive import OperatorInputs
@@ -44,6 +46,15 @@ class BalancingDiagram:
     loggers: dict = field(default_factory=dict)
     initial_state: np.ndarray = None
     meshcat: object = None  # the Meshcat drawn into, or None
+
+
+def balancing_gains(gains, robot):
+    """``gains`` with empty postural gains taken from the robot YAML
+    (``balancing_posture_kp``/``_kd``; the robot has none: ``DEFAULT_POSTURE_KP``/``_KD``)."""
+    return replace(gains, posture_kp=gains.posture_kp or robot.balancing_posture_kp
+                   or DEFAULT_POSTURE_KP,
+                   posture_kd=gains.posture_kd or robot.balancing_posture_kd
+                   or DEFAULT_POSTURE_KD)
 
 
 def standing_state(plant, model, robot, scenario):
@@ -198,13 +209,18 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False, operat
         for name in scenario.feet:
             add_sole_box_if_missing(plant, model, robot, name)
         add_ground(plant, scene_graph, model, robot, scenario)
+    if scenario.joint_torque_limit_N_m > 0:  # the balancer's torques saturate here
+        for actuator in model_actuators(plant, model):
+            actuator.set_effort_limit(scenario.joint_torque_limit_N_m)
     plant.Finalize()
     exclude_self_collisions(plant, scene_graph, model)
     controller = MomentumBalancer(
-        model=BalancingModel(control_plant, control_instance, robot), gains=scenario.gains,
+        model=BalancingModel(control_plant, control_instance, robot),
+        gains=balancing_gains(scenario.gains, robot),
         variant=scenario.variant, feet=scenario.feet, initial_state=x0,
         period_s=scenario.controller_period_s, contact=scenario.contact,
-        pseudo_inverse=scenario.pseudo_inverse)
+        pseudo_inverse=scenario.pseudo_inverse,
+        pseudo_inverse_damping=scenario.pseudo_inverse_damping)
     sim_model = BalancingModel(control_plant, control_instance, robot)
     com0 = sim_model.compute(x0, []).com
     r = scenario.reference

@@ -17,7 +17,7 @@ import copy
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import MultibodyForces
+from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
 from drake_flight.core.linearization import numeric_jacobian
 from drake_flight.humanoid.centroidal import bias_and_gravity
@@ -28,26 +28,36 @@ from drake_flight.humanoid.robot import load_robot
 
 
 class FixedFootClosedLoop:
-    """q_ddot_j = f(q_j, q_dot_j) of a balancer on a foot welded to the world."""
+    """q_ddot_j = f(q_j, q_dot_j) of a balancer on its feet: the first foot welded to the
+    world (in the kinematic tree), any further foot held by a loop-closure constraint
+    (J_k q_ddot + J_dot_k q_dot = 0 with its Lagrange multipliers: the closed chain of
+    two feet). ``basis``: an orthonormal basis (n x r) of the joint displacements the
+    closure allows at q_j^d (the identity on one foot)."""
 
-    def __init__(self, controller, robot, model_path, foot):
+    def __init__(self, controller, robot, model_path, feet):
         self.controller, self.model = controller, controller.model
         plant = MultibodyPlant(0.0)
         instance = add_robot(plant, robot, model_path)
-        frame = next(f.frame for f in robot.feet if f.name == foot)
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(frame, instance))
+        frames = {f.name: f.frame for f in robot.feet}
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(frames[feet[0]], instance))
         plant.Finalize()
         self.plant, self.context = plant, plant.CreateDefaultContext()
         self.forces = MultibodyForces(plant)
+        self.closures = [plant.GetFrameByName(frames[name], instance) for name in feet[1:]]
         self.jq = np.array([plant.GetJointByName(j, instance).position_start()
                             for j in robot.joint_names()])
         self.jv = np.array([plant.GetJointByName(j, instance).velocity_start()
                             for j in robot.joint_names()])
         self.base = plant.GetBodyByName(robot.base_link, instance)
+        n = len(self.jq)
+        self.floating_state(controller.q_d, np.zeros(n))
+        J, _ = self.closure_terms()
+        self.basis = np.eye(n) if not len(J) else \
+            np.linalg.svd(J[:, self.jv])[2][len(J):].T  # null space of the closure
 
     def floating_state(self, q_j, q_j_dot):
         """The floating-base state (Drake layout of the controller's model) that the fixed
-        foot implies."""
+        foot implies (also sets the fixed-foot plant's context)."""
         plant, ctx, m = self.plant, self.context, self.model
         q = np.zeros(plant.num_positions())
         v = np.zeros(plant.num_velocities())
@@ -64,6 +74,18 @@ class FixedFootClosedLoop:
         v_full[m.joint_v] = q_j_dot
         return x
 
+    def closure_terms(self):
+        """(J, J_dot v) of the closure feet (6 rows each) at the plant's context."""
+        plant, ctx, W = self.plant, self.context, self.plant.world_frame()
+        J = [plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame,
+                                               np.zeros(3), W, W) for frame in self.closures]
+        bias = [plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, frame,
+                                                  np.zeros(3), W, W).get_coeffs()
+                for frame in self.closures]
+        nv = plant.num_velocities()
+        return (np.vstack(J) if J else np.zeros((0, nv)),
+                np.concatenate(bias) if bias else np.zeros(0))
+
     def vector_field(self, z, reference):
         n = len(self.jq)
         x = self.floating_state(z[:n], z[n:])
@@ -71,53 +93,94 @@ class FixedFootClosedLoop:
         plant, ctx = self.plant, self.context
         u = np.zeros(plant.num_velocities())
         u[self.jv] = tau
-        q_ddot = np.linalg.solve(plant.CalcMassMatrix(ctx),
-                                 u - bias_and_gravity(plant, ctx, self.forces))
+        M = plant.CalcMassMatrix(ctx)
+        rhs = u - bias_and_gravity(plant, ctx, self.forces)
+        J, J_dot_v = self.closure_terms()
+        if len(J):  # the closure's multipliers: J M^-1 (rhs + J^T lambda) + J_dot v = 0
+            M_inv_J_t = np.linalg.solve(M, J.T)
+            rhs = rhs + J.T @ np.linalg.solve(J @ M_inv_J_t,
+                                              -(J @ np.linalg.solve(M, rhs) + J_dot_v))
+        q_ddot = np.linalg.solve(M, rhs)
         return np.concatenate([z[n:], q_ddot[self.jv]])
 
 
+def _reduced_field(loop, reference):
+    """The vector field in the closure's coordinates y (q_j - q_j^d = basis y)."""
+    q_d, E = loop.controller.q_d, loop.basis
+    r = E.shape[1]
+
+    def field(y, reference=reference):
+        z = np.concatenate([q_d + E @ y[:r], E @ y[r:]])
+        dz = loop.vector_field(z, reference)
+        return np.concatenate([E.T @ dz[:len(q_d)], E.T @ dz[len(q_d):]])
+    return field, np.zeros(2 * r)
+
+
 def closed_loop_jacobian(loop, q_d, com_d, eps=1e-6):
-    """Central-difference Jacobian (2n x 2n) about (q_j^d, 0), H^d = 0."""
-    reference = np.concatenate([com_d, np.zeros(6)])
-    z0 = np.concatenate([q_d, np.zeros(len(q_d))])
-    return numeric_jacobian(lambda z: loop.vector_field(z, reference), z0, eps)
+    """Central-difference Jacobian (2r x 2r) about (q_j^d, 0), H^d = 0, in the closure's
+    coordinates (q_j - q_j^d = basis y; on one foot r = n and y = q_j - q_j^d)."""
+    field, y0 = _reduced_field(loop, np.concatenate([com_d, np.zeros(6)]))
+    return numeric_jacobian(field, y0, eps)
 
 
 def reference_jacobians(loop, q_d, com_d, eps=1e-6):
-    """(A, B) of the fixed-foot loop linearised about (q_j^d, 0) with the CoM reference
-    r = (x_c^d, x_c^d', x_c^d'') as input: z' = A z + B (r - r_0), r_0 = (com_d, 0, 0)."""
+    """(A, B) of the loop linearised about (q_j^d, 0) with the CoM reference
+    r = (x_c^d, x_c^d', x_c^d'') as input: y' = A y + B (r - r_0), r_0 = (com_d, 0, 0),
+    in the closure's coordinates (see ``closed_loop_jacobian``)."""
     reference = np.concatenate([com_d, np.zeros(6)])
-    z0 = np.concatenate([q_d, np.zeros(len(q_d))])
-    B = numeric_jacobian(lambda r: loop.vector_field(z0, r), reference, eps)
+    field, y0 = _reduced_field(loop, reference)
+    B = numeric_jacobian(lambda r: field(y0, r), reference, eps)
     return closed_loop_jacobian(loop, q_d, com_d, eps), B
 
 
-def joint_amplitudes(A, B, frequency_hz, amplitude_m, axis=1):
+def joint_amplitudes(A, B, frequency_hz, amplitude_m, axis=1, basis=None):
     """Steady-state amplitude (rad) of each q_j - q_j^d of the linear loop (A, B) under
-    the CoM reference x_c^d = x_c^d(0) + amplitude sin(2 pi f t) e_axis: |z_j| of
-    z = (i w - A)^-1 B r, r = amplitude (e, i w e, -w^2 e)."""
+    the CoM reference x_c^d = x_c^d(0) + amplitude sin(2 pi f t) e_axis: |basis y_j| of
+    y = (i w - A)^-1 B r, r = amplitude (e, i w e, -w^2 e) (``basis``: the loop's; None:
+    the identity)."""
     w = 2 * np.pi * frequency_hz
     e = np.zeros(3)
     e[axis] = 1.0
     r = amplitude_m * np.concatenate([e, 1j * w * e, -w * w * e])
-    z = np.linalg.solve(1j * w * np.eye(len(A)) - A, B @ r)
-    return np.abs(z[:len(A) // 2])
+    y = np.linalg.solve(1j * w * np.eye(len(A)) - A, B @ r)[:len(A) // 2]
+    return np.abs(y if basis is None else basis @ y)
 
 
-def one_foot_loop(scenario, variant=None, pseudo_inverse=None):
-    """(loop, q_j^d, CoM(0), joint names, the built diagram) of a balancing ``Scenario``'s
-    first foot, with the law ``variant`` and ``pseudo_inverse`` (default: the scenario's)."""
-    one_foot = copy.deepcopy(scenario)
-    s = one_foot.section
-    s.feet = s.feet[:1]
+def balancing_loop(scenario, variant=None, pseudo_inverse=None, one_foot=False):
+    """(loop, q_j^d, CoM(0), joint names, the built diagram) of a balancing ``Scenario``
+    on its feet (``one_foot``: its first foot only), with the law ``variant`` and
+    ``pseudo_inverse`` (default: the scenario's)."""
+    s_copy = copy.deepcopy(scenario)
+    s = s_copy.section
+    s.feet = s.feet[:1] if one_foot else s.feet
     s.variant = variant or s.variant
     s.pseudo_inverse = pseudo_inverse or s.pseudo_inverse
-    built = build_balancing_diagram(one_foot)
+    built = build_balancing_diagram(s_copy)
     robot, path = load_robot(s.robot, s.robot_model_file or None)
-    loop = FixedFootClosedLoop(built.controller, robot, path, s.feet[0])
+    loop = FixedFootClosedLoop(built.controller, robot, path, s.feet)
     x0 = built.initial_state
     return (loop, x0[built.model.joint_q], built.model.compute(x0, []).com,
             robot.joint_names(), built)
+
+
+def steady_state_lower_bound(loop, amplitude_m, axis=1):
+    """The least joint-error norm (rad) any law can have in the stable law's steady state
+    under a CoM offset ``amplitude_m`` along ``axis``: min |q_j - q_j^d| subject to the
+    closure, the CoM offset (J_G^L dq = m dx) and the held angular-momentum integral of
+    (22) (J_G^omega(q_j^d) dq = 0); J_G of (20) on the first foot. Also: the least norm
+    without the angular condition (the classical law's steady state)."""
+    c = loop.controller
+    q = c.model.compute(loop.floating_state(c.q_d, np.zeros(c.n)), c.feet[:1])
+    J_bar = q.lemma1.jacobian(q.J)
+    J_G = -q.lemma1.M_b @ np.linalg.solve(J_bar[:, 0:6], J_bar[:, 6:])  # (20)
+    E = loop.basis
+    target = np.zeros(6)
+    target[axis] = q.mass * amplitude_m
+    bounds = {}
+    for name, rows in (("stable", slice(0, 6)), ("classical", slice(0, 3))):
+        y = np.linalg.lstsq(J_G[rows] @ E, target[rows], rcond=None)[0]
+        bounds[name] = float(np.linalg.norm(E @ y))
+    return bounds
 
 
 #: Frequencies (Hz) of the forced-response curves of the stability report.
@@ -125,23 +188,30 @@ FORCED_RESPONSE_FREQUENCIES_HZ = tuple(np.geomspace(0.05, 2.0, 25))
 
 
 def forced_response_report(scenario, frequencies_hz=FORCED_RESPONSE_FREQUENCIES_HZ):
-    """Forced response of the linearised one-foot loop to the scenario's CoM sinusoid, for
-    both laws and both pseudo-inverses: per joint the amplitude (rad) of q_j - q_j^d at
-    the reference frequency, and the largest joint amplitude over ``frequencies_hz``."""
+    """Forced response of the linearised loop on the scenario's feet (one foot, or the
+    closed chain of two) to its CoM sinusoid, for both laws and every pseudo-inverse: per
+    joint the amplitude (rad) of q_j - q_j^d at the reference frequency, the amplitude of
+    the joint-error norm (|complex amplitudes|, an upper bound of its peak), both over
+    ``frequencies_hz``, and ``steady_state_lower_bound``."""
     r = scenario.section.reference
     report = {"frequency_hz": r.frequency_hz, "amplitude_m": r.amplitude_m, "axis": r.axis,
               "frequencies_hz": list(frequencies_hz), "cases": {}}
     for variant in ("classical", "stable"):
         for inverse in PSEUDO_INVERSES:
-            loop, q_d, com, names, _ = one_foot_loop(scenario, variant, inverse)
+            loop, q_d, com, names, _ = balancing_loop(scenario, variant, inverse)
             A, B = reference_jacobians(loop, q_d, com)
-            at_reference = joint_amplitudes(A, B, r.frequency_hz, r.amplitude_m, r.axis)
-            curve = [float(joint_amplitudes(A, B, f, r.amplitude_m, r.axis).max())
-                     for f in frequencies_hz]
+            amplitudes = lambda f: joint_amplitudes(A, B, f, r.amplitude_m, r.axis, loop.basis)
+            at_reference = amplitudes(r.frequency_hz)
             report["cases"][f"{variant}, {inverse}"] = {
                 "joint_amplitude_rad": dict(zip(names, at_reference.tolist())),
                 "max_joint_amplitude_rad": float(at_reference.max()),
-                "max_joint_amplitude_curve_rad": curve}
+                "joint_error_norm_amplitude_rad": float(np.linalg.norm(at_reference)),
+                "max_joint_amplitude_curve_rad": [float(amplitudes(f).max())
+                                                  for f in frequencies_hz],
+                "joint_error_norm_curve_rad": [float(np.linalg.norm(amplitudes(f)))
+                                               for f in frequencies_hz]}
+    report["lower_bound_joint_error_norm_rad"] = steady_state_lower_bound(
+        loop, r.amplitude_m, r.axis)
     return report
 
 
@@ -164,21 +234,29 @@ def paper_jacobian(controller, x_d):
     return np.block([[np.zeros((n, n)), np.eye(n)], [A1, A2]])
 
 
-def stability_report(scenario):
-    """For a balancing ``Scenario``: eigenvalues of the linearised one-foot loop
-    (Assumption 1, on the scenario's first foot) for both laws (both routes above), with the
-    scenario's robot and gains."""
-    report = {}
-    for variant in ("classical", "stable"):
-        loop, q_d, com, _, built = one_foot_loop(scenario, variant)
-        A = closed_loop_jacobian(loop, q_d, com)
-        A_paper = paper_jacobian(built.controller, built.initial_state)
-        eig = np.linalg.eigvals(A)
-        report[variant] = {
-            "eigenvalues": [[float(z.real), float(z.imag)] for z in sorted(eig, key=lambda z: z.real)],
+def _eigenvalue_summary(A):
+    eig = np.linalg.eigvals(A)
+    return {"eigenvalues": [[float(z.real), float(z.imag)]
+                            for z in sorted(eig, key=lambda z: z.real)],
             "max_real_part": float(eig.real.max()),
             "zero_eigenvalues": int(np.sum(np.abs(eig) < 1e-6)),
-            "unstable_eigenvalues": int(np.sum(eig.real > 1e-6)),
-            "jacobian_vs_paper_A1_A2": float(np.abs(A - A_paper).max() / np.abs(A).max()),
-        }
+            "unstable_eigenvalues": int(np.sum(eig.real > 1e-6))}
+
+
+def stability_report(scenario):
+    """For a balancing ``Scenario``: eigenvalues of the linearised loop for both laws, on
+    the scenario's first foot (Assumption 1; both routes above) and, for a two-feet
+    scenario, on the closed chain of both feet (``two_feet``), with its robot and gains."""
+    report = {}
+    for variant in ("classical", "stable"):
+        loop, q_d, com, _, built = balancing_loop(scenario, variant, one_foot=True)
+        A = closed_loop_jacobian(loop, q_d, com)
+        A_paper = paper_jacobian(built.controller, built.initial_state)
+        report[variant] = _eigenvalue_summary(A)
+        report[variant]["jacobian_vs_paper_A1_A2"] = float(
+            np.abs(A - A_paper).max() / np.abs(A).max())
+        if len(scenario.section.feet) == 2:
+            loop, q_d, com, _, _ = balancing_loop(scenario, variant)
+            report[variant]["two_feet"] = _eigenvalue_summary(
+                closed_loop_jacobian(loop, q_d, com))
     return report

@@ -89,7 +89,10 @@ def default_run():
 def validate_flying_humanoid(s, prefix="flying_humanoid"):
     """Checks that can fail before simulating (the robot's names are checked on load)."""
     robot, model_path = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
-    check_robot_model(robot, model_path, f"{prefix}.robot")
+    check_joint_values(s.initial_joint_positions_rad, robot,
+                       f"{prefix}.initial_joint_positions_rad")
+    check_robot_model(robot, model_path, f"{prefix}.robot", s.initial_joint_positions_rad,
+                      f"{prefix}.initial_joint_positions_rad")
     if not robot.thrusters:
         raise ConfigError(f"{prefix}.robot.thrusters", "at least one thruster (a flying robot)")
     c = s.controller
@@ -120,8 +123,6 @@ def validate_flying_humanoid(s, prefix="flying_humanoid"):
                  "max_joint_velocity_rad_s"):
         check_positive(getattr(g, name), f"{p}.{name}", "a positive number")
     check_non_negative(g.w_s_norm, f"{p}.w_s_norm", "a norm >= 0")
-    check_joint_values(s.initial_joint_positions_rad, robot,
-                       f"{prefix}.initial_joint_positions_rad")
     check_finite(s.orientation_yaw_offset_deg, f"{prefix}.orientation_yaw_offset_deg",
                  "a finite angle (deg)")
     if s.initial_posture not in ("given", "hover"):

@@ -65,11 +65,20 @@ def model_actuators(plant, model):
     return [a for a in actuators if a.joint().model_instance() == model]
 
 
-def check_robot_model(robot, model_path, prefix="robot"):
+def check_robot_model(robot, model_path, prefix="robot", joint_positions_rad=None,
+                      field="initial_joint_positions_rad"):
     """Parse the robot into a scratch plant: the model file, its frames, joints and base
-    link are checked (``ConfigError``) before any diagram is built."""
+    link are checked (``ConfigError``) before any diagram is built, and so is every
+    ``joint_positions_rad`` ({joint: rad}, named controlled joints) against the model's
+    position limits (``field`` names them in the error)."""
     plant = MultibodyPlant(0.0)
     add_robot(plant, robot, model_path, prefix)
+    for name, value in (joint_positions_rad or {}).items():
+        joint = plant.GetJointByName(name)
+        lower, upper = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
+        if not lower <= value <= upper:
+            raise ConfigError(f"{field}.{name}", f"a position within the model's limits "
+                              f"[{lower:g}, {upper:g}] rad", value)
 
 
 def connect_joint_torques(builder, plant, model, robot, torque_port):

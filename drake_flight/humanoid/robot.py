@@ -69,6 +69,10 @@ class RobotConfig:
     # K_P^p of Pucci (23) for this robot: one entry per controlled joint, or one for all
     # (empty: 1 1/s); a scenario's flying_humanoid.controller.gains.posture replaces it
     posture_gains: list[float] = field(default_factory=list)
+    # postural gains of the Nava balancer (BalancingGains.posture_kp/_kd): one entry per
+    # controlled joint or one for all; a scenario's balancing.gains replace them
+    balancing_posture_kp: list[float] = field(default_factory=list)
+    balancing_posture_kd: list[float] = field(default_factory=list)
     # effort limit (N m) of the actuator added to a controlled joint the model leaves
     # without one (URDFs without transmissions); Drake clamps actuation to it
     joint_effort_limit_N_m: float = float("inf")
@@ -110,10 +114,8 @@ def load_robot(name_or_path, model_file=None, prefix="robot"):
     for i, foot in enumerate(config.feet):
         check_positive(foot.length_m, f"{prefix}.feet[{i}].length_m", "a positive length (m)")
         check_positive(foot.width_m, f"{prefix}.feet[{i}].width_m", "a positive width (m)")
-    if len(config.posture_gains) not in (0, 1, len(names)) or not all(
-            np.isfinite(g) and g > 0 for g in config.posture_gains):
-        raise ConfigError(f"{prefix}.posture_gains", f"empty, 1 or {len(names)} positive "
-                          "entries", config.posture_gains)
+    for key in ("posture_gains", "balancing_posture_kp", "balancing_posture_kd"):
+        check_joint_gains(getattr(config, key), len(names), f"{prefix}.{key}")
     if not config.joint_effort_limit_N_m > 0:
         raise ConfigError(f"{prefix}.joint_effort_limit_N_m", "a positive limit (N m), or "
                           ".inf", config.joint_effort_limit_N_m)
@@ -123,6 +125,15 @@ def load_robot(name_or_path, model_file=None, prefix="robot"):
     check_non_negative(material.hunt_crossley_dissipation_s_per_m,
                        f"{prefix}.sole_material.hunt_crossley_dissipation_s_per_m")
     return config, model
+
+
+def check_joint_gains(values, n, field, allow_zero=False):
+    """``ConfigError`` unless ``values`` is empty or has 1 or ``n`` positive (or, with
+    ``allow_zero``, non-negative) finite entries."""
+    if len(values) not in (0, 1, n) or not all(
+            np.isfinite(g) and (g > 0 or allow_zero and g == 0) for g in values):
+        kind = "non-negative" if allow_zero else "positive"
+        raise ConfigError(field, f"empty, 1 or {n} {kind} entries", values)
 
 
 def check_joint_values(values, robot, field):

@@ -59,6 +59,37 @@ LEG = [("hip_pitch", "root_link", "hip_1", (0, 0.07, -0.05), (0, 1, 0)),
        ("knee", "thigh", "shank", (0, 0, -0.22), (0, 1, 0)),
        ("ankle_pitch", "shank", "ankle_1", (0, 0, -0.21), (0, 1, 0)),
        ("ankle_roll", "ankle_1", "foot", (0, 0, 0), (1, 0, 0))]
+# Joint ranges (rad) and efforts (N m) of the iCub, from the public iCubGenova04 URDF
+# (robotology/icub-models), in this model's sign conventions: every joint axis is the
+# same on both sides (only the y origins are mirrored), so the right side's roll and yaw
+# ranges are the left side's negated; the pitch joints move the other way from the
+# iCub's at the elbow and in the legs (here a positive hip pitch swings the leg back, a
+# positive knee flexes it, a negative elbow flexes the forearm forward), which flips
+# those ranges. Efforts: the URDF's leg values (55.5 N m at the hip pitch, 37 elsewhere);
+# it has placeholders (50 kN m) for the torso and arms, which get 34 N m, the torque
+# saturation of the authors' balancing code (WBI-Toolbox-controllers,
+# torqueBalancing/app/robots/icubGazeboSim/gains.m, sat.torque).
+ICUB_JOINTS = {  # left side: (lower, upper, effort)
+    "torso_pitch": (-0.349, 1.222, 34.0), "torso_roll": (-0.524, 0.524, 34.0),
+    "torso_yaw": (-0.873, 0.873, 34.0),
+    "shoulder_pitch": (-1.667, 0.175, 34.0), "shoulder_roll": (0.0, 2.806, 34.0),
+    "shoulder_yaw": (-0.646, 1.396, 34.0), "elbow": (-1.850, -0.262, 34.0),
+    "wrist_prosup": (-1.047, 1.047, 34.0),
+    "hip_pitch": (-2.339, 0.785, 55.5), "hip_roll": (-0.349, 2.094, 37.0),
+    "hip_yaw": (-1.396, 1.396, 37.0), "knee": (-0.070, 2.164, 37.0),
+    "ankle_pitch": (-0.611, 0.611, 37.0), "ankle_roll": (-0.436, 0.436, 37.0),
+}
+
+
+def joint_range(joint):
+    """(lower, upper, effort) of a joint of this model (``ICUB_JOINTS``, mirrored)."""
+    side, kind = (joint[0], joint[2:]) if joint[:2] in ("l_", "r_") else ("", joint)
+    lower, upper, effort = ICUB_JOINTS[kind]
+    if side == "r" and kind.endswith(("roll", "yaw")):
+        lower, upper = -upper, -lower
+    return lower, upper, effort
+
+
 # Jet frames: (jet link, parent, origin in parent); thrust along the jet frame's +z.
 JETS = [("l_hand_jet", "l_hand", (0, 0, -0.06)), ("r_hand_jet", "r_hand", (0, 0, -0.06)),
         ("l_foot_jet", "l_foot", (0, 0, -0.02)), ("r_foot_jet", "r_foot", (0, 0, -0.02))]
@@ -82,8 +113,19 @@ FOOT_CONTACT = SoleMaterial()
 # ones(1,12)) has 24 entries for 25 joints; the right wrist's 1 (after its 10) is ours,
 # mirroring the left arm
 FLYER_POSTURE_GAINS = [1, 1, 1, 5, 5, 5, 10, 1, 5, 5, 5, 10, 1] + [1] * 12
-VARIANTS = {"icub_flyer": {"arm_joints": 5, "jets": True},  # Pucci et al. 2017
-            "icub_balancer": {"arm_joints": 4, "jets": False}}  # Nava et al. 2016
+# The flyer keeps +-3.14 rad ranges (iCub efforts): Pucci's controller has no joint-limit
+# terms, and with the iCub's ranges Sim. 1 drives the left shoulder pitch onto its 0.175
+# rad stop at 0.53 s and loses the CoM (3 m error) at 1.15 s.
+# Postural gains of the Nava balancer (ours: the paper gives none), one value for every
+# joint: the stable law's K_bar_p (1/s^2), K_bar_d (1/s) of (23), the classical law's
+# plain K_p^j (N m/rad), K_d^j (N m s/rad) of (15c), numerically equal as in the paper's
+# Sec. V. Under (23) they set how fast the posture returns after a disturbance, not the
+# steady joint motion the CoM reference forces (see balancing.balancer).
+BALANCING_POSTURE_LINES = [
+    "# postural gains of the Nava balancer (ours; see drake_flight.humanoid.sdf)",
+    "balancing_posture_kp: [10.0]", "balancing_posture_kd: [6.3]"]
+VARIANTS = {"icub_flyer": {"arm_joints": 5, "jets": True, "icub_ranges": False},  # Pucci 2017
+            "icub_balancer": {"arm_joints": 4, "jets": False, "icub_ranges": True}}  # Nava 2016
 
 
 def joints(arm_joints=5):
@@ -142,11 +184,14 @@ def humanoid_sdf(name="icub_flyer"):
         world_pose[child] = world_pose[parent] + np.asarray(origin, float)
         kind = child.split("_", 1)[1] if child[:2] in ("l_", "r_") else child
         parts.append(_link(child, kind, world_pose[child], "0.8 0.8 0.85 1")[0])
+        lower, upper, effort = joint_range(joint)
+        if not variant["icub_ranges"]:
+            lower, upper = -3.14, 3.14
         joint_xml.append(f"""
     <joint name="{joint}" type="revolute">
       <parent>{parent}</parent><child>{child}</child>
       <axis><xyz>{axis[0]} {axis[1]} {axis[2]}</xyz>
-        <limit><lower>-3.14</lower><upper>3.14</upper><effort>200</effort></limit>
+        <limit><lower>{lower:g}</lower><upper>{upper:g}</upper><effort>{effort:g}</effort></limit>
       </axis>
     </joint>""")
     if variant["arm_joints"] == 4:
@@ -219,6 +264,8 @@ def robot_yaml(name="icub_flyer"):
     lines.append("joint_groups:")
     for group, members in groups.items():
         lines.append(f"  - {{name: {group}, joints: [{', '.join(members)}]}}")
+    if not variant["jets"]:
+        lines += BALANCING_POSTURE_LINES
     if variant["jets"]:
         lines += ["# K_P^p of the flight controller's posture task (Pucci (22)-(23)), 1/s",
                   f"posture_gains: [{', '.join(f'{g:g}' for g in FLYER_POSTURE_GAINS)}]"]

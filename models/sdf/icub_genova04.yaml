@@ -13,3 +13,6 @@ joint_groups:
   - {name: right_arm, joints: [r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow]}
   - {name: left_leg, joints: [l_hip_pitch, l_hip_roll, l_hip_yaw, l_knee, l_ankle_pitch, l_ankle_roll]}
   - {name: right_leg, joints: [r_hip_pitch, r_hip_roll, r_hip_yaw, r_knee, r_ankle_pitch, r_ankle_roll]}
+# postural gains of the Nava balancer (ours, as the shipped icub_balancer's)
+balancing_posture_kp: [10.0]
+balancing_posture_kd: [6.3]
