@@ -107,6 +107,10 @@ OVERRIDES = [
     (BAL, ["balancing.setup=water"], "balancing.setup"),
     (BAL, ["balancing.feet=[left, left]"], "balancing.feet"),
     (BAL, ["balancing.pseudo_inverse=damped"], "balancing.pseudo_inverse"),
+    (BAL, ["balancing.initial_joint_positions_rad.l_knee=-0.5"],
+     "balancing.initial_joint_positions_rad.l_knee"),  # outside the knee range
+    (BAL, ["balancing.gains.classical_posture=scaled"], "balancing.gains.classical_posture"),
+    (BAL, ["balancing.joint_torque_limit_N_m=-1"], "balancing.joint_torque_limit_N_m"),
     (BAL, ["balancing.reference.ramp_s=-5"], "balancing.reference.ramp_s"),
     (BAL, ["balancing.reference.amplitude_m=-0.05"], "balancing.reference.amplitude_m"),
     (BAL, ["balancing.reference.frequency_hz=0"], "balancing.reference.frequency_hz"),

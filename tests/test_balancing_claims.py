@@ -1,21 +1,24 @@
 """Nava et al. 2016's contrast, simulated (rigid and contact setups, 30 s, the paper's
-5 cm / 0.3 Hz CoM sinusoid, q_j^d = q_j(0), inertia-weighted Lambda^+; see the README for
-the Moore-Penrose case, which diverges on this model).
+5 cm / 0.3 Hz CoM sinusoid, q_j^d = q_j(0); the classical law as printed: plain postural
+gains, Moore-Penrose Lambda^+; Lemma 2 with the least-acceleration Lambda^+, see the
+README and ``balancing.balancer`` for why).
 
 Stated bounds, from the paper's claims. The 0.3 Hz reference makes the joints swing
-periodically (a forced response of 0.26-0.29 rad peaks on one foot, 1.4 rad on two feet
-under Lemma 2), so the drift is read stroboscopically, once per period (t = 10 s and
-30 s are whole periods), and the periodic part by the peak and mean over 10-20 s and
-20-30 s. The momentum error is small after the start (|H~| < 0.1 kg m/s after 2 s) under
-both laws. On one foot Lemma 2's per-period error settles (within 5 mrad from 10 s to
-30 s, below 0.05 rad) and the classical one stays above twice it; the paper's claim that
-the classical error grows does NOT reproduce (it holds at 0.03 rad from 10 s to 30 s):
-that test is a strict xfail. On two feet, rigid or on the ground (the paper's Gazebo
-setup), the classical error wanders between 1.3 and 4.5 rad, its mean over 20-30 s above
-2 rad, while the stable per-period one stays below 0.5 rad, Lemma 2's swing has settled
-(its 20-30 s peak within 5 % of its 10-20 s peak) and the classical mean error is above
-2.5x the stable one; on the ground the soles stay put (< 1 mm, < 2 degrees). The zero
-dynamics themselves show after a kick (the last test, short: in the default suite).
+periodically (peaks of 0.22 rad on one foot, 0.61 rad on two feet under Lemma 2), so the
+drift is read stroboscopically, once per period (t = 10 s and 30 s are whole periods),
+and the periodic part by the peak over 10-20 s and 20-30 s. The momentum error is small
+after the start (|H~| < 0.1 kg m/s after 2 s) where the run lasts. On one foot Lemma 2's
+per-period error settles (within 5 mrad from 10 s to 30 s, below 0.05 rad) and the
+classical one stays above twice it; the paper's claim that the classical error grows
+does NOT reproduce on one foot (0.041 rad at 10 s, 0.034 rad at 30 s): a strict xfail.
+On two feet, rigid or on the ground (the paper's Gazebo setup), the classical error
+grows past 2.5 rad within 12 s (Fig. 3), after which QP (16) turns infeasible and the run
+stops (qp_failed, 11.4-11.6 s), while Lemma 2's per-period error stays below 0.1 rad and
+its swing has settled (20-30 s peak within 5 % of the 10-20 s one); on the ground the
+soles stay put (< 1 mm, < 2 degrees). The issue's targets for Lemma 2's swing (0.2 rad
+one foot, 0.3 rad two feet) are below what (22) allows on this model: strict xfails
+beside the lower bound (test_balancing_model). The zero dynamics themselves show after a
+kick (the last test, short: in the default suite).
 """
 
 import numpy as np
@@ -25,8 +28,12 @@ from drake_flight.balancing.diagram import simulate_balancing
 from drake_flight.core.config import load_scenario
 
 
-def run(name):
+def run(name, may_fail=False):
     result = simulate_balancing(scenario=load_scenario(name))
+    if may_fail:  # the classical law on two feet: it diverges until QP (16) fails
+        return {"status": "ok" if result.failure is None else result.failure.status,
+                "end": result.logs["time"][-1],
+                "peak": result.logs["joint_error_norm"][:, 0].max(), "logs": result.logs}
     assert result.failure is None, result.failure
     logs = result.logs
     t = logs["time"]
@@ -64,15 +71,19 @@ def test_one_foot_classical_joint_error_grows(one_foot):
 @pytest.mark.slow
 @pytest.mark.parametrize("setup", ["", "contact_"])
 def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible(setup):
-    classical = run(f"balancing_two_feet_{setup}classical")
+    classical = run(f"balancing_two_feet_{setup}classical", may_fail=True)
     stable = run(f"balancing_two_feet_{setup}stable")
-    assert classical["mean_20_30"] > 2.0  # it wanders (1.3-4.5 rad): a mean, not a sample
-    assert stable["e30"] < 0.5
+    assert classical["peak"] > 2.5  # Fig. 3: it diverges, until QP (16) fails
+    assert classical["end"] > 10.0 and classical["status"] in ("ok", "qp_failed")
+    assert stable["e30"] < 0.1 and stable["e10"] < 0.1
     assert abs(stable["peak_20_30"] - stable["peak_10_20"]) < 0.05 * stable["peak_10_20"]
-    assert classical["mean_20_30"] > 2.5 * stable["mean_20_30"]
+    assert classical["peak"] > 4 * stable["peak_20_30"]
     for result in (classical, stable):
         wrench = result["logs"]["contact_wrench"][1:]
-        motion = result["logs"]["sole_motion"]
+        if result is classical:  # up to its divergence: where the QP last solved
+            wrench = wrench[result["logs"]["qp_status"][1:, 0] == 1.0]
+        motion = result["logs"]["sole_motion"][result["logs"]["time"] < 10.0] \
+            if result is classical else result["logs"]["sole_motion"]
         assert motion[:, 0::2].max() < 1e-3 and motion[:, 1::2].max() < np.radians(2)
         # The QP bounds the wrenches in sole axes; the logged ones are in world axes,
         # which the soles start aligned with and turn from by at most tilt (rad). OSQP
@@ -93,17 +104,30 @@ def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible(setup):
 
 def test_after_a_kick_lemma_2_returns_to_the_posture_the_classical_law_does_not():
     """The zero dynamics themselves (one foot, rigid, CoM held still, a joint-velocity kick
-    at t = 0, 6 s): the classical law keeps the offset the kick leaves (more than 15 % of
-    the peak error, unchanged to 2 mrad from 3 s to 6 s), Lemma 2 brings the joints back
-    (below 2 % of the peak)."""
+    at t = 0, 6 s): the classical law keeps the offset the kick leaves (above 15 % of the
+    peak error all through 3-6 s; with the authors' zero joint damping it also keeps
+    oscillating), Lemma 2 brings the joints back (below 2 % of the peak)."""
     errors = {}
     for variant in ("classical", "stable"):
         scenario = load_scenario(f"balancing_one_foot_kick_{variant}")
         result = simulate_balancing(scenario=scenario, duration_s=6.0)
         assert result.failure is None, result.failure
         t, e = result.logs["time"], result.logs["joint_error_norm"][:, 0]
-        errors[variant] = (e.max(), e[np.searchsorted(t, 3.0)], e[-1])
-    peak, at_3, at_6 = errors["classical"]
-    assert at_6 > 0.15 * peak and abs(at_6 - at_3) < 2e-3
+        errors[variant] = (e.max(), e[t >= 3.0].min(), e[-1])
+    peak, least_after_3, _ = errors["classical"]
+    assert least_after_3 > 0.15 * peak
     peak, _, at_6 = errors["stable"]
     assert at_6 < 0.02 * peak
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="the issue's 0.2 rad (one foot) and 0.3 rad (two "
+                   "feet, contact) for Lemma 2's swing under the 5 cm sinusoid are below "
+                   "what (22)'s held angular integral allows: linear lower bounds 0.193 "
+                   "and 0.385 rad; simulated 0.216 and 0.613 rad")
+@pytest.mark.parametrize("name, bound", [("balancing_one_foot_stable", 0.2),
+                                         ("balancing_two_feet_contact_stable", 0.3)])
+def test_stable_swing_meets_the_issue_targets(name, bound):
+    result = simulate_balancing(scenario=load_scenario(name), duration_s=10.0)
+    t, e = result.logs["time"], result.logs["joint_error_norm"][:, 0]
+    assert e[t > 1 / 0.3].max() <= bound

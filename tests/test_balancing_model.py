@@ -185,7 +185,7 @@ def test_one_foot_linearisation_classical_vs_lemma_2():
     for variant in ("classical", "stable"):
         scenario, built = balancer(variant)
         robot, path = load_robot(scenario.section.robot)
-        loop = FixedFootClosedLoop(built.controller, robot, path, "left")
+        loop = FixedFootClosedLoop(built.controller, robot, path, ["left"])
         x0 = built.initial_state
         A = closed_loop_jacobian(loop, x0[built.model.joint_q],
                                  built.model.compute(x0, []).com)
@@ -277,7 +277,7 @@ def test_two_feet_qp_short_cut_equals_osqp(rng, monkeypatch):
     C, d = c.wrench_constraints(q.sole_rotations)
     assert status == 1.0 and np.all(C @ f <= d + 1e-9)
     monkeypatch.setattr(balancer, "equality_constrained_minimum",
-                        lambda H, g, A, b: np.full(len(g), np.inf))  # never feasible
+                        lambda H, g, A, b: np.full(len(g), 1e9))  # never feasible
     _, f_osqp, _, _, _, status = c.control(x, ref, np.zeros(3), workspace=c.new_workspace())
     assert status == 1.0
     assert_allclose(f_osqp, f, atol=1e-3)
@@ -378,22 +378,23 @@ def test_icub_genova04_runs_the_balancing_scenarios():
     assert report["stable"]["jacobian_vs_paper_A1_A2"] < 1e-6
 
 
-@pytest.mark.parametrize("variant", ["stable", "classical"])
-def test_forced_response_predicts_the_simulated_joint_swing(variant):
-    """The linearised one-foot loop with the CoM reference as input predicts the
-    steady-state amplitude of every joint that moves (> 10 % of the largest) in the Drake
-    simulation (rigid foot, 1 cm at 0.3 Hz, fitted over the last two periods of 14 s)
-    within 20 %."""
+@pytest.mark.parametrize("name", ["one_foot_stable", "one_foot_classical",
+                                  "two_feet_stable"])
+def test_forced_response_predicts_the_simulated_joint_swing(name):
+    """The linearised loop (one foot, or the closed chain of two) with the CoM reference
+    as input predicts the steady-state amplitude of every joint that moves (> 10 % of the
+    largest) in the Drake simulation (rigid feet, 1 cm at 0.3 Hz, fitted over the last
+    two periods of 14 s) within 20 %."""
     from drake_flight.balancing.diagram import simulate_balancing
     from drake_flight.balancing.stability import (
         balancing_loop, joint_amplitudes, reference_jacobians)
     from drake_flight.core.config import load_scenario
 
-    scenario = load_scenario(f"balancing_one_foot_{variant}", [
+    scenario = load_scenario(f"balancing_{name}", [
         "balancing.reference.amplitude_m=0.01", "run.duration_s=14"])
     loop, q_d, com, _, _ = balancing_loop(scenario)
     A, B = reference_jacobians(loop, q_d, com)
-    predicted = joint_amplitudes(A, B, 0.3, 0.01, axis=1)
+    predicted = joint_amplitudes(A, B, 0.3, 0.01, axis=1, basis=loop.basis)
     result = simulate_balancing(scenario=scenario)
     t = result.logs["time"]
     error = result.logs["joint_position"] - result.logs["joint_position_reference"]
@@ -405,3 +406,35 @@ def test_forced_response_predicts_the_simulated_joint_swing(variant):
     moving = predicted > 0.1 * predicted.max()
     assert moving.sum() >= 5
     assert_allclose(simulated[moving], predicted[moving], rtol=0.20)
+
+
+@pytest.mark.parametrize("name", ["balancing_one_foot_stable", "balancing_two_feet_stable"])
+def test_lemma_2_steady_swing_is_set_by_the_task_inverse_not_the_postural_gains(name, rng):
+    """Under (23) the forced response to the CoM sinusoid does not depend on K_bar_p,
+    K_bar_d (two random per-joint sets, factors up to ~e^2 apart: amplitudes equal to
+    1e-4 relative (the finite differences), eigenvalues
+    not); with the Moore-Penrose Lambda^+ it is radians, with the least-acceleration one
+    it is the least joint motion that moves the CoM and holds (22)'s angular integral
+    (an independent least-squares solve, to 1e-3)."""
+    from drake_flight.balancing.stability import (
+        balancing_loop, joint_amplitudes, reference_jacobians, steady_state_lower_bound)
+    from drake_flight.core.config import load_scenario
+
+    for inverse, lowest in (("moore_penrose", False), ("least_acceleration", True)):
+        amplitudes, spectra = [], []
+        for _ in range(2):
+            gains = [f"balancing.gains.posture_kp={(np.exp(rng.normal(size=23)) * 10).tolist()}",
+                     f"balancing.gains.posture_kd={(np.exp(rng.normal(size=23)) * 6).tolist()}"]
+            scenario = load_scenario(name, gains + [f"balancing.pseudo_inverse={inverse}"])
+            loop, q_d, com, _, _ = balancing_loop(scenario)
+            A, B = reference_jacobians(loop, q_d, com)
+            amplitudes.append(joint_amplitudes(A, B, 0.3, 0.05, basis=loop.basis))
+            spectra.append(np.sort(np.linalg.eigvals(A).real))
+        assert_allclose(amplitudes[0], amplitudes[1], rtol=1e-4, atol=1e-5)
+        assert np.abs(spectra[0] - spectra[1]).max() > 1e-2
+        norm = np.linalg.norm(amplitudes[0])
+        bound = steady_state_lower_bound(loop, 0.05)["stable"]
+        if lowest:
+            assert_allclose(norm, bound, rtol=1e-3)
+        else:
+            assert norm > 10 * bound

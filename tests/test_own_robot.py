@@ -162,8 +162,8 @@ def test_each_controlled_joint_receives_exactly_the_controller_torque(name):
 
 def test_limit_counts_see_joint_limits_and_saturated_torques():
     """The balancer's summary counts: samples with a joint at a position limit, and with a
-    torque at its actuator's effort limit (200 N m in the shipped SDF)."""
-    from drake_flight.humanoid.plant import joint_limits, limit_counts
+    torque at its actuator's effort limit (the iCub's in the shipped SDF)."""
+    from drake_flight.humanoid.plant import effort_limits, joint_limits, limit_counts
 
     robot, path = load_robot("icub_balancer")
     plant = MultibodyPlant(0.0)
@@ -171,10 +171,10 @@ def test_limit_counts_see_joint_limits_and_saturated_torques():
     plant.Finalize()
     lo, hi = joint_limits(plant, robot)
     n = len(robot.joint_names())
-    q = np.zeros((4, n))
+    q = np.tile((lo + hi) / 2, (4, 1))
     q[1, 3] = hi[3]  # one sample at an upper limit
     tau = np.zeros((4, n))
-    tau[2:, 5] = -200.0  # two samples at the effort limit
+    tau[2:, 5] = -effort_limits(plant, model, robot)[5]  # two samples at the effort limit
     counts, saturated = limit_counts({"joint_position": q, "joint_torque": tau}, plant, model,
                                      robot)
     assert counts == {"joint_limit_samples": 1, "saturated_torque_samples": 2}

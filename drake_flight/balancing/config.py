@@ -3,7 +3,7 @@
 from dataclasses import dataclass, field
 
 from drake_flight.core.scenario import RunConfig, TrackingLimits
-from drake_flight.humanoid.plant import check_robot_model
+from drake_flight.humanoid.plant import check_robot_model, check_within_limits
 from drake_flight.humanoid.robot import check_joint_gains, check_joint_values, load_robot
 from drake_flight.humanoid.sensors import SensorNoise, validate_sensor_noise
 
@@ -74,10 +74,11 @@ def default_run():
 def validate_balancing(s, prefix="balancing"):
     """Every check that can fail before simulating; raises ``ConfigError``."""
     robot, model_path = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
+    plant = check_robot_model(robot, model_path, f"{prefix}.robot")
     for key in ("initial_joint_positions_rad", "initial_joint_velocities_rad_s"):
         check_joint_values(getattr(s, key), robot, f"{prefix}.{key}")
-    check_robot_model(robot, model_path, f"{prefix}.robot", s.initial_joint_positions_rad,
-                      f"{prefix}.initial_joint_positions_rad")
+    check_within_limits(plant, s.initial_joint_positions_rad,
+                        f"{prefix}.initial_joint_positions_rad")
     validate_sensor_noise(s.sensor_noise, f"{prefix}.sensor_noise")
     if s.variant not in ("classical", "stable"):
         raise ConfigError(f"{prefix}.variant", "'classical' or 'stable'", s.variant)

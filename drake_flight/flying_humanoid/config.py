@@ -6,7 +6,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from drake_flight.core.scenario import RunConfig, TrackingLimits
-from drake_flight.humanoid.plant import check_robot_model
+from drake_flight.humanoid.plant import check_robot_model, check_within_limits
 from drake_flight.humanoid.robot import check_joint_values, load_robot
 from drake_flight.humanoid.sensors import SensorNoise, validate_sensor_noise
 
@@ -89,10 +89,11 @@ def default_run():
 def validate_flying_humanoid(s, prefix="flying_humanoid"):
     """Checks that can fail before simulating (the robot's names are checked on load)."""
     robot, model_path = load_robot(s.robot, s.robot_model_file or None, f"{prefix}.robot")
+    plant = check_robot_model(robot, model_path, f"{prefix}.robot")
     check_joint_values(s.initial_joint_positions_rad, robot,
                        f"{prefix}.initial_joint_positions_rad")
-    check_robot_model(robot, model_path, f"{prefix}.robot", s.initial_joint_positions_rad,
-                      f"{prefix}.initial_joint_positions_rad")
+    check_within_limits(plant, s.initial_joint_positions_rad,
+                        f"{prefix}.initial_joint_positions_rad")
     if not robot.thrusters:
         raise ConfigError(f"{prefix}.robot.thrusters", "at least one thruster (a flying robot)")
     c = s.controller

@@ -65,15 +65,18 @@ def model_actuators(plant, model):
     return [a for a in actuators if a.joint().model_instance() == model]
 
 
-def check_robot_model(robot, model_path, prefix="robot", joint_positions_rad=None,
-                      field="initial_joint_positions_rad"):
+def check_robot_model(robot, model_path, prefix="robot"):
     """Parse the robot into a scratch plant: the model file, its frames, joints and base
-    link are checked (``ConfigError``) before any diagram is built, and so is every
-    ``joint_positions_rad`` ({joint: rad}, named controlled joints) against the model's
-    position limits (``field`` names them in the error)."""
+    link are checked (``ConfigError``) before any diagram is built; returns the plant."""
     plant = MultibodyPlant(0.0)
     add_robot(plant, robot, model_path, prefix)
-    for name, value in (joint_positions_rad or {}).items():
+    return plant
+
+
+def check_within_limits(plant, joint_positions_rad, field):
+    """``ConfigError`` unless every {joint: rad} of ``joint_positions_rad`` is within the
+    model's position limits (``field`` names the values in the error)."""
+    for name, value in joint_positions_rad.items():
         joint = plant.GetJointByName(name)
         lower, upper = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
         if not lower <= value <= upper:
