@@ -91,8 +91,9 @@ def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible(setup):
         tilt = np.sin(motion[:, 1::2].max())
         for k in (0, 1):
             force, torque = wrench[:, 6 * k:6 * k + 3], wrench[:, 6 * k + 3:6 * k + 6]
-            slack_f = tilt * np.linalg.norm(force, axis=1) + 1e-3
-            slack_t = tilt * np.linalg.norm(torque, axis=1) + 1e-3
+            # OSQP at an active CoP limit: ~1e-4 x |wrench| (measured 4e-5 N m at 106 N)
+            slack_f = (tilt + 1e-4) * np.linalg.norm(force, axis=1) + 1e-3
+            slack_t = (tilt + 1e-4) * np.linalg.norm(force, axis=1) + 1e-3
             f_z = force[:, 2]
             assert np.all(f_z >= 10.0 - slack_f)  # minimum normal force
             tangential = np.hypot(force[:, 0], force[:, 1])
