@@ -51,17 +51,11 @@ from drake_flight.core.constants import GRAVITY
 from drake_flight.core.errors import qp_failure_cause
 from drake_flight.core.osqp import osqp, qp_failure_policy
 from drake_flight.core.scratch import declare_scratch
+from drake_flight.humanoid.robot import per_joint
 
 E3 = np.array([0, 0, 1.0, 0, 0, 0])
 PSEUDO_INVERSES = ("inertia_weighted", "moore_penrose", "least_acceleration")
 
-
-def joint_gains(values, n, what):
-    """``values`` (1 entry for all joints or ``n``) as an n-vector."""
-    values = np.asarray(values, float).ravel()
-    if len(values) not in (1, n):
-        raise ValueError(f"{what}: 1 or {n} entries, got {len(values)}")
-    return np.broadcast_to(values, (n,)).copy()
 
 
 #: Postural gains of a robot whose YAML gives none (one value for every joint).
@@ -145,8 +139,8 @@ class MomentumBalancer(LeafSystem):
         self.model, self.gains, self.variant, self.feet = model, gains, variant, list(feet)
         self.period_s = float(period_s)
         self.n = len(model.joint_v)
-        self.posture_kp = joint_gains(gains.posture_kp, self.n, "posture_kp")
-        self.posture_kd = joint_gains(gains.posture_kd, self.n, "posture_kd")
+        self.posture_kp = per_joint(gains.posture_kp, self.n, "gains.posture_kp")
+        self.posture_kd = per_joint(gains.posture_kd, self.n, "gains.posture_kd")
         self.K_p = np.diag(gains.k_p)
         k_i = np.asarray(gains.k_i, float)
         self.K_i_of = {"stable": np.diag(k_i),

@@ -9,7 +9,7 @@ from drake_flight.humanoid.sensors import SensorNoise, validate_sensor_noise
 
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.validation import (
-    check_count, check_non_negative, check_positive, check_vector)
+    check_choice, check_count, check_non_negative, check_positive, check_vector)
 from drake_flight.balancing.balancer import (
     CLASSICAL_POSTURES, PSEUDO_INVERSES, BalancingGains, ContactLimits)
 
@@ -80,13 +80,9 @@ def validate_balancing(s, prefix="balancing"):
     check_within_limits(plant, s.initial_joint_positions_rad,
                         f"{prefix}.initial_joint_positions_rad")
     validate_sensor_noise(s.sensor_noise, f"{prefix}.sensor_noise")
-    if s.variant not in ("classical", "stable"):
-        raise ConfigError(f"{prefix}.variant", "'classical' or 'stable'", s.variant)
-    if s.pseudo_inverse not in PSEUDO_INVERSES:
-        raise ConfigError(f"{prefix}.pseudo_inverse", " or ".join(
-            f"'{p}'" for p in PSEUDO_INVERSES), s.pseudo_inverse)
-    if s.setup not in ("rigid", "contact"):
-        raise ConfigError(f"{prefix}.setup", "'rigid' or 'contact'", s.setup)
+    check_choice(s.variant, ("classical", "stable"), f"{prefix}.variant")
+    check_choice(s.pseudo_inverse, PSEUDO_INVERSES, f"{prefix}.pseudo_inverse")
+    check_choice(s.setup, ("rigid", "contact"), f"{prefix}.setup")
     if not 0 < s.ground_friction_coefficient <= 2:
         raise ConfigError(f"{prefix}.ground_friction_coefficient",
                           "a friction coefficient in (0, 2]", s.ground_friction_coefficient)
@@ -116,9 +112,8 @@ def validate_balancing(s, prefix="balancing"):
     # Lemma 2 needs K_bar_d positive definite; the classical law may have no damping
     check_joint_gains(s.gains.posture_kd, n, f"{prefix}.gains.posture_kd",
                       allow_zero=s.variant == "classical")
-    if s.gains.classical_posture not in CLASSICAL_POSTURES:
-        raise ConfigError(f"{prefix}.gains.classical_posture", " or ".join(
-            f"'{c}'" for c in CLASSICAL_POSTURES), s.gains.classical_posture)
+    check_choice(s.gains.classical_posture, CLASSICAL_POSTURES,
+                 f"{prefix}.gains.classical_posture")
     check_non_negative(s.joint_torque_limit_N_m, f"{prefix}.joint_torque_limit_N_m",
                        "a torque limit > 0 (N m), or 0 for the model's effort limits")
     check_non_negative(s.pseudo_inverse_damping, f"{prefix}.pseudo_inverse_damping",

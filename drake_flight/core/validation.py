@@ -43,3 +43,9 @@ def check_finite(value, field_name, what="a finite number"):
 def check_count(value, field_name, what="an integer >= 0"):
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
         raise ConfigError(field_name, what, value)
+
+
+def check_choice(value, choices, field_name):
+    """``ConfigError`` unless ``value`` is one of ``choices`` (named in the message)."""
+    if value not in choices:
+        raise ConfigError(field_name, " or ".join(f"'{c}'" for c in choices), value)

@@ -27,6 +27,7 @@ from drake_flight.core.quaternion import rotation
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.osqp import osqp, qp_failure_policy
 from drake_flight.core.scratch import declare_scratch
+from drake_flight.humanoid.robot import per_joint
 
 E3 = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 
@@ -142,12 +143,8 @@ class MomentumFlightController(LeafSystem):
         self.K_P, self.K_D, self.K_O = (np.diag(g.k_p), np.diag(g.k_d_diag()),
                                         np.diag(g.k_o))
         self.K_tilde = self.K_P + self.K_D + np.linalg.inv(self.K_O)  # (14c)
-        posture = np.asarray(g.posture or [1.0], float)  # empty: 1 for every joint
-        if len(posture) == 1:  # one value for every joint
-            posture = np.full(self.n, posture[0])
-        if len(posture) != self.n:
-            raise ValueError(f"gains.posture: expected 1 or {self.n} entries, got {len(posture)}")
-        self.K_posture = np.diag(posture)
+        # empty: 1 for every joint
+        self.K_posture = np.diag(per_joint(g.posture or [1.0], self.n, "gains.posture"))
         k = self.k
         self.W = np.eye(k) + g.w_s_norm * (np.eye(k) - np.ones((k, k)) / k)
         self._state = self.DeclareVectorInputPort("state", model.nq + model.nv)

@@ -127,6 +127,15 @@ def load_robot(name_or_path, model_file=None, prefix="robot"):
     return config, model
 
 
+def per_joint(values, n, what):
+    """``values`` (one entry for every joint, or ``n``) as an n-vector; ``ValueError``
+    naming ``what`` otherwise."""
+    values = np.asarray(values, float).ravel()
+    if len(values) not in (1, n):
+        raise ValueError(f"{what}: expected 1 or {n} entries, got {len(values)}")
+    return np.broadcast_to(values, (n,)).copy()
+
+
 def check_joint_gains(values, n, field, allow_zero=False):
     """``ConfigError`` unless ``values`` is empty or has 1 or ``n`` positive (or, with
     ``allow_zero``, non-negative) finite entries."""
