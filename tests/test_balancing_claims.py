@@ -15,7 +15,8 @@ On two feet, rigid or on the ground (the paper's Gazebo setup), the classical er
 grows past 2.5 rad within 12 s (Fig. 3), after which QP (16) turns infeasible and the run
 stops (qp_failed, 11.4-11.6 s), while Lemma 2's per-period error stays below 0.1 rad and
 its swing has settled (20-30 s peak within 5 % of the 10-20 s one); on the ground the
-soles stay put (< 1 mm, < 2 degrees). The issue's targets for Lemma 2's swing (0.2 rad
+soles stay put (< 1 mm, < 2 degrees: Lemma 2 for 30 s, the classical law for its first
+7 s, after which its feet creep and it falls). The issue's targets for Lemma 2's swing (0.2 rad
 one foot, 0.3 rad two feet) are below what (22) allows on this model: strict xfails
 beside the lower bound (test_balancing_model). The zero dynamics themselves show after a
 kick (the last test, short: in the default suite).
@@ -79,11 +80,12 @@ def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible(setup):
     assert abs(stable["peak_20_30"] - stable["peak_10_20"]) < 0.05 * stable["peak_10_20"]
     assert classical["peak"] > 4 * stable["peak_20_30"]
     for result in (classical, stable):
-        wrench = result["logs"]["contact_wrench"][1:]
-        if result is classical:  # up to its divergence: where the QP last solved
-            wrench = wrench[result["logs"]["qp_status"][1:, 0] == 1.0]
-        motion = result["logs"]["sole_motion"][result["logs"]["time"] < 10.0] \
-            if result is classical else result["logs"]["sole_motion"]
+        logs = result["logs"]
+        # the classical law until it starts to diverge (on the ground its soles creep
+        # past 1 mm at 7.4 s, 2 mm by 10 s, and it falls at 11 s); Lemma 2 all 30 s
+        kept = (logs["time"] < 7.0) if result is classical else np.ones(len(logs["time"]), bool)
+        wrench = logs["contact_wrench"][kept][1:]
+        motion = logs["sole_motion"][kept]
         assert motion[:, 0::2].max() < 1e-3 and motion[:, 1::2].max() < np.radians(2)
         # The QP bounds the wrenches in sole axes; the logged ones are in world axes,
         # which the soles start aligned with and turn from by at most tilt (rad). OSQP

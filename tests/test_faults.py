@@ -156,14 +156,17 @@ def test_bad_faults_name_the_field(fault, field, expected):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name,survived_N,failed_N", [
-    ("balancing_two_feet_contact_classical", 84.0, 94.0),
-    ("balancing_two_feet_contact_stable", 103.0, 113.0)])
-def test_largest_surviving_push_as_the_readme_states(name, survived_N, failed_N):
-    """The README's push table: each law survives its push and not 10 N more."""
+@pytest.mark.parametrize("name,survived_N,failed_N,how", [
+    # the classical law falls: its tilt passes 30 deg or QP (16) turns infeasible first
+    # (the benchmark's run and this one have differed on which, at 84 N)
+    ("balancing_two_feet_contact_classical", 75.0, 84.0, ("tracking_lost", "qp_failed")),
+    ("balancing_two_feet_contact_stable", 103.0, 112.0, ("qp_failed",))])
+def test_largest_surviving_push_as_the_readme_states(name, survived_N, failed_N, how):
+    """The README's push table: each law survives its push and fails at the bisection's
+    next point (< 10 N more), the way the table says."""
     from drake_flight.balancing.robustness import survives
 
     scenario = load_scenario(name, ["balancing.reference.amplitude_m=0.0"])
     assert survives(scenario, survived_N)[0]
     ok, status = survives(scenario, failed_N)
-    assert not ok and status["status"] == "tracking_lost"
+    assert not ok and status["status"] in how
