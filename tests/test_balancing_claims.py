@@ -63,7 +63,7 @@ def test_one_foot_stable_settles_classical_keeps_its_offset(one_foot):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="the paper's Fig. 2 (classical one-foot joint error "
-                   "grows) does not reproduce here: 0.0307 rad at 10 s, 0.0305 rad at 30 s")
+                   "grows) does not reproduce here: 0.041 rad at 10 s, 0.034 rad at 30 s")
 def test_one_foot_classical_joint_error_grows(one_foot):
     classical, _ = one_foot
     assert classical["e30"] > 1.2 * classical["e10"]
