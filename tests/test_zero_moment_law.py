@@ -158,3 +158,60 @@ def test_continuous_law_is_evaluated_once_per_context_change():
     built.diagram.EvalTimeDerivatives(context)
     controller.get_rotor_command_output_port().Eval(controller_context)
     assert len(calls) == 2
+
+
+@pytest.mark.parametrize("form", ZeroMomentLaw.OMEGA_DD_FORMS)
+def test_compiled_tick_matches_the_readable_law(hexarotor, rng, form):
+    """The compiled kernel (``ZeroMomentLaw.tick``) against ``evaluate`` plus the exact
+    quaternion step, to 1e-10, on random states, with and without Remark 3 and a
+    degraded rotor set."""
+    from drake_flight.core.quaternion import quat_exp, quat_mul
+    from drake_flight.multirotor import compiled_law as cl
+
+    vehicle, F, M = hexarotor
+    law = ZeroMomentLaw(F=F, M=M, mass_kg=vehicle.mass_kg, inertia=inertia_matrix(vehicle),
+                        gains=ZeroMomentGains(), omega_dd_form=form)
+    h = 0.002
+    params = law.kernel_params(h)
+    out = np.zeros(cl.U + F.shape[1])
+    for k_q, health in [(0.0, None), (1.0, None), (0.5, np.array([1, 1, 0.7, 1, 1, 1.0]))]:
+        for _ in range(20):
+            q_d, f = rpy_to_quat(rng.normal(size=3) * 0.5), rng.uniform(5, 20)
+            p, q = rng.normal(size=3), rpy_to_quat(rng.normal(size=3) * 0.5)
+            v, omega, p_r = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+            q_r = rpy_to_quat(rng.normal(size=3))
+            ref = law.evaluate(q_d=q_d, f=f, p=p, q=q, v=v, omega=omega, p_r=p_r,
+                               d_star=D_TILT, q_r=q_r, k_q=k_q, health=health)
+            state = join_free_body_state(p, q, v, omega)
+            law.tick(params, np.concatenate([q_d, [f]]), state, p_r, D_TILT, q_r, k_q,
+                     health, out)
+            assert_allclose(out[cl.U:], ref.u, rtol=0, atol=1e-10 * max(1, abs(ref.u).max()))
+            start = cl.DIAGNOSTICS
+            for name, size in (("f_delta", 3), ("q_delta", 4), ("omega_delta", 3),
+                               ("omega_d", 3), ("nu", 3), ("omega_dd", 3)):
+                assert_allclose(out[start:start + size], getattr(ref, name), rtol=0,
+                                atol=1e-10, err_msg=name)
+                start += size
+            assert_allclose(out[cl.Q_D_DOT:cl.F_DOT], ref.q_d_dot, rtol=0, atol=1e-10)
+            assert abs(out[cl.F_DOT] - ref.f_dot) < 1e-10
+            q_next = quat_mul(q_d, quat_exp(ref.omega_d * h))
+            assert_allclose(out[0:4], q_next / np.linalg.norm(q_next), rtol=0, atol=1e-10)
+            assert abs(out[4] - (f + h * ref.f_dot)) < 1e-10
+
+
+def test_esc_blocks_quantise_as_the_numpy_formula(rng):
+    """The C++ ESC (symbolic quantiser + hold) against its numpy formula, at random
+    rotor inputs including negative ones and ones beyond the maximum speed."""
+    from drake_flight.multirotor.rotor_drive import Esc
+
+    esc = Esc(n=6, min_speed=100.0, max_speed=1000.0, bits=8, period_s=0.002, offset_s=0.001)
+    simulator = Simulator(esc)
+    context = simulator.get_mutable_context()
+    for _ in range(30):
+        u = rng.uniform(-1e4, 1.2e6, size=6)
+        esc.get_input_port().FixValue(context, u)
+        simulator.AdvanceTo(context.get_time() + 0.002)
+        held = esc.get_output_port().Eval(context)
+        assert_allclose(held, esc.speed_command(u), rtol=0, atol=1e-9)
+        levels = (held - 100.0) / esc.step
+        assert np.abs(levels - np.round(levels)).max() < 1e-9

@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 from typing import List
 
 import numpy as np
+from pydrake.multibody.plant import MultibodyPlantConfig
+
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.scenario import RunConfig, TrackingLimits
 from drake_flight.multirotor.vehicle import (
@@ -116,10 +118,15 @@ class MultirotorScenario:
 
 
 def default_run():
-    """Run-block defaults: 30 s (Sec. 7), a 1 ms discrete plant with SAP contact (the
-    landing gear on the ground); tracking limits: 3 m of position error (the experiment's
-    steps are 1.4 m), 90 deg of tilt (upside down), 1 s of ESC saturation."""
-    return RunConfig(duration_s=30.0, limits=TrackingLimits(
+    """Run-block defaults: 30 s (Sec. 7), a discrete plant stepping with the controller
+    (2 ms: the plant step is the run's dominant cost, and the motor is discretised
+    exactly at it; against a 1 ms plant the ideal three-phase run moves by at most
+    0.42 mm and 0.018 deg, the full one by 6.7 mm, less than two noise seeds differ:
+    9.4 mm) with SAP contact (the landing gear on the ground); tracking limits: 3 m of
+    position error (the experiment's steps are 1.4 m), 90 deg of tilt (upside down),
+    1 s of ESC saturation."""
+    return RunConfig(duration_s=30.0, plant=MultibodyPlantConfig(
+        time_step=0.002, discrete_contact_approximation="sap"), limits=TrackingLimits(
         max_tracking_error_m=3.0, max_tilt_deg=90.0, max_saturated_s=1.0))
 
 

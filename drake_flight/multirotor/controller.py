@@ -28,11 +28,12 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_flight.core.errors import ConfigError, SimulationFailure
-from drake_flight.core.quaternion import IDENTITY, quat_exp
+from drake_flight.core.quaternion import IDENTITY
 from drake_flight.core.vec3 import (
     conj as _conj, cross as _cross, dot as _dot, qmul as _qmul, rotate as _rotate)
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.state import STATE_SIZE, split_free_body_state
+from drake_flight.multirotor import compiled_law
 from drake_flight.multirotor.vehicle import ZeroMomentAllocation, zero_moment_allocation
 
 
@@ -81,6 +82,7 @@ class ZeroMomentLaw:
         self.J_list = self.J.tolist()
         self.gains = gains
         self._allocations = {}
+        self._arrays = {}  # (d*, health) as bytes -> the allocation's arrays, for ``tick``
 
     def allocation(self, d_star, health=None):
         """``ZeroMomentAllocation`` for d* (memoised: it depends on d* only), or, with
@@ -180,6 +182,27 @@ class ZeroMomentLaw:
             q_delta=np.array(q_delta), omega_delta=np.array(omega_delta), nu=np.array(nu))
 
 
+    def kernel_params(self, period_s):
+        """The ``params`` array of ``compiled_law.zero_moment_tick``."""
+        G = self.gains
+        return np.array([self.m, self.g, G.k_pp, G.k_pd, G.k_delta, G.k_ap, G.k_ad,
+                         float(self.OMEGA_DD_FORMS.index(self.omega_dd_form)), period_s])
+
+    def tick(self, params, x_c, state, p_r, d_star, q_r, k_q, health, out):
+        """The compiled law (``compiled_law.zero_moment_tick``, the same maths as
+        ``evaluate`` plus the discrete step of x_c over ``params``' period) into ``out``
+        at the Drake free-body ``state``; ``health`` None: every rotor whole."""
+        key = (d_star.tobytes(), None if health is None else health.tobytes())
+        arrays = self._arrays.get(key)
+        if arrays is None:
+            alloc = self.allocation(d_star, health)
+            arrays = self._arrays[key] = (alloc.M_K_pinv, alloc.u_bar, alloc.d_star)
+        M_K_pinv, u_bar, d = arrays
+        compiled_law.zero_moment_tick(params, M_K_pinv, u_bar, d, self.J, x_c, state, p_r,
+                                      q_r, k_q, out)
+        return out
+
+
 class ZeroMomentController(LeafSystem):
     """Zero-moment-direction multirotor controller (Michieletto et al. 2020).
 
@@ -232,14 +255,22 @@ class ZeroMomentController(LeafSystem):
             self._xc = self.DeclareDiscreteState(x_c0)
             u0 = law.allocation(self.d_star).u_bar * f0
             self._u = self.DeclareDiscreteState(u0)
-            self._diag = {name: self.DeclareDiscreteState(
-                IDENTITY if size == 4 else np.zeros(size))
-                for name, size, _ in self.DIAGNOSTICS}
+            # the diagnostics in one group (one write per tick), read by the loggers
+            diagnostics0 = np.zeros(compiled_law.U - compiled_law.DIAGNOSTICS)
+            diagnostics0[3] = 1.0  # q_delta = identity
+            self._diag = self.DeclareDiscreteState(diagnostics0)
+            self._params = law.kernel_params(self.period_s)
+            self._out = np.zeros(compiled_law.U + self.n)
             self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
             self._u_out = self.DeclareStateOutputPort("rotor_command", self._u)
             self._xc_out = self.DeclareStateOutputPort("controller_state", self._xc)
-            for name, _, _ in self.DIAGNOSTICS:
-                self.DeclareStateOutputPort(name, self._diag[name])
+            start = 0
+            for name, size, _ in self.DIAGNOSTICS:
+                self.DeclareVectorOutputPort(
+                    name, size, lambda c, out, rows=slice(start, start + size): out.SetFromVector(
+                        c.get_discrete_state(self._diag).get_value()[rows]),
+                    prerequisites_of_calc={self.xd_ticket()})
+                start += size
         else:
             self._xc = self.DeclareContinuousState(BasicVector(x_c0))
             # One evaluation of the law per context change, shared by the derivatives
@@ -278,6 +309,12 @@ class ZeroMomentController(LeafSystem):
         else:
             context.SetContinuousState(x)
 
+    def _check_force(self, context, f):
+        if not abs(f) > 1e-6 * self.law.m * self.law.g:
+            raise SimulationFailure(context.get_time(),
+                                    f"controller state f = {f:.3g} N reached 0 (eq. (28) "
+                                    "is singular there)")
+
     def _law(self, context):
         x_c = self._controller_state(context)
         p, q, v, omega = split_free_body_state(self._state_in.Eval(context))
@@ -286,10 +323,7 @@ class ZeroMomentController(LeafSystem):
         k_q = (float(self._k_q_in.Eval(context)[0]) if self._k_q_in.HasValue(context)
                else self.law.gains.k_q)
         f = x_c[4]
-        if not abs(f) > 1e-6 * self.law.m * self.law.g:
-            raise SimulationFailure(context.get_time(),
-                                    f"controller state f = {f:.3g} N reached 0 (eq. (28) "
-                                    "is singular there)")
+        self._check_force(context, f)
         # q_d is normalised (continuous mode lets its norm drift); q_r is taken as unit.
         q_d = x_c[:4] / float(x_c[:4] @ x_c[:4]) ** 0.5
         health = self._health_in.Eval(context) if self._health_in.HasValue(context) else None
@@ -302,16 +336,25 @@ class ZeroMomentController(LeafSystem):
                                     f"{np.round(health, 3).tolist()}: {e}") from e
 
     def _update(self, context, discrete_state):
-        out = self._law(context)
-        x_c = self._controller_state(context).tolist()
-        h = self.period_s
-        q_d = _qmul(x_c[:4], quat_exp(out.omega_d * h).tolist())  # exact step of (26)
-        n = _dot(q_d[1:], q_d[1:]) + q_d[0] * q_d[0]
-        discrete_state.set_value(self._xc, np.array([x / n ** 0.5 for x in q_d]
-                                                    + [x_c[4] + h * out.f_dot]))
-        discrete_state.set_value(self._u, out.u)
-        for name, _, attr in self.DIAGNOSTICS:
-            discrete_state.set_value(self._diag[name], getattr(out, attr))
+        """One tick through the compiled law (``ZeroMomentLaw.tick``)."""
+        x_c = context.get_discrete_state(self._xc).get_value()
+        self._check_force(context, x_c[4])
+        law = self.law
+        d = self._d_in.Eval(context) if self._d_in.HasValue(context) else self.d_star
+        q_r = self._q_r_in.Eval(context) if self._q_r_in.HasValue(context) else IDENTITY
+        k_q = (self._k_q_in.Eval(context)[0] if self._k_q_in.HasValue(context)
+               else law.gains.k_q)
+        health = self._health_in.Eval(context) if self._health_in.HasValue(context) else None
+        try:
+            out = law.tick(self._params, x_c, self._state_in.Eval(context),
+                           self._p_r_in.Eval(context), d, q_r, k_q, health, self._out)
+        except ConfigError as e:  # the known rotor set cannot produce the allocation
+            raise SimulationFailure(context.get_time(), f"with rotor health "
+                                    f"{np.round(health, 3).tolist()}: {e}") from e
+        U = compiled_law.U
+        discrete_state.set_value(self._xc, out[0:5])
+        discrete_state.set_value(self._diag, out[compiled_law.DIAGNOSTICS:U])
+        discrete_state.set_value(self._u, out[U:])
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         out = self._law_output.Eval(context)

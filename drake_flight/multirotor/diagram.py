@@ -30,7 +30,7 @@ from drake_flight.multirotor.vehicle import (
 from drake_flight.multirotor.sdf import vehicle_sdf
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
 from drake_flight.multirotor.rotor_drive import (
-    ROTOR_FAULTS, EscQuantizer, RotorFaults, make_motor, make_thrust_command)
+    ROTOR_FAULTS, Esc, RotorFaults, make_motor, make_thrust_command)
 from drake_flight.multirotor.controller import ZeroMomentController, ZeroMomentLaw
 from drake_flight.multirotor.interactive import operator_controls
 
@@ -187,7 +187,7 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
     loggers["rotor_command"] = command
     motor = None
     if nonideal.any_actuator():
-        esc = builder.AddNamedSystem("esc", EscQuantizer(
+        esc = builder.AddSystem(Esc(
             n=n, min_speed=vehicle.min_rotor_speed_rad_s,
             max_speed=vehicle.max_rotor_speed_rad_s,
             bits=nonideal.esc_quantization.bits if nonideal.esc_quantization.enabled else 0,
@@ -261,10 +261,10 @@ def set_initial_conditions(built, root_context):
             built.controller.GetMyMutableContextFromRoot(root_context), q_d=q_d, f=f)
     u0 = built.controller.law.allocation(built.controller.d_star).u_bar * f
     for block in built.held_blocks:
-        ctx = block.GetMyMutableContextFromRoot(root_context)
-        if isinstance(block, EscQuantizer):
-            ctx.SetDiscreteState(block.speed_command(u0))
+        if isinstance(block, Esc):
+            block.set_speed_command(root_context, block.speed_command(u0))
             continue
+        ctx = block.GetMyMutableContextFromRoot(root_context)
         size = ctx.get_discrete_state_vector().size()
         ctx.SetDiscreteState(np.tile(built.initial_state, size // STATE_SIZE))
     if built.motor is not None and built.motor.num_discrete_state_groups():

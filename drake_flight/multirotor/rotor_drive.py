@@ -6,49 +6,62 @@ Speeds s are rotor speed magnitudes in rad/s; the rotors spin one way (their sig
 the thrust command u_i = sigma_i |omega_i| omega_i = s_i^2 >= 0 and a negative u from the
 controller saturates at the ESC's minimum speed.
 The motor is a C++ ``LinearSystem``, the speed-to-thrust stage a ``SymbolicVectorSystem``
-(C++); the ESC is a small numpy LeafSystem evaluated once per controller tick.
+(C++), the ESC a quantiser and a hold (C++): nothing here runs Python during a simulation.
 """
 
 import numpy as np
-from pydrake.symbolic import MakeVectorVariable
-from pydrake.systems.framework import LeafSystem
-from pydrake.systems.primitives import LinearSystem, SymbolicVectorSystem
+from pydrake.symbolic import MakeVectorVariable, floor, sqrt
+from pydrake.symbolic import max as max_, min as min_
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import LinearSystem, SymbolicVectorSystem, ZeroOrderHold
 
 from drake_flight.core.faults import FaultKind
 
 
-class EscQuantizer(LeafSystem):
+class Esc(Diagram):
     """ESC: latches the rotor input u (n, (rad/s)^2) and outputs a speed command (rad/s).
 
     s = clamp(sqrt(max(u, 0)), min_speed, max_speed), rounded to the nearest of 2^bits
     levels over [min_speed, max_speed] when ``bits`` > 0 (``bits`` = 0: no rounding).
     It samples its input every ``period_s`` s at ``offset_s`` (the scenario uses the
     controller period, offset by one plant step: a 1 ms ESC latency by default) and
-    holds the result in its state, so nothing is recomputed between samples.
+    holds the result. All C++: a ``SymbolicVectorSystem`` quantiser read only by a
+    ``ZeroOrderHold`` (so the quantiser runs once per sample, not per plant step).
     Ports: input ``rotor_command``, output ``speed_command``.
     """
 
-    def __init__(self, *, n, min_speed, max_speed, bits, period_s, offset_s=0.0,
-                 initial_speed=None):
+    def __init__(self, *, n, min_speed, max_speed, bits, period_s, offset_s=0.0):
         super().__init__()
         self.min_speed, self.max_speed, self.bits = float(min_speed), float(max_speed), bits
         self.step = quantisation_step(min_speed=min_speed, max_speed=max_speed,
                                       bits=bits) if bits > 0 else 0.0
-        self._u = self.DeclareVectorInputPort("rotor_command", n)
-        s0 = np.zeros(n) if initial_speed is None else np.asarray(initial_speed, float)
-        self._s = self.DeclareDiscreteState(s0)
-        self.DeclarePeriodicDiscreteUpdateEvent(period_s, offset_s, self._update)
-        self.DeclareStateOutputPort("speed_command", self._s)
+        u = MakeVectorVariable(n, "u")
+        speeds = []
+        for u_i in u:
+            s = min_(max_(sqrt(max_(u_i, 0.0)), self.min_speed), self.max_speed)
+            if self.step:  # round half up (numpy's round: half to even; ties only)
+                s = self.min_speed + self.step * floor((s - self.min_speed) / self.step + 0.5)
+            speeds.append(s)
+        builder = DiagramBuilder()
+        quantiser = builder.AddNamedSystem("quantiser", SymbolicVectorSystem(
+            input=u, output=speeds))
+        self.hold = builder.AddNamedSystem("hold", ZeroOrderHold(period_s, n, offset_s))
+        builder.Connect(quantiser.get_output_port(), self.hold.get_input_port())
+        builder.ExportInput(quantiser.get_input_port(), "rotor_command")
+        builder.ExportOutput(self.hold.get_output_port(), "speed_command")
+        builder.BuildInto(self)
+        self.set_name("esc")
 
     def speed_command(self, u):
-        """The quantised speed (rad/s) for rotor inputs u."""
+        """The quantised speed (rad/s) for rotor inputs u (numpy; the same maths)."""
         s = np.clip(np.sqrt(np.maximum(u, 0.0)), self.min_speed, self.max_speed)
         if self.step:
-            s = self.min_speed + self.step * np.round((s - self.min_speed) / self.step)
+            s = self.min_speed + self.step * np.floor((s - self.min_speed) / self.step + 0.5)
         return s
 
-    def _update(self, context, discrete_state):
-        discrete_state.set_value(self._s, self.speed_command(self._u.Eval(context)))
+    def set_speed_command(self, root_context, speeds):
+        """Set the held speed command (rad/s) in a diagram's root context."""
+        self.hold.GetMyMutableContextFromRoot(root_context).SetDiscreteState(speeds)
 
 
 def quantisation_step(*, min_speed, max_speed, bits):

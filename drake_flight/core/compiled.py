@@ -1,0 +1,32 @@
+"""Compiled kernels: ``kernel`` is numba's ``njit`` with an on-disk cache.
+
+Each controller keeps its readable law (plain numpy / floats) and runs a compiled
+transcription of it once per tick; tests check the two agree to 1e-10 on random states.
+Kernels compile on their first call (a few seconds per paper, once per machine): the
+machine code is cached under ``$NUMBA_CACHE_DIR`` if the user set it, else under the
+user's cache directory (``$XDG_CACHE_HOME`` or ``~/.cache``)``/drake_flight/numba``, so a
+read-only install (site-packages) still keeps its cache and later runs start at once.
+No C/C++ compiler is needed: numba and llvmlite come as wheels.
+"""
+
+import os
+from pathlib import Path
+
+
+def cache_dir():
+    """Where compiled kernels are cached (see the module docstring)."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return Path(os.environ["NUMBA_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "drake_flight" / "numba"
+
+
+os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
+
+import numba  # noqa: E402  (after NUMBA_CACHE_DIR is set)
+
+
+def kernel(fn):
+    """``fn`` compiled (no Python objects inside, no fast-math: IEEE results, so the
+    compiled path matches its numpy reference to rounding), cached on disk."""
+    return numba.njit(cache=True, nogil=True)(fn)
