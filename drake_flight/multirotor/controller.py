@@ -22,6 +22,7 @@ that omega_d' contributes to d(omega_d)/dt (the paper's (33) covers k_q = 0 only
 """
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -29,6 +30,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_flight.core.errors import ConfigError, SimulationFailure
 from drake_flight.core.quaternion import IDENTITY
+from drake_flight.core.scratch import declare_scratch
 from drake_flight.core.vec3 import (
     conj as _conj, cross as _cross, dot as _dot, qmul as _qmul, rotate as _rotate)
 from drake_flight.core.constants import GRAVITY
@@ -82,7 +84,7 @@ class ZeroMomentLaw:
         self.J_list = self.J.tolist()
         self.gains = gains
         self._allocations = {}
-        self._arrays = {}  # (d*, health) as bytes -> the allocation's arrays, for ``tick``
+        self._constants = {}  # (params, d*, health) as bytes -> ``tick``'s kernel constants
 
     def allocation(self, d_star, health=None):
         """``ZeroMomentAllocation`` for d* (memoised: it depends on d* only), or, with
@@ -192,15 +194,21 @@ class ZeroMomentLaw:
         """The compiled law (``compiled_law.zero_moment_tick``, the same maths as
         ``evaluate`` plus the discrete step of x_c over ``params``' period) into ``out``
         at the Drake free-body ``state``; ``health`` None: every rotor whole."""
-        key = (d_star.tobytes(), None if health is None else health.tobytes())
-        arrays = self._arrays.get(key)
-        if arrays is None:
-            alloc = self.allocation(d_star, health)
-            arrays = self._arrays[key] = (alloc.M_K_pinv, alloc.u_bar, alloc.d_star)
-        M_K_pinv, u_bar, d = arrays
-        compiled_law.zero_moment_tick(params, M_K_pinv, u_bar, d, self.J, x_c, state, p_r,
-                                      q_r, k_q, out)
+        compiled_law.zero_moment_tick(self.kernel_constants(params, d_star, health), x_c,
+                                      state, p_r, q_r, k_q, out)
         return out
+
+    def kernel_constants(self, params, d_star, health=None):
+        """The kernel's ``constants`` (``compiled_law.pack_constants``) for ``params``
+        (``kernel_params``), d* and ``health``, memoised."""
+        key = (params.tobytes(), d_star.tobytes(),
+               None if health is None else health.tobytes())
+        constants = self._constants.get(key)
+        if constants is None:
+            alloc = self.allocation(d_star, health)
+            constants = self._constants[key] = compiled_law.pack_constants(
+                params, self.J, alloc.d_star, alloc.u_bar, alloc.M_K_pinv)
+        return constants
 
 
 class ZeroMomentController(LeafSystem):
@@ -260,7 +268,12 @@ class ZeroMomentController(LeafSystem):
             diagnostics0[3] = 1.0  # q_delta = identity
             self._diag = self.DeclareDiscreteState(diagnostics0)
             self._params = law.kernel_params(self.period_s)
-            self._out = np.zeros(compiled_law.U + self.n)
+            self._f_min = 1e-6 * law.m * law.g
+            self._scratch = declare_scratch(self, self._new_scratch)
+            # compile (first use on this machine) or load the kernel now, not in the run
+            hover = np.concatenate([IDENTITY, np.zeros(9)])
+            law.tick(self._params, x_c0, hover, np.zeros(3), self.d_star, IDENTITY, 0.0,
+                     None, self._new_scratch().out)
             self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
             self._u_out = self.DeclareStateOutputPort("rotor_command", self._u)
             self._xc_out = self.DeclareStateOutputPort("controller_state", self._xc)
@@ -310,6 +323,7 @@ class ZeroMomentController(LeafSystem):
             context.SetContinuousState(x)
 
     def _check_force(self, context, f):
+        """``SimulationFailure`` once the thrust f is numerically 0."""
         if not abs(f) > 1e-6 * self.law.m * self.law.g:
             raise SimulationFailure(context.get_time(),
                                     f"controller state f = {f:.3g} N reached 0 (eq. (28) "
@@ -335,22 +349,38 @@ class ZeroMomentController(LeafSystem):
             raise SimulationFailure(context.get_time(), f"with rotor health "
                                     f"{np.round(health, 3).tolist()}: {e}") from e
 
+    def _new_scratch(self):
+        """Per-context: the kernel's output buffer and, once known, which optional
+        inputs are connected (fixed once a diagram is built)."""
+        return SimpleNamespace(out=np.zeros(compiled_law.U + self.n), connected=None,
+                               constants={})
+
     def _update(self, context, discrete_state):
-        """One tick through the compiled law (``ZeroMomentLaw.tick``)."""
+        """One tick through the compiled law (``compiled_law.zero_moment_tick``)."""
         x_c = context.get_discrete_state(self._xc).get_value()
-        self._check_force(context, x_c[4])
-        law = self.law
-        d = self._d_in.Eval(context) if self._d_in.HasValue(context) else self.d_star
-        q_r = self._q_r_in.Eval(context) if self._q_r_in.HasValue(context) else IDENTITY
-        k_q = (self._k_q_in.Eval(context)[0] if self._k_q_in.HasValue(context)
-               else law.gains.k_q)
-        health = self._health_in.Eval(context) if self._health_in.HasValue(context) else None
-        try:
-            out = law.tick(self._params, x_c, self._state_in.Eval(context),
-                           self._p_r_in.Eval(context), d, q_r, k_q, health, self._out)
-        except ConfigError as e:  # the known rotor set cannot produce the allocation
-            raise SimulationFailure(context.get_time(), f"with rotor health "
-                                    f"{np.round(health, 3).tolist()}: {e}") from e
+        if not abs(x_c[4]) > self._f_min:
+            self._check_force(context, x_c[4])
+        scratch = self._scratch(context)
+        if scratch.connected is None:
+            scratch.connected = tuple(port.HasValue(context) for port in (
+                self._d_in, self._q_r_in, self._k_q_in, self._health_in))
+        has_d, has_q_r, has_k_q, has_health = scratch.connected
+        d = self._d_in.Eval(context) if has_d else self.d_star
+        health = self._health_in.Eval(context) if has_health else None
+        key = (d.tobytes(), None if health is None else health.tobytes())
+        constants = scratch.constants.get(key)
+        if constants is None:
+            try:
+                constants = scratch.constants[key] = self.law.kernel_constants(
+                    self._params, d, health)
+            except ConfigError as e:  # the known rotor set cannot produce the allocation
+                raise SimulationFailure(context.get_time(), f"with rotor health "
+                                        f"{np.round(health, 3).tolist()}: {e}") from e
+        out = scratch.out
+        compiled_law.zero_moment_tick(
+            constants, x_c, self._state_in.Eval(context), self._p_r_in.Eval(context),
+            self._q_r_in.Eval(context) if has_q_r else IDENTITY,
+            self._k_q_in.Eval(context)[0] if has_k_q else self.law.gains.k_q, out)
         U = compiled_law.U
         discrete_state.set_value(self._xc, out[0:5])
         discrete_state.set_value(self._diag, out[compiled_law.DIAGNOSTICS:U])
