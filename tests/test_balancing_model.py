@@ -438,3 +438,46 @@ def test_lemma_2_steady_swing_is_set_by_the_task_inverse_not_the_postural_gains(
             assert_allclose(norm, bound, rtol=1e-3)
         else:
             assert norm > 10 * bound
+
+
+@pytest.mark.parametrize("feet", ["one_foot", "two_feet"])
+@pytest.mark.parametrize("inverse", ["moore_penrose", "inertia_weighted", "least_acceleration"])
+@pytest.mark.parametrize("posture", ["plain", "inertia_scaled"])
+def test_compiled_tick_matches_the_readable_control(feet, inverse, posture, rng):
+    """The compiled kernel path (``tick``) against the readable ``control``, to 1e-10 of
+    the torques' scale, on random states, both laws; on two feet at states where no
+    inequality of (16) is active (both take the exact equality-constrained optimum)."""
+    from drake_flight.balancing.diagram import build_balancing_diagram
+    from drake_flight.core.config import load_scenario
+
+    damping = ["balancing.pseudo_inverse_damping=0.01"] if inverse == "moore_penrose" else []
+    scenario = load_scenario(f"balancing_{feet}_stable", [
+        f"balancing.pseudo_inverse={inverse}",
+        f"balancing.gains.classical_posture={posture}", *damping])
+    built = build_balancing_diagram(scenario)
+    c, m = built.controller, built.model
+    com = m.compute(built.initial_state, []).com
+    checked = 0
+    spread = 1.0 if feet == "one_foot" else 0.2  # two feet: inside the contact limits
+    for variant in ("classical", "stable"):
+        for _ in range(8):
+            x = built.initial_state.copy()
+            x[m.joint_q] += rng.normal(size=c.n) * 0.02 * spread
+            x[m.nq:] = rng.normal(size=m.nv) * 0.1 * spread
+            ref = np.concatenate([com + rng.normal(size=3) * 0.003, rng.normal(size=3) * 0.01,
+                                  rng.normal(size=3) * 0.01])
+            integral = rng.normal(size=3) * 0.1
+            tau, f, H_tilde, _, _, status = c.control(x, ref, integral, variant=variant)
+            tau_c, f_c, H_tilde_c, status_c, q_j = c.tick(x, ref, integral, variant=variant)
+            if len(c.feet) == 2:
+                C, d = c.wrench_constraints(m.compute(x, c.feet).sole_rotations)
+                if not np.all(C @ f <= d - 1e-6):
+                    continue  # an active inequality: OSQP's accuracy, not this test's
+            scale = max(1.0, np.abs(tau).max())
+            assert_allclose(tau_c, tau, rtol=0, atol=1e-10 * scale)
+            assert_allclose(f_c, f, rtol=0, atol=1e-10 * max(1.0, np.abs(f).max()))
+            assert_allclose(H_tilde_c, H_tilde, rtol=0, atol=1e-10 * max(1, np.abs(H_tilde).max()))
+            assert status_c == status == 1.0
+            assert_allclose(q_j, x[m.joint_q])
+            checked += 1
+    assert checked >= 6

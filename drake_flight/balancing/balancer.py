@@ -45,6 +45,7 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
+from drake_flight.balancing import compiled_balancer
 from drake_flight.core.linalg import solve_spd
 from drake_flight.core.quaternion import skew
 from drake_flight.core.constants import GRAVITY
@@ -145,14 +146,20 @@ class MomentumBalancer(LeafSystem):
         k_i = np.asarray(gains.k_i, float)
         self.K_i_of = {"stable": np.diag(k_i),
                        "classical": np.diag(np.concatenate([k_i[:3], np.zeros(3)]))}  # (12)
+        # the same gains as the compiled kernel takes them (diagonals, codes)
+        self._k_p = np.asarray(gains.k_p, float)
+        self._k_i_of = {name: np.diag(K).copy() for name, K in self.K_i_of.items()}
+        self._posture_code = CLASSICAL_POSTURES.index(gains.classical_posture)
+        self._inverse_code = ("moore_penrose", "inertia_weighted",
+                              "least_acceleration").index(pseudo_inverse)
         self.K_i = self.K_i_of[variant]
         x0 = np.asarray(initial_state, float)
         self.q_d = x0[model.joint_q]
         q0 = model.compute(x0, self.feet)
         J_bar = q0.lemma1.jacobian(q0.J)
         J_G = -q0.lemma1.M_b @ np.linalg.solve(J_bar[0:6, 0:6], J_bar[0:6, 6:])  # (20)
-        self.J_G_omega_d = J_G[3:6]
-        self.M_j_d = q0.lemma1.M_j
+        self.J_G_omega_d = np.ascontiguousarray(J_G[3:6])
+        self.M_j_d = np.ascontiguousarray(q0.lemma1.M_j)
         self._state = self.DeclareVectorInputPort("state", model.nq + model.nv)
         self._ref = self.DeclareVectorInputPort("com_reference", 9)
         # optional: the law per tick (0 classical, 1 stable; unconnected: ``variant``)
@@ -178,6 +185,7 @@ class MomentumBalancer(LeafSystem):
             self.osqp, self.options = osqp(eps=1e-6, adaptive_rho_interval=5)
         self._scratch = declare_scratch(self, self.new_workspace)
         self._offline = self.new_workspace()  # for calls outside a simulation
+        self.tick(x0, np.concatenate([q0.com, np.zeros(6)]), np.zeros(3))  # JIT now
 
     def new_workspace(self):
         """Scratch of one context: the model's plant scratch and, on two feet, the QP (16)
@@ -232,6 +240,12 @@ class MomentumBalancer(LeafSystem):
         f = equality_constrained_minimum(H, g, A_eq, b_eq)
         if np.all(C @ f <= d + 1e-9):  # no inequality active: f is the QP's optimum, exactly
             return f, 1.0
+        return self._solve_with_osqp(H, g, A_eq, b_eq, C, d, warm_start, ws)
+
+    def _solve_with_osqp(self, H, g, A_eq, b_eq, C, d, warm_start, ws):
+        """(f, status) of min 1/2 f^T H f + g^T f s.t. A_eq f = b_eq, C f <= d by OSQP
+        on the workspace's program (updated in place, warm-started); a failure keeps
+        ``warm_start`` (status 0, cause in ``ws.failure_cause``)."""
         ws.cost.evaluator().UpdateCoefficients(H, g, 0.0, True)
         ws.equality.evaluator().UpdateCoefficients(A_eq, b_eq)
         ws.inequality.evaluator().UpdateCoefficients(C, self.no_lower_bounds, d)
@@ -321,13 +335,38 @@ class MomentumBalancer(LeafSystem):
                                             warm, ws)
         return a + T_f @ f, f, H_tilde, H_star, q, status
 
+    def tick(self, x, ref, integral_omega, t=0.0, warm_start=None, workspace=None,
+             variant=None):
+        """(tau, f, H~, status): ``control`` through the compiled kernel
+        (``compiled_balancer.balancer_tick``); the QP (16) goes to OSQP only when its
+        equality-constrained minimiser violates an inequality."""
+        ws = workspace or self._offline
+        variant = variant or self.variant
+        p = self.model.plant_terms(x, self.feet, scratch=ws.plant)
+        law = 1 if variant == "stable" else 0
+        a, f, H_tilde, Hqp, gqp, A_eq, b_eq, T_f = compiled_balancer.balancer_tick(
+            p.M, p.com, p.p_B, p.M_ahead, p.com_ahead, p.p_B_ahead, p.eps, p.h, p.nu, p.J,
+            p.J_dot_nu, p.q_j, p.q_j_dot, p.sole_positions, ref, integral_omega,
+            self.model.mass, GRAVITY, self._k_p, self._k_i_of[variant], self.posture_kp,
+            self.posture_kd, self.q_d, self.M_j_d, self.J_G_omega_d, law,
+            self._posture_code, self._inverse_code, self.pseudo_inverse_damping,
+            self.contact.regularisation)
+        if len(self.feet) == 1:
+            return a, f, H_tilde, 1.0, p.q_j
+        C, d = self.wrench_constraints(p.sole_rotations)
+        status = 1.0
+        if not np.all(C @ f <= d + 1e-9):  # an inequality is active: OSQP
+            warm = np.zeros(12) if warm_start is None else warm_start
+            f, status = self._solve_with_osqp(Hqp, gqp, A_eq, b_eq, C, d, warm, ws)
+        return a + T_f @ f, f, H_tilde, status, p.q_j
+
     def _update(self, context, state):
         integral = context.get_discrete_state(self._integral).get_value()
         variant = None
         if self._law.HasValue(context):
             variant = "stable" if self._law.Eval(context)[0] >= 0.5 else "classical"
         ws = self._scratch(context)
-        tau, f, H_tilde, _, q, status = self.control(
+        tau, f, H_tilde, status, q_j = self.tick(
             self._state.Eval(context), self._ref.Eval(context), integral, context.get_time(),
             context.get_discrete_state(self._wrench).get_value(), ws, variant)
         failures = qp_failure_policy(
@@ -339,7 +378,7 @@ class MomentumBalancer(LeafSystem):
         state.set_value(self._tau, tau)
         state.set_value(self._wrench, f)
         for name, value in (("momentum_error", H_tilde),
-                            ("joint_error_norm", [np.linalg.norm(q.q_j - self.q_d)]),
+                            ("joint_error_norm", [np.linalg.norm(q_j - self.q_d)]),
                             ("qp_status", [status]), ("qp_failures", failures)):
             state.set_value(self._out[name], np.asarray(value, float))
 

@@ -38,6 +38,27 @@ class BalancingQuantities:
     q_j_dot: np.ndarray
 
 
+@dataclass
+class PlantTerms:
+    """What ``BalancingModel.plant_terms`` reads off the plant (paper order)."""
+
+    M: np.ndarray
+    com: np.ndarray
+    p_B: np.ndarray  # base origin
+    M_ahead: np.ndarray  # the same three at x advanced by eps along q_dot
+    com_ahead: np.ndarray
+    p_B_ahead: np.ndarray
+    eps: float  # s
+    h: np.ndarray
+    nu: np.ndarray
+    J: np.ndarray  # stacked contact Jacobians (6 per foot)
+    J_dot_nu: np.ndarray
+    sole_positions: np.ndarray  # (feet, 3)
+    sole_rotations: np.ndarray  # (feet, 3, 3)
+    q_j: np.ndarray
+    q_j_dot: np.ndarray
+
+
 class BalancingModel:
     """Evaluates ``BalancingQuantities`` on a scratch plant context: ``scratch`` from
     ``new_scratch()`` (one per Drake context in the balancer), or its own default one for
@@ -80,45 +101,56 @@ class BalancingModel:
         v[0:3] -= skew(com - p_B) @ v[3:6]  # X of (4b)
         return v
 
-    def compute(self, x, feet, eps=1e-7, scratch=None):
-        """Quantities at Drake state ``x`` for the contact feet named in ``feet``
-        (``scratch``: a ``new_scratch()`` to evaluate on; default the model's own)."""
+    def plant_terms(self, x, feet, eps=1e-7, scratch=None):
+        """The Drake evaluations a tick needs at state ``x`` (``PlantTerms``), nothing
+        else: the paper-order mass matrix, CoM and base origin at x and at x advanced by
+        ``eps`` seconds along q_dot = N(q) v (for T_dot nu), h, and per foot in ``feet``
+        its Jacobian, J_dot nu and sole pose (``scratch``: a ``new_scratch()``)."""
         ctx, forces = (self.context, self.forces) if scratch is None \
             else (scratch.context, scratch.forces)
         plant, W = self.plant, self.plant.world_frame()
         nq = self.nq
         v = x[nq:]
-        nu = v[self.order]
-        # T_dot nu by a forward difference of T(q) nu along q_dot = N(q) v (only T's first
-        # six rows depend on q); ``eps`` is the step in seconds.
         plant.SetPositionsAndVelocities(ctx, x)
         xs = x.copy()
         xs[:nq] += eps * plant.MapVelocityToQDot(ctx, v)
         xs[:4] /= np.linalg.norm(xs[:4])
-        ahead = self._centroidal_velocity(*self._paper_mass_matrix(xs, ctx), nu)
+        ahead = self._paper_mass_matrix(xs, ctx)
         M, com, p_B = self._paper_mass_matrix(x, ctx)
+        h = bias_and_gravity(plant, ctx, forces)[self.order]
+        n_f = len(feet)
+        J, J_dot_nu = np.zeros((6 * n_f, self.nv)), np.zeros(6 * n_f)
+        ps, Rs = np.zeros((n_f, 3)), np.zeros((n_f, 3, 3))
+        for k, name in enumerate(feet):
+            frame = self.feet[name]
+            J[6 * k:6 * k + 6] = spatial_jacobian_to_paper(plant.CalcJacobianSpatialVelocity(
+                ctx, JacobianWrtVariable.kV, frame, np.zeros(3), W, W), self.order)
+            a = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, frame,
+                                                  np.zeros(3), W, W)
+            J_dot_nu[6 * k:6 * k + 3], J_dot_nu[6 * k + 3:6 * k + 6] = \
+                a.translational(), a.rotational()
+            X = frame.CalcPoseInWorld(ctx)
+            ps[k], Rs[k] = X.translation(), X.rotation().matrix()
+        return PlantTerms(M=M, com=com, p_B=p_B, M_ahead=ahead[0], com_ahead=ahead[1],
+                          p_B_ahead=ahead[2], eps=eps, h=h, nu=v[self.order], J=J,
+                          J_dot_nu=J_dot_nu, sole_positions=ps, sole_rotations=Rs,
+                          q_j=x[self.joint_q], q_j_dot=v[self.joint_v])
+
+    def compute(self, x, feet, eps=1e-7, scratch=None):
+        """Quantities at Drake state ``x`` for the contact feet named in ``feet``
+        (``scratch``: a ``new_scratch()`` to evaluate on; default the model's own)."""
+        t = self.plant_terms(x, feet, eps, scratch)
+        M, com, p_B, nu = t.M, t.com, t.p_B, t.nu
+        # T_dot nu by a forward difference of T(q) nu along q_dot (only T's first six
+        # rows depend on q); ``eps`` is the step in seconds.
+        ahead = self._centroidal_velocity(t.M_ahead, t.com_ahead, t.p_B_ahead, nu)
         T_dot_nu = np.zeros(self.nv)
         lemma1 = block_diagonalize(M, p_B, com)
         T_dot_nu[0:6] = (ahead - lemma1.T[0:6] @ nu) / eps
-        h = bias_and_gravity(plant, ctx, forces)[self.order]
-        h_bar = lemma1.generalized_forces(h - M @ (lemma1.T_inv @ T_dot_nu))
+        h_bar = lemma1.generalized_forces(t.h - M @ (lemma1.T_inv @ T_dot_nu))
         H = M[0:6] @ nu  # spatial momentum about the base origin, (linear, angular) ...
         H[3:6] -= skew(com - p_B) @ H[0:3]  # ... shifted to the CoM
-        Js, Jdots, ps, Rs = [], [], [], []
-        for name in feet:
-            frame = self.feet[name]
-            J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame,
-                                                  np.zeros(3), W, W)
-            Js.append(spatial_jacobian_to_paper(J, self.order))
-            a = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, frame,
-                                                  np.zeros(3), W, W)
-            Jdots.append(np.concatenate([a.translational(), a.rotational()]))
-            X = frame.CalcPoseInWorld(ctx)
-            ps.append(X.translation())
-            Rs.append(X.rotation().matrix())
         return BalancingQuantities(
-            mass=self.mass, com=com, nu=nu, M=M, h=h, lemma1=lemma1, h_bar=h_bar, H=H,
-            J=np.vstack(Js) if Js else np.zeros((0, self.nv)),
-            J_dot_nu=np.concatenate(Jdots) if Jdots else np.zeros(0),
-            sole_positions=np.array(ps), sole_rotations=np.array(Rs),
-            q_j=x[self.joint_q], q_j_dot=v[self.joint_v])
+            mass=self.mass, com=com, nu=nu, M=M, h=t.h, lemma1=lemma1, h_bar=h_bar, H=H,
+            J=t.J, J_dot_nu=t.J_dot_nu, sole_positions=t.sole_positions,
+            sole_rotations=t.sole_rotations, q_j=t.q_j, q_j_dot=t.q_j_dot)

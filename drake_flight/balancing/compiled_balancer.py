@@ -1,0 +1,123 @@
+"""The balancer's algebra of ``MomentumBalancer.control`` as one compiled kernel.
+
+``balancer_tick`` takes what the plant gives (``BalancingModel.plant_terms``) and does
+the rest of a tick in compiled code: Lemma 1 (T, T^-1, M_bar), T_dot nu by the forward
+difference, h_bar, the centroidal momentum, (11a), J_bar, Lambda and its pseudo-inverse,
+N_Lambda, the postural torque (15c)/(23), tau*(f) = a + T_f f and, on one foot, (13) and
+tau; on two feet the QP (16)'s matrices, its equality-constrained minimiser and whether
+every inequality holds there (then it is the optimum). The same maths as the readable
+``control`` (tests check the two agree to 1e-10 on random states); the linear solves are
+LU instead of Cholesky, which changes results at rounding level only.
+
+Codes: ``law`` 0 classical, 1 stable; ``posture`` 0 plain, 1 inertia_scaled (classical
+only); ``inverse`` 0 moore_penrose, 1 inertia_weighted, 2 least_acceleration.
+"""
+
+import numpy as np
+
+from drake_flight.core.compiled import kernel
+
+
+@kernel
+def _skew(v):
+    S = np.zeros((3, 3))
+    S[0, 1], S[0, 2], S[1, 2] = -v[2], v[1], -v[0]
+    S[1, 0], S[2, 0], S[2, 1] = v[2], -v[1], v[0]
+    return S
+
+
+@kernel
+def _centroidal_velocity(M, com, p_B, nu):
+    """First six rows of T(q) nu (``BalancingModel._centroidal_velocity``)."""
+    v = np.linalg.solve(M[0:6, 0:6], M[0:6] @ nu)
+    v[0:3] -= _skew(com - p_B) @ v[3:6]
+    return v
+
+
+@kernel
+def balancer_tick(M, com, p_B, M_ahead, com_ahead, p_B_ahead, eps, h, nu, J, J_dot_nu,
+                  q_j, q_j_dot, sole_positions, ref, integral_omega, mass, gravity, K_p,
+                  K_i, posture_kp, posture_kd, q_d, M_j_d, J_G_omega_d, law, posture,
+                  inverse, damping, regularisation):
+    """(tau (n; on two feet: a, tau*(0)), f, H_tilde, QP Hessian, QP gradient, A_eq,
+    b_eq, T_f); see the module docstring. One foot: f is (13)'s wrench and tau a + T_f f;
+    two feet: f is the equality-constrained minimiser of (16)."""
+    nv = len(nu)
+    n = nv - 6
+    # Lemma 1 (block_diagonalize)
+    S = _skew(com - p_B)
+    A = np.linalg.solve(M[0:6, 0:6], M[0:6, 6:])
+    X = np.eye(6)
+    X[0:3, 3:6] = -S
+    X_inv = np.eye(6)
+    X_inv[0:3, 3:6] = S
+    T_top = np.zeros((6, nv))
+    T_top[:, 0:6] = X
+    T_top[:, 6:] = X @ A
+    T_inv = np.eye(nv)
+    T_inv[0:6, 0:6] = X_inv
+    T_inv[0:6, 6:] = -A
+    M_j = M[6:, 6:] - np.ascontiguousarray(M[6:, 0:6]) @ A
+    M_j = 0.5 * (M_j + M_j.T)
+    # T_dot nu, h_bar, H
+    T_dot_nu = np.zeros(nv)
+    T_dot_nu[0:6] = (_centroidal_velocity(M_ahead, com_ahead, p_B_ahead, nu)
+                     - T_top @ nu) / eps
+    h_bar = T_inv.T @ (h - M @ (T_inv @ T_dot_nu))
+    H = M[0:6] @ nu
+    H[3:6] -= S @ H[0:3]
+    # (11a)
+    H_tilde = H.copy()
+    H_tilde[0:3] -= mass * ref[3:6]
+    e_q = q_j - q_d
+    I = np.zeros(6)
+    I[0:3] = mass * (com - ref[0:3])
+    I[3:6] = J_G_omega_d @ e_q if law == 1 else integral_omega
+    H_star = -K_p * H_tilde - K_i * I
+    H_star[0:3] += mass * ref[6:9]
+    # J_bar, Lambda, its pseudo-inverse, N
+    J_bar = J @ T_inv
+    J_bar_j = np.ascontiguousarray(J_bar[:, 6:])
+    Lam = np.linalg.solve(M_j, J_bar_j.T).T
+    k = Lam.shape[0]
+    if inverse == 0:
+        Lam_pinv = np.linalg.solve(Lam @ Lam.T + damping ** 2 * np.eye(k), Lam).T
+    else:
+        W_Lam_t = M_j @ Lam.T
+        if inverse == 2:
+            W_Lam_t = M_j @ W_Lam_t
+        Lam_pinv = np.linalg.solve(Lam @ W_Lam_t, W_Lam_t.T).T
+    N = np.eye(n) - Lam_pinv @ Lam
+    # postural torque (15c) / (23)
+    if law == 1:
+        shape = N @ M_j
+        postural = posture_kp * (shape @ e_q) + posture_kd * (shape @ q_j_dot)
+    elif posture == 1:
+        postural = posture_kp * (M_j_d @ e_q) + posture_kd * (M_j_d @ q_j_dot)
+    else:
+        postural = posture_kp * e_q + posture_kd * q_j_dot
+    # tau*(f) = a + T_f f
+    rhs = np.empty((nv, 1 + k))
+    rhs[:, 0] = h
+    rhs[:, 1:] = J.T
+    J_M_inv = J @ np.linalg.solve(M, rhs)
+    a = Lam_pinv @ (J_M_inv[:, 0] - J_dot_nu) + N @ (h_bar[6:] - postural)
+    T_f = -Lam_pinv @ np.ascontiguousarray(J_M_inv[:, 1:]) - N @ J_bar_j.T
+    b_eq = H_star.copy()
+    b_eq[2] += mass * gravity
+    A_eq = np.ascontiguousarray(J_bar[:, 0:6].T)
+    if k == 6:  # (13)
+        f = b_eq.copy()
+        f[3:6] -= _skew(sole_positions[0] - com) @ b_eq[0:3]
+        return a + T_f @ f, f, H_tilde, np.zeros((0, 0)), np.zeros(0), A_eq, b_eq, T_f
+    Hqp = 2.0 * (T_f.T @ T_f + regularisation * np.eye(k))
+    gqp = 2.0 * (T_f.T @ a)
+    kkt = np.zeros((k + 6, k + 6))
+    kkt[0:k, 0:k] = Hqp
+    kkt[0:k, k:] = A_eq.T
+    kkt[k:, 0:k] = A_eq
+    rhs_kkt = np.empty(k + 6)
+    rhs_kkt[0:k] = -gqp
+    rhs_kkt[k:] = b_eq
+    f = np.linalg.solve(kkt, rhs_kkt)[0:k]
+    return a, f, H_tilde, Hqp, gqp, A_eq, b_eq, T_f
