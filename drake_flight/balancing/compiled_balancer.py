@@ -44,27 +44,24 @@ def balancer_tick(M, com, p_B, M_ahead, com_ahead, p_B_ahead, eps, h, nu, J, J_d
     two feet: f is the equality-constrained minimiser of (16)."""
     nv = len(nu)
     n = nv - 6
-    # Lemma 1 (block_diagonalize)
+    # Lemma 1 (block_diagonalize), by blocks: T = [[X, X A], [0, 1]],
+    # T^-1 = [[X^-1, -A], [0, 1]], A = M_b^-1 M_bj
     S = _skew(com - p_B)
-    A = np.linalg.solve(M[0:6, 0:6], M[0:6, 6:])
-    X = np.eye(6)
-    X[0:3, 3:6] = -S
-    X_inv = np.eye(6)
-    X_inv[0:3, 3:6] = S
-    T_top = np.zeros((6, nv))
-    T_top[:, 0:6] = X
-    T_top[:, 6:] = X @ A
-    T_inv = np.eye(nv)
-    T_inv[0:6, 0:6] = X_inv
-    T_inv[0:6, 6:] = -A
+    M_b = np.ascontiguousarray(M[0:6, 0:6])
+    A = np.linalg.solve(M_b, np.ascontiguousarray(M[0:6, 6:]))
     M_j = M[6:, 6:] - np.ascontiguousarray(M[6:, 0:6]) @ A
     M_j = 0.5 * (M_j + M_j.T)
-    # T_dot nu, h_bar, H
-    T_dot_nu = np.zeros(nv)
-    T_dot_nu[0:6] = (_centroidal_velocity(M_ahead, com_ahead, p_B_ahead, nu)
-                     - T_top @ nu) / eps
-    h_bar = T_inv.T @ (h - M @ (T_inv @ T_dot_nu))
-    H = M[0:6] @ nu
+    # T_dot nu (its first six rows; the rest is 0), h_bar = T^-T (h - M T^-1 T_dot nu), H
+    T_nu = M[0:6] @ nu  # = M_b (T nu)_b before X: (T nu)_b = X M_b^-1 (M nu)_b
+    v_b = np.linalg.solve(M_b, T_nu)
+    v_b[0:3] -= S @ v_b[3:6]
+    t6 = (_centroidal_velocity(M_ahead, com_ahead, p_B_ahead, nu) - v_b) / eps
+    w = np.zeros(nv)  # T^-1 T_dot nu = [X^-1 t6; 0]
+    w[0:6] = t6
+    w[0:3] += S @ t6[3:6]
+    r = h - np.ascontiguousarray(M[:, 0:6]) @ w[0:6]
+    h_bar_j = r[6:] - A.T @ r[0:6]  # the joint rows of T^-T r
+    H = T_nu.copy()
     H[3:6] -= S @ H[0:3]
     # (11a)
     H_tilde = H.copy()
@@ -75,23 +72,27 @@ def balancer_tick(M, com, p_B, M_ahead, com_ahead, p_B_ahead, eps, h, nu, J, J_d
     I[3:6] = J_G_omega_d @ e_q if law == 1 else integral_omega
     H_star = -K_p * H_tilde - K_i * I
     H_star[0:3] += mass * ref[6:9]
-    # J_bar, Lambda, its pseudo-inverse, N
-    J_bar = J @ T_inv
-    J_bar_j = np.ascontiguousarray(J_bar[:, 6:])
-    Lam = np.linalg.solve(M_j, J_bar_j.T).T
+    # J_bar = J T^-1 by blocks, Lambda, its pseudo-inverse; N_Lambda = 1 - Lam^+ Lam is
+    # applied as v - Lam^+ (Lam v), never formed
+    J_b = np.ascontiguousarray(J[:, 0:6])
+    J_bar_b = J_b.copy()
+    J_bar_b[:, 3:6] += np.ascontiguousarray(J_b[:, 0:3]) @ S
+    J_bar_j = np.ascontiguousarray(J[:, 6:]) - J_b @ A
+    Lam = np.linalg.solve(M_j, np.ascontiguousarray(J_bar_j.T)).T.copy()
     k = Lam.shape[0]
     if inverse == 0:
-        Lam_pinv = np.linalg.solve(Lam @ Lam.T + damping ** 2 * np.eye(k), Lam).T
+        Lam_pinv = np.linalg.solve(Lam @ Lam.T + damping ** 2 * np.eye(k), Lam).T.copy()
     else:
         W_Lam_t = M_j @ Lam.T
         if inverse == 2:
             W_Lam_t = M_j @ W_Lam_t
-        Lam_pinv = np.linalg.solve(Lam @ W_Lam_t, W_Lam_t.T).T
-    N = np.eye(n) - Lam_pinv @ Lam
+        Lam_pinv = np.linalg.solve(Lam @ W_Lam_t, np.ascontiguousarray(W_Lam_t.T)).T.copy()
     # postural torque (15c) / (23)
     if law == 1:
-        shape = N @ M_j
-        postural = posture_kp * (shape @ e_q) + posture_kd * (shape @ q_j_dot)
+        u_p = M_j @ e_q
+        u_d = M_j @ q_j_dot
+        postural = posture_kp * (u_p - Lam_pinv @ (Lam @ u_p)) + posture_kd * (
+            u_d - Lam_pinv @ (Lam @ u_d))
     elif posture == 1:
         postural = posture_kp * (M_j_d @ e_q) + posture_kd * (M_j_d @ q_j_dot)
     else:
@@ -101,11 +102,14 @@ def balancer_tick(M, com, p_B, M_ahead, com_ahead, p_B_ahead, eps, h, nu, J, J_d
     rhs[:, 0] = h
     rhs[:, 1:] = J.T
     J_M_inv = J @ np.linalg.solve(M, rhs)
-    a = Lam_pinv @ (J_M_inv[:, 0] - J_dot_nu) + N @ (h_bar[6:] - postural)
-    T_f = -Lam_pinv @ np.ascontiguousarray(J_M_inv[:, 1:]) - N @ J_bar_j.T
+    y = h_bar_j - postural
+    a = Lam_pinv @ (J_M_inv[:, 0] - J_dot_nu) + y - Lam_pinv @ (Lam @ y)
+    J_bar_j_t = np.ascontiguousarray(J_bar_j.T)
+    T_f = -Lam_pinv @ np.ascontiguousarray(J_M_inv[:, 1:]) - (
+        J_bar_j_t - Lam_pinv @ (Lam @ J_bar_j_t))
     b_eq = H_star.copy()
     b_eq[2] += mass * gravity
-    A_eq = np.ascontiguousarray(J_bar[:, 0:6].T)
+    A_eq = np.ascontiguousarray(J_bar_b.T)
     if k == 6:  # (13)
         f = b_eq.copy()
         f[3:6] -= _skew(sole_positions[0] - com) @ b_eq[0:3]
