@@ -46,6 +46,7 @@ from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
 from drake_flight.balancing import compiled_balancer
+from drake_flight.core.compiled import readonly
 from drake_flight.core.linalg import solve_spd
 from drake_flight.core.quaternion import skew
 from drake_flight.core.constants import GRAVITY
@@ -185,7 +186,9 @@ class MomentumBalancer(LeafSystem):
             self.osqp, self.options = osqp(eps=1e-6, adaptive_rho_interval=5)
         self._scratch = declare_scratch(self, self.new_workspace)
         self._offline = self.new_workspace()  # for calls outside a simulation
-        self.tick(x0, np.concatenate([q0.com, np.zeros(6)]), np.zeros(3))  # JIT now
+        # compile (first use on this machine) or load the kernel now, not in the run, for
+        # the argument types of a simulation (the integral comes read-only from Drake)
+        self.tick(x0, np.concatenate([q0.com, np.zeros(6)]), readonly(np.zeros(3)))
 
     def new_workspace(self):
         """Scratch of one context: the model's plant scratch and, on two feet, the QP (16)

@@ -12,6 +12,8 @@ No C/C++ compiler is needed: numba and llvmlite come as wheels.
 import os
 from pathlib import Path
 
+import numpy as np
+
 
 def cache_dir():
     """Where compiled kernels are cached (see the module docstring)."""
@@ -30,3 +32,12 @@ def kernel(fn):
     """``fn`` compiled (no Python objects inside, no fast-math: IEEE results, so the
     compiled path matches its numpy reference to rounding), cached on disk."""
     return numba.njit(cache=True, nogil=True)(fn)
+
+
+def readonly(array):
+    """A read-only copy of ``array``: what Drake's ``get_value()`` hands a callback, for
+    warming a kernel up with the very argument types it will see in a simulation (numba
+    compiles one specialisation per type, read-only arrays included)."""
+    out = np.array(array, float)
+    out.flags.writeable = False
+    return out

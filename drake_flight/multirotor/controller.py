@@ -30,6 +30,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_flight.core.errors import ConfigError, SimulationFailure
 from drake_flight.core.quaternion import IDENTITY
+from drake_flight.core.compiled import readonly
 from drake_flight.core.scratch import declare_scratch
 from drake_flight.core.vec3 import (
     conj as _conj, cross as _cross, dot as _dot, qmul as _qmul, rotate as _rotate)
@@ -272,8 +273,8 @@ class ZeroMomentController(LeafSystem):
             self._scratch = declare_scratch(self, self._new_scratch)
             # compile (first use on this machine) or load the kernel now, not in the run
             hover = np.concatenate([IDENTITY, np.zeros(9)])
-            law.tick(self._params, x_c0, hover, np.zeros(3), self.d_star, IDENTITY, 0.0,
-                     None, self._new_scratch().out)
+            law.tick(self._params, readonly(x_c0), hover, np.zeros(3), self.d_star, IDENTITY,
+                     0.0, None, self._new_scratch().out)
             self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
             self._u_out = self.DeclareStateOutputPort("rotor_command", self._u)
             self._xc_out = self.DeclareStateOutputPort("controller_state", self._xc)
