@@ -3,10 +3,12 @@
     .venv/bin/python benchmarks/bench_balancing.py [--duration 5]
 
 Prints, in one run: the balancer tick (one MomentumBalancer update through Drake) for one
-foot (closed form) and two feet (QP (16)-(19)), median and p99 in us; the real-time
-factors of the one-foot rigid and two-feet contact scenarios (targets on the 2-core
-reference machine: ticks <= 120 / 300 us, real-time factors >= 4 / 2); and the floor: the
-same plants with constant C++ zero torques.
+foot (closed form) and two feet (QP (16)-(19)), median and p99 in us (issue #11's targets:
+80 / 200 us), split into the plant evaluations (``plant_terms``) and the compiled
+kernel; the real-time factors of the one-foot rigid and two-feet contact scenarios with,
+on two feet, how many ticks needed OSQP (the others take the exact equality-constrained
+optimum), its iterations and us per solve; and the floor: the same plants with constant
+C++ zero torques. Cost ratios: ``bench_cost_ratios.py``.
 """
 
 import argparse
@@ -15,7 +17,8 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from drake_flight.balancing.diagram import build_balancing_diagram, simulate_balancing
+from drake_flight.balancing.diagram import build_balancing_diagram
+from drake_flight.core.simulation import simulate_scenario
 from drake_flight.core.config import load_scenario
 
 
@@ -38,6 +41,35 @@ def ticks(built, samples=50, repeats=5):
     return np.array(out) * 1e6
 
 
+class TimedSolver:
+    """Wraps a solver: records (seconds, OSQP iterations) of every ``Solve``."""
+
+    def __init__(self, solver):
+        self.solver, self.records = solver, []
+
+    def Solve(self, *args):
+        start = time.perf_counter()
+        result = self.solver.Solve(*args)
+        self.records.append((time.perf_counter() - start, result.get_solver_details().iter))
+        return result
+
+
+def split(built, repeats=200):
+    """(plant_terms us, kernel-and-rest us) of one offline tick at the initial state."""
+    c = built.controller
+    x = built.initial_state
+    ref = np.concatenate([c.model.compute(x, []).com, np.zeros(6)])
+    integral = np.zeros(3)
+    start = time.perf_counter()
+    for _ in range(repeats):
+        c.model.plant_terms(x, c.feet, scratch=c._offline.plant)
+    plant = (time.perf_counter() - start) / repeats
+    start = time.perf_counter()
+    for _ in range(repeats):
+        c.tick(x, ref, integral)
+    return plant * 1e6, ((time.perf_counter() - start) / repeats - plant) * 1e6
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--duration", type=float, default=5.0)
@@ -45,13 +77,27 @@ def main():
     for name in ("balancing_one_foot_stable", "balancing_two_feet_stable"):
         built = build_balancing_diagram(load_scenario(name))
         us = ticks(built)
-        print(f"{name} tick: median {np.median(us):.0f} us, p99 {np.percentile(us, 99):.0f} us")
+        plant_us, rest_us = split(built)
+        print(f"{name} tick: median {np.median(us):.0f} us, p99 {np.percentile(us, 99):.0f} us"
+              f" (offline: plant_terms {plant_us:.0f} us + kernel and the rest {rest_us:.0f} us)")
     for name in ("balancing_one_foot_stable", "balancing_two_feet_contact_stable"):
         scenario = load_scenario(name, [f"run.duration_s={args.duration}"])
-        result = simulate_balancing(scenario=scenario)
+        built = build_balancing_diagram(scenario)
+        solver = TimedSolver(built.controller.osqp)
+        built.controller.osqp = solver
+        result = simulate_scenario(built, scenario, lambda logs: logs)
         note = "" if result.failure is None else f" (stopped at {result.failure.time:.2f} s)"
         print(f"{name}: {result.sim_time_s:.2f} s simulated in {result.wall_time_s:.2f} s, "
               f"real-time factor {result.realtime_factor:.2f}{note}")
+        if len(built.controller.feet) == 2:
+            ticks_run = int(round(result.sim_time_s / built.controller.period_s))
+            if solver.records:
+                seconds, iterations = np.array(solver.records).T
+                print(f"  OSQP on {len(seconds)} of {ticks_run} ticks: median "
+                      f"{np.median(iterations):.0f} iterations, {np.median(seconds) * 1e6:.0f} us "
+                      f"per solve (p99 {np.percentile(seconds, 99) * 1e6:.0f} us)")
+            else:
+                print(f"  OSQP on 0 of {ticks_run} ticks")
         built = build_balancing_diagram(scenario, zero_torque=True)
         simulator = Simulator(built.diagram)
         context = simulator.get_mutable_context()

@@ -1,6 +1,10 @@
 """Cost ratios of the issue's reference runs (printed figures, never pass/fail).
 
-    .venv/bin/python benchmarks/bench_cost_ratios.py [--only hexarotor]
+    .venv/bin/python benchmarks/bench_cost_ratios.py [--only hexarotor] [--all]
+
+``--all`` then runs the other benchmarks in the same run (controller ticks, OSQP
+iterations and us per solve, kernel start-up, sweep throughput with 1 and 2 workers),
+each with the calibration beside it.
 
 cost ratio = (wall s per simulated s of the run) / (wall s per simulated s of the
 calibration workload), the calibration timed right before each run. The calibration is
@@ -81,6 +85,7 @@ def run_summary(scenario, extra):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--only", default="", help="run only scenarios containing this")
+    parser.add_argument("--all", action="store_true", help="also the other benchmarks")
     args = parser.parse_args()
     print(f"{'run':52s} {'status':8s} {'RTF':>6s} {'cal s/30 s':>10s} {'cost ratio':>10s}"
           f" {'target':>6s}")
@@ -94,6 +99,13 @@ def main():
         label = " ".join([scenario, *extra])
         print(f"{label:52s} {summary['status']:8s} {rtf:6.2f} {calibration:10.3f} "
               f"{ratio:10.1f} {target:6d}")
+    if args.all:
+        here = Path(__file__).parent
+        for script in ("bench_multirotor.py", "bench_flying_humanoid.py",
+                       "bench_balancing.py", "bench_jit.py", "bench_sweep.py"):
+            print(f"\n== {script} (calibration {calibration_wall_s():.3f} s per 30 s)",
+                  flush=True)
+            subprocess.run([sys.executable, str(here / script)], check=False)
 
 
 if __name__ == "__main__":

@@ -307,3 +307,36 @@ def test_model_error_offset_is_the_laws_steady_state(factor):
     error = result.logs["com_position"][-1] - result.logs["com_reference"][-1]
     assert error[2] == pytest.approx(predicted, rel=0.10)
     assert np.abs(error[:2]).max() < 1e-6
+
+
+def test_compiled_jet_terms_match_a_numpy_transcription(rng):
+    """The compiled jets' algebra (``model.jet_terms``) against a plain numpy loop over
+    the jets from Drake's frame poses and Jacobians, to 1e-10, at random states."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from drake_flight.core.quaternion import skew
+
+    plant, _, robot, model = make_model()
+    W = plant.world_frame()
+    for _ in range(5):
+        x = random_state(plant, rng)
+        T = rng.uniform(10, 100, size=len(robot.thrusters))
+        q = model.compute(x, T)
+        ctx = model.context
+        J_c = q.J_h[0:3] / q.mass
+        A, Lambda, f = np.zeros((6, len(T))), np.zeros((6, model.nv)), np.zeros(model.nv)
+        for i, frame in enumerate(model.jet_frames):
+            X = frame.CalcPoseInWorld(ctx)
+            axis = X.rotation().matrix() @ model.axes_in_frame[i]
+            r = X.translation() - q.com
+            J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame,
+                                                  np.zeros(3), W, W)
+            A[:3, i], A[3:, i] = axis, np.cross(r, axis)
+            f += T[i] * axis @ J[3:6]
+            S_w = skew(axis) @ J[0:3]
+            Lambda[0:3] -= T[i] * S_w
+            Lambda[3:6] -= T[i] * (skew(axis) @ (J[3:6] - J_c) + skew(r) @ S_w)
+        scale = max(1.0, np.abs(Lambda).max())
+        assert_allclose(q.A, A, rtol=0, atol=1e-10)
+        assert_allclose(q.Lambda, Lambda, rtol=0, atol=1e-10 * scale)
+        assert_allclose(q.f, f, rtol=0, atol=1e-10 * max(1.0, np.abs(f).max()))

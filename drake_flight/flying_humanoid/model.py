@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
+from drake_flight.core.compiled import kernel
 from drake_flight.humanoid.centroidal import bias_and_gravity, centroidal_momentum_matrix
 from drake_flight.core.quaternion import skew
 from drake_flight.core.constants import GRAVITY
@@ -65,6 +66,7 @@ class FlyingHumanoidModel:
         self.jets = [thruster_frame_pose(plant, model, t) for t in robot.thrusters]
         self.jet_frames = [plant.GetFrameByName(t.frame, model) for t in robot.thrusters]
         self.axes_in_frame = [np.asarray(t.axis, float) for t in robot.thrusters]
+        self.axes_array = np.array(self.axes_in_frame).reshape(-1, 3)
         self.mass = plant.CalcTotalMass(self.context, [model])
         self.world = plant.world_frame()
         self.forces = MultibodyForces(plant)
@@ -88,37 +90,61 @@ class FlyingHumanoidModel:
         M = plant.CalcMassMatrix(ctx)
         b = bias_and_gravity(plant, ctx, forces) if dynamics else None  # C v + G
         X_WB = plant.EvalBodyPoseInWorld(ctx, self.base)
-        k = len(self.jets)
         J_h = A = Lambda = locked = None
         if momentum:
             J_h = centroidal_momentum_matrix(M, X_WB.translation(), com)
             r = X_WB.translation() - com
-            J_c = J_h[0:3] / self.mass  # m c_dot = h^l
-            A, Lambda = np.zeros((6, k)), np.zeros((6, self.nv))
             # Locked inertia: angular momentum of the rigid motion (omega, v_Bo = omega x r).
             locked = J_h[3:6, 0:3] - J_h[3:6, 3:6] @ skew(r)
             locked = 0.5 * (locked + locked.T)
-        f = np.zeros(self.nv) if dynamics else None
-        axes, points = np.zeros((k, 3)), np.zeros((k, 3))
-        for i, frame in enumerate(self.jet_frames):
+        k_jets = len(self.jet_frames)
+        jacobians, rotations = np.zeros((k_jets, 6, self.nv)), np.zeros((k_jets, 3, 3))
+        points = np.zeros((k_jets, 3))
+        for i, frame in enumerate(self.jet_frames):  # the Drake calls; the algebra below
             X_WF = frame.CalcPoseInWorld(ctx)
-            axis = X_WF.rotation().matrix() @ self.axes_in_frame[i]
-            o = X_WF.translation()
-            axes[i], points[i] = axis, o
-            J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame,
-                                                  np.zeros(3), W, W)  # [w; v_o]
-            if dynamics:
-                f += (T[i] * axis) @ J[3:6]
-            if momentum:
-                ri, S_i = o - com, skew(axis)
-                A[:3, i], A[3:, i] = axis, skew(ri) @ axis
-                S_w = S_i @ J[0:3]  # S(i) J_w
-                Lambda[0:3] -= T[i] * S_w
-                Lambda[3:6] -= T[i] * (S_i @ (J[3:6] - J_c) + skew(ri) @ S_w)
+            rotations[i], points[i] = X_WF.rotation().matrix(), X_WF.translation()
+            jacobians[i] = plant.CalcJacobianSpatialVelocity(
+                ctx, JacobianWrtVariable.kV, frame, np.zeros(3), W, W)  # [w; v_o]
+        axes, A_jets, Lambda_jets, f_jets = jet_terms(
+            jacobians, rotations, self.axes_array, points, np.asarray(T, float), com,
+            np.zeros((3, self.nv)) if J_h is None else np.ascontiguousarray(J_h[0:3]),
+            self.mass)
+        if momentum:
+            A, Lambda = A_jets, Lambda_jets
+        f = f_jets if dynamics else None
         return HumanoidQuantities(
             mass=self.mass, com=com, J_h=J_h, A=A, Lambda=Lambda, M=M, b=b, f=f,
             locked_inertia=locked, R_B=X_WB.rotation().matrix(), thrust_axes=axes,
             thrust_points=points)
+
+
+@kernel
+def jet_terms(jacobians, rotations, axes_in_frame, points, T, com, J_h_linear, mass):
+    """(axes (k, 3), A (6 x k), Lambda (6 x nv), f (nv)) of the jets, compiled: per jet i
+    with world axis a_i = R_i axis_i, origin o_i, Jacobian J_i = [J_w; J_v] (Drake v),
+    r_i = o_i - c and J_c = J_h^l / m: A's column (a_i, r_i x a_i) (7), f += T_i a_i^T J_v
+    (the jets' generalized force), Lambda -= T_i (S(a_i) J_w, S(a_i)(J_v - J_c) +
+    S(r_i) S(a_i) J_w) (the derivative of A T along v, tested against central
+    differences)."""
+    k, nv = len(T), jacobians.shape[2]
+    axes, A = np.zeros((k, 3)), np.zeros((6, k))
+    Lambda, f = np.zeros((6, nv)), np.zeros(nv)
+    J_c = J_h_linear / mass
+    for i in range(k):
+        a = rotations[i] @ axes_in_frame[i]
+        axes[i] = a
+        r = points[i] - com
+        J_w, J_v = np.ascontiguousarray(jacobians[i, 0:3]), np.ascontiguousarray(
+            jacobians[i, 3:6])
+        f += T[i] * (a @ J_v)
+        S_a = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+        S_r = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+        A[0:3, i] = a
+        A[3:6, i] = S_r @ a
+        S_w = S_a @ J_w
+        Lambda[0:3] -= T[i] * S_w
+        Lambda[3:6] -= T[i] * (S_a @ (J_v - J_c) + S_r @ S_w)
+    return axes, A, Lambda, f
 
 
 def hover_posture(model, x0, *, gravity=GRAVITY, margin_rad=0.05, posture_weight=0.3,

@@ -24,7 +24,7 @@ class Esc(Diagram):
     s = clamp(sqrt(max(u, 0)), min_speed, max_speed), rounded to the nearest of 2^bits
     levels over [min_speed, max_speed] when ``bits`` > 0 (``bits`` = 0: no rounding).
     It samples its input every ``period_s`` s at ``offset_s`` (the scenario uses the
-    controller period, offset by one plant step: a 1 ms ESC latency by default) and
+    controller period, offset by one plant step: the ESC latency, 2 ms by default) and
     holds the result. All C++: a ``SymbolicVectorSystem`` quantiser read only by a
     ``ZeroOrderHold`` (so the quantiser runs once per sample, not per plant step).
     Ports: input ``rotor_command``, output ``speed_command``.
