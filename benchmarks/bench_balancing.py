@@ -18,6 +18,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from drake_flight.balancing.diagram import build_balancing_diagram
+from drake_flight.core.compiled import readonly
 from drake_flight.core.simulation import simulate_scenario
 from drake_flight.core.config import load_scenario
 
@@ -59,7 +60,7 @@ def split(built, repeats=200):
     c = built.controller
     x = built.initial_state
     ref = np.concatenate([c.model.compute(x, []).com, np.zeros(6)])
-    integral = np.zeros(3)
+    integral = readonly(np.zeros(3))  # as Drake hands it to the update
     start = time.perf_counter()
     for _ in range(repeats):
         c.model.plant_terms(x, c.feet, scratch=c._offline.plant)
@@ -83,8 +84,9 @@ def main():
     for name in ("balancing_one_foot_stable", "balancing_two_feet_contact_stable"):
         scenario = load_scenario(name, [f"run.duration_s={args.duration}"])
         built = build_balancing_diagram(scenario)
-        solver = TimedSolver(built.controller.osqp)
-        built.controller.osqp = solver
+        solver = None
+        if len(built.controller.feet) == 2:
+            solver = built.controller.osqp = TimedSolver(built.controller.osqp)
         result = simulate_scenario(built, scenario, lambda logs: logs)
         note = "" if result.failure is None else f" (stopped at {result.failure.time:.2f} s)"
         print(f"{name}: {result.sim_time_s:.2f} s simulated in {result.wall_time_s:.2f} s, "

@@ -7,6 +7,10 @@ description: "Tilted hexarotor, Fig. 5: phase 2 from nine initial attitudes (rol
 run:
   duration_s: 15.0
   random_seed: 0
+  # From +-60 deg with q_d level the vehicle first swings up to 4.6 m from the reference
+  # (the (+60, -60) run) before it converges (< 1 cm by 15 s): the default 3 m limit
+  # would stop six of the nine runs.
+  limits: {max_tracking_error_m: 6.0}
 multirotor:
   vehicle: tilted_hexarotor
   ground: false

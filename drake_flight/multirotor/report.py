@@ -172,7 +172,7 @@ def plot_fig5(runs, scenario, vehicle, path=None):
     axes[2, 0].axhline(vehicle.mass_kg * GRAVITY, color="k", ls="--", lw=1)
     for j in range(3):
         axes[3, j].set_xlabel("time [s]")
-    axes[3, 0].legend(fontsize=7, title=r"($\phi_0$, $\theta_0$) [deg]", title_fontsize=7,
+    axes[3, 0].legend(*axes[0, 0].get_legend_handles_labels(), fontsize=7, title=r"($\phi_0$, $\theta_0$) [deg]", title_fontsize=7,
                       loc="upper right")
     fig.suptitle("Fig. 5 of Michieletto et al. 2020: phase 2 from nine initial attitudes")
     fig.tight_layout()
