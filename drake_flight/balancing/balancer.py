@@ -38,6 +38,7 @@ updated in place and solved by OSQP each tick (warm-started, status checked); if
 ``qp_status`` reads 0.
 """
 
+import math
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 
@@ -417,13 +418,17 @@ class ComSinusoid(LeafSystem):
                 self.a * (6 - 12 * u) / T ** 2)
 
     def at(self, t):
-        e = np.zeros(3)
-        e[self.axis] = 1.0
+        """(x_c^d, its velocity, its acceleration) at time t (9,)."""
         A, A1, A2 = self._amplitude(t)
         w = self.w
-        s, c = np.sin(w * t), np.cos(w * t)
-        return np.concatenate([self.start + A * s * e, (A1 * s + A * w * c) * e,
-                               (A2 * s + 2 * A1 * w * c - A * w * w * s) * e])
+        s, c = math.sin(w * t), math.cos(w * t)
+        out = np.zeros(9)
+        out[0:3] = self.start
+        k = self.axis
+        out[k] += A * s
+        out[3 + k] = A1 * s + A * w * c
+        out[6 + k] = A2 * s + 2 * A1 * w * c - A * w * w * s
+        return out
 
     def _calc(self, context, output):
         output.SetFromVector(self.at(context.get_time()))

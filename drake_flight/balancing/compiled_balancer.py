@@ -78,8 +78,25 @@ def balancer_tick(M, com, p_B, M_ahead, com_ahead, p_B_ahead, eps, h, nu, J, J_d
     J_bar_b = J_b.copy()
     J_bar_b[:, 3:6] += np.ascontiguousarray(J_b[:, 0:3]) @ S
     J_bar_j = np.ascontiguousarray(J[:, 6:]) - J_b @ A
-    Lam = np.linalg.solve(M_j, np.ascontiguousarray(J_bar_j.T)).T.copy()
-    k = Lam.shape[0]
+    k = J.shape[0]
+    # One solve with M_j serves Lambda and J M^-1 [h, J^T]: M^-1 = T^-1 M_bar^-1 T^-T
+    # (Lemma 1, M_bar = blkdiag(M_bar_b, M_j)), so J M^-1 x = J_bar_b M_bar_b^-1 y_b +
+    # J_bar_j M_j^-1 y_j with y = T^-T x: y_b = X^-T x_b, y_j = x_j - A^T x_b.
+    x_rhs = np.empty((nv, 1 + k))
+    x_rhs[:, 0] = h
+    x_rhs[:, 1:] = J.T
+    y_b = x_rhs[0:6].copy()
+    y_b[3:6] += S.T @ x_rhs[0:3]
+    rhs_j = np.empty((n, 1 + 2 * k))
+    rhs_j[:, 0:k] = J_bar_j.T
+    rhs_j[:, k:] = x_rhs[6:] - A.T @ x_rhs[0:6]
+    sol_j = np.linalg.solve(M_j, rhs_j)
+    Lam = np.ascontiguousarray(sol_j[:, 0:k].T)  # J_bar_j M_j^-1
+    X_inv = np.eye(6)
+    X_inv[0:3, 3:6] = S
+    M_bar_b = X_inv.T @ M_b @ X_inv
+    J_M_inv = J_bar_b @ np.linalg.solve(M_bar_b, y_b) + J_bar_j @ np.ascontiguousarray(
+        sol_j[:, k:])
     if inverse == 0:
         Lam_pinv = np.linalg.solve(Lam @ Lam.T + damping ** 2 * np.eye(k), Lam).T.copy()
     else:
@@ -98,10 +115,6 @@ def balancer_tick(M, com, p_B, M_ahead, com_ahead, p_B_ahead, eps, h, nu, J, J_d
     else:
         postural = posture_kp * e_q + posture_kd * q_j_dot
     # tau*(f) = a + T_f f
-    rhs = np.empty((nv, 1 + k))
-    rhs[:, 0] = h
-    rhs[:, 1:] = J.T
-    J_M_inv = J @ np.linalg.solve(M, rhs)
     y = h_bar_j - postural
     a = Lam_pinv @ (J_M_inv[:, 0] - J_dot_nu) + y - Lam_pinv @ (Lam @ y)
     J_bar_j_t = np.ascontiguousarray(J_bar_j.T)
