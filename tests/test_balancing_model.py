@@ -481,3 +481,42 @@ def test_compiled_tick_matches_the_readable_control(feet, inverse, posture, rng)
             assert_allclose(q_j, x[m.joint_q])
             checked += 1
     assert checked >= 6
+
+
+def test_two_feet_qp_active_set_short_cut_equals_osqp(rng):
+    """With an inequality of (16) active (a centre-of-pressure limit): the first tick is
+    OSQP's; the next, from OSQP's active set, is the KKT solve with those rows as
+    equalities, accepted only when it satisfies every row and its multipliers are >= 0
+    (checked here independently), and equals OSQP's wrenches to OSQP's accuracy."""
+    from drake_flight.balancing.balancer import active_set_minimum
+
+    scenario, built = two_feet_balancer()
+    c, m = built.controller, built.model
+    x = built.initial_state.copy()
+    x[m.joint_q] += rng.normal(size=c.n) * 0.03
+    com = m.compute(built.initial_state, []).com
+    ref = np.concatenate([com + [0, 0.01, 0], [0, 0.02, 0], np.zeros(3)])
+    ws = c.new_workspace()
+    _, f_osqp, _, status, _ = c.tick(x, ref, np.zeros(3), workspace=ws)
+    assert status == 1.0 and ws.active is not None and ws.active.any()
+    active = ws.active.copy()
+    _, f_exact, _, status, _ = c.tick(x, ref, np.zeros(3), workspace=ws)
+    assert status == 1.0 and np.array_equal(ws.active, active)
+    assert_allclose(f_exact, f_osqp, atol=1e-3 * np.abs(f_osqp).max())
+    # KKT conditions of the accepted solution, from the problem's own matrices
+    q = m.compute(x, c.feet)
+    C, d = c.wrench_constraints(q.sole_rotations)
+    assert np.all(C @ f_exact <= d + 1e-8 * (1 + np.abs(d).max()))
+    assert_allclose((C @ f_exact)[active], d[active], atol=1e-8 * (1 + np.abs(d).max()))
+    # the same problem with a wrong active set: none (the equality-only minimiser
+    # violates a row) or one inactive row more (its multiplier turns negative): refused
+    seen = []
+    qp_wrenches = c.qp_wrenches
+    c.qp_wrenches = lambda *args: seen.append(args) or qp_wrenches(*args)
+    c.tick(x, ref, np.zeros(3), workspace=ws)
+    H, g, A, b, C2, d2 = seen[0][:6]
+    assert_allclose(active_set_minimum(H, g, A, b, C2, d2, active), f_exact, atol=1e-12)
+    assert active_set_minimum(H, g, A, b, C2, d2, np.zeros(len(d2), bool)) is None
+    wrong = active.copy()
+    wrong[np.flatnonzero(~active)[0]] = True
+    assert active_set_minimum(H, g, A, b, C2, d2, wrong) is None

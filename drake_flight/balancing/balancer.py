@@ -194,7 +194,8 @@ class MomentumBalancer(LeafSystem):
     def new_workspace(self):
         """Scratch of one context: the model's plant scratch and, on two feet, the QP (16)
         over the 12 contact-wrench components (built once, updated in place)."""
-        ws = SimpleNamespace(plant=self.model.new_scratch(), prog=None, failure_cause="")
+        ws = SimpleNamespace(plant=self.model.new_scratch(), prog=None, failure_cause="",
+                             active=None)
         if len(self.feet) == 2:
             ws.prog = MathematicalProgram()
             ws.f = ws.prog.NewContinuousVariables(12, "f")
@@ -234,17 +235,31 @@ class MomentumBalancer(LeafSystem):
 
     def solve_wrenches(self, t, a, T_f, A_eq, b_eq, sole_rotations, warm_start,
                        workspace=None):
-        """f* of (16) (and its status, 1 solved / 0 failed) for tau*(f) = a + T_f f: the
-        minimiser under the equality (16c) alone when it satisfies every inequality (then
-        it is the QP's optimum, exact), else OSQP."""
-        ws = workspace or self._offline
+        """f* of (16) (and its status, 1 solved / 0 failed) for tau*(f) = a + T_f f
+        (``qp_wrenches``)."""
         H = 2 * (T_f.T @ T_f + self.contact.regularisation * np.eye(12))
         g = 2 * T_f.T @ a
         C, d = self.wrench_constraints(sole_rotations)
-        f = equality_constrained_minimum(H, g, A_eq, b_eq)
-        if np.all(C @ f <= d + 1e-9):  # no inequality active: f is the QP's optimum, exactly
-            return f, 1.0
-        return self._solve_with_osqp(H, g, A_eq, b_eq, C, d, warm_start, ws)
+        return self.qp_wrenches(H, g, A_eq, b_eq, C, d, warm_start, workspace)
+
+    def qp_wrenches(self, H, g, A_eq, b_eq, C, d, warm_start, workspace=None):
+        """(f, status) of QP (16) in the form min 1/2 f^T H f + g^T f, A_eq f = b_eq,
+        C f <= d: exactly by its KKT system when no inequality is active, or when the
+        previous tick's active set (kept in the workspace) is still the active set
+        (``active_set_minimum``); else OSQP, whose active rows are kept for the next
+        tick."""
+        ws = workspace or self._offline
+        guesses = [np.zeros(len(d), bool)]
+        if ws.active is not None and ws.active.any():
+            guesses.append(ws.active)
+        for active in guesses:
+            f = active_set_minimum(H, g, A_eq, b_eq, C, d, active)
+            if f is not None:
+                ws.active = active
+                return f, 1.0
+        f, status = self._solve_with_osqp(H, g, A_eq, b_eq, C, d, warm_start, ws)
+        ws.active = (C @ f >= d - 1e-6 * (1.0 + np.abs(d).max())) if status else None
+        return f, status
 
     def _solve_with_osqp(self, H, g, A_eq, b_eq, C, d, warm_start, ws):
         """(f, status) of min 1/2 f^T H f + g^T f s.t. A_eq f = b_eq, C f <= d by OSQP
@@ -359,9 +374,11 @@ class MomentumBalancer(LeafSystem):
             return a, f, H_tilde, 1.0, p.q_j
         C, d = self.wrench_constraints(p.sole_rotations)
         status = 1.0
-        if not np.all(C @ f <= d + 1e-9):  # an inequality is active: OSQP
+        if not np.all(C @ f <= d + 1e-9):  # an inequality is active
             warm = np.zeros(12) if warm_start is None else warm_start
-            f, status = self._solve_with_osqp(Hqp, gqp, A_eq, b_eq, C, d, warm, ws)
+            f, status = self.qp_wrenches(Hqp, gqp, A_eq, b_eq, C, d, warm, ws)
+        else:
+            ws.active = np.zeros(len(d), bool)
         return a + T_f @ f, f, H_tilde, status, p.q_j
 
     def _update(self, context, state):
@@ -393,6 +410,29 @@ def equality_constrained_minimum(H, g, A, b):
     n, m = len(g), len(b)
     kkt = np.block([[H, A.T], [A, np.zeros((m, m))]])
     return np.linalg.solve(kkt, np.concatenate([-g, b]))[:n]
+
+
+def active_set_minimum(H, g, A, b, C, d, active, tol=1e-9):
+    """argmin 1/2 f^T H f + g^T f s.t. A f = b, C f <= d, if ``active`` (bool per row of
+    C) is its active set, else None: the KKT system with the active rows as equalities,
+    accepted when the solution satisfies every row of C (to ``tol``, relative) and the
+    active rows' multipliers are >= 0 -- then it is the optimum exactly (a convex QP's
+    KKT conditions). An empty ``active`` is the equality-constrained minimiser."""
+    C_w, d_w = C[active], d[active]
+    n, m, w = len(g), len(b), len(d_w)
+    kkt = np.zeros((n + m + w, n + m + w))
+    kkt[:n, :n] = H
+    kkt[:n, n:n + m], kkt[n:n + m, :n] = A.T, A
+    kkt[:n, n + m:], kkt[n + m:, :n] = C_w.T, C_w
+    try:
+        z = np.linalg.solve(kkt, np.concatenate([-g, b, d_w]))
+    except np.linalg.LinAlgError:  # dependent active rows
+        return None
+    f, multipliers = z[:n], z[n + m:]
+    scale = 1.0 + np.abs(d).max()
+    if np.all(C @ f <= d + tol * scale) and np.all(multipliers >= -tol * scale):
+        return f
+    return None
 
 
 class ComSinusoid(LeafSystem):
