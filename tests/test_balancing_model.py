@@ -488,7 +488,7 @@ def test_two_feet_qp_active_set_short_cut_equals_osqp(rng):
     OSQP's; the next, from OSQP's active set, is the KKT solve with those rows as
     equalities, accepted only when it satisfies every row and its multipliers are >= 0
     (checked here independently), and equals OSQP's wrenches to OSQP's accuracy."""
-    from drake_flight.balancing.balancer import active_set_minimum
+    from drake_flight.core.osqp import active_set_minimum
 
     scenario, built = two_feet_balancer()
     c, m = built.controller, built.model

@@ -340,3 +340,56 @@ def test_compiled_jet_terms_match_a_numpy_transcription(rng):
         assert_allclose(q.A, A, rtol=0, atol=1e-10)
         assert_allclose(q.Lambda, Lambda, rtol=0, atol=1e-10 * scale)
         assert_allclose(q.f, f, rtol=0, atol=1e-10 * max(1.0, np.abs(f).max()))
+
+
+def test_flight_qp_short_cut_equals_osqp(rng, monkeypatch):
+    """QP (23): the exact short-cut (no bound active, or the previous tick's bounds
+    active) answers with 0 iterations only with the optimum: its answer meets the KKT
+    conditions checked here (within the bounds, zero gradient on free variables,
+    multipliers of the right sign), and OSQP (the short-cut disabled) reaches the same
+    objective to its accuracy (relative 1e-5; OSQP's answer itself leaves the bounds by
+    up to ~4e-5 on this problem, whose Hessian's condition number is ~1e6)."""
+    import drake_flight.flying_humanoid.systems as systems
+    from drake_flight.flying_humanoid.systems import FlightGains, MomentumFlightController
+
+    plant, instance, robot, model = make_model()
+    ctrl = MomentumFlightController(
+        model=model, gains=FlightGains(posture=robot.posture_gains), period_s=1e-3,
+        integral_form="18", posture_reference=np.zeros(25), min_thrust_N=[0] * 4,
+        max_thrust_N=[100] * 4)
+    g, k = ctrl.gains, ctrl.k
+    ref = np.concatenate([[0.1, 0, 0.7], [0.1, 0, 0.5], np.zeros(6)])
+    exact_answers = 0
+    for scale in (0.05, 0.2, 0.2):
+        x = random_state(plant, rng, scale)
+        T = rng.uniform(60, 95, 4)
+        terms = ctrl.terms(x, T, ref, np.array([1.0, 0, 0, 0]), np.zeros(6))
+        G = np.hstack([terms["A"], terms["B"]])
+        H = 2 * (g.lambda_m * G.T @ G + ctrl.Q)
+        c = 2 * (g.lambda_m * G.T @ terms["delta"]
+                 - np.concatenate([np.zeros(k), g.lambda_p * terms["p"]]))
+        objective = lambda u: 0.5 * u @ H @ u + c @ u
+        ws, warm, s = ctrl.new_workspace(), np.zeros(k + 25), x[model.joint_q]
+        ctrl.solve(0.0, terms, T, warm, s, ws)
+        bounds = ws.bounds.evaluator()
+        lo, hi = bounds.lower_bound(), bounds.upper_bound()
+        u1, u2, iterations, cause = ctrl.solve(0.0, terms, T, warm, s, ws)  # with the hint
+        assert cause == ""
+        with monkeypatch.context() as patch:
+            patch.setattr(systems, "exact_qp_solution", lambda *args: None)
+            o1, o2, osqp_iterations, cause = ctrl.solve(0.0, terms, T, warm, s,
+                                                        ctrl.new_workspace())
+        assert cause == "" and osqp_iterations > 0
+        u, u_osqp = np.concatenate([u1, u2]), np.concatenate([o1, o2])
+        assert objective(u) <= objective(u_osqp) + 1e-5 * abs(objective(u_osqp))
+        assert abs(objective(u) - objective(u_osqp)) <= 1e-5 * abs(objective(u_osqp))
+        if iterations == 0:  # the short-cut answered: the KKT conditions
+            exact_answers += 1
+            gradient, span = H @ u + c, 1e-9 * (1 + np.abs(np.concatenate([lo, hi])).max())
+            assert np.all(u >= lo - span) and np.all(u <= hi + span)
+            free = (u > lo + span) & (u < hi - span)
+            tol = 1e-9 * np.abs(gradient).max()
+            assert np.all(np.abs(gradient[free]) <= tol)
+            assert np.all(gradient[u >= hi - span] <= tol)  # pushing outward is the cost
+            assert np.all(gradient[u <= lo + span] >= -tol)
+    assert exact_answers >= 2

@@ -52,7 +52,7 @@ from drake_flight.core.linalg import solve_spd
 from drake_flight.core.quaternion import skew
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.errors import qp_failure_cause
-from drake_flight.core.osqp import osqp, qp_failure_policy
+from drake_flight.core.osqp import active_rows, exact_qp_solution, osqp, qp_failure_policy
 from drake_flight.core.scratch import declare_scratch
 from drake_flight.humanoid.robot import per_joint
 
@@ -249,16 +249,12 @@ class MomentumBalancer(LeafSystem):
         (``active_set_minimum``); else OSQP, whose active rows are kept for the next
         tick."""
         ws = workspace or self._offline
-        guesses = [np.zeros(len(d), bool)]
-        if ws.active is not None and ws.active.any():
-            guesses.append(ws.active)
-        for active in guesses:
-            f = active_set_minimum(H, g, A_eq, b_eq, C, d, active)
-            if f is not None:
-                ws.active = active
-                return f, 1.0
+        exact = exact_qp_solution(H, g, A_eq, b_eq, C, d, ws.active)
+        if exact is not None:
+            f, ws.active = exact
+            return f, 1.0
         f, status = self._solve_with_osqp(H, g, A_eq, b_eq, C, d, warm_start, ws)
-        ws.active = (C @ f >= d - 1e-6 * (1.0 + np.abs(d).max())) if status else None
+        ws.active = active_rows(C, d, f) if status else None
         return f, status
 
     def _solve_with_osqp(self, H, g, A_eq, b_eq, C, d, warm_start, ws):
@@ -410,29 +406,6 @@ def equality_constrained_minimum(H, g, A, b):
     n, m = len(g), len(b)
     kkt = np.block([[H, A.T], [A, np.zeros((m, m))]])
     return np.linalg.solve(kkt, np.concatenate([-g, b]))[:n]
-
-
-def active_set_minimum(H, g, A, b, C, d, active, tol=1e-9):
-    """argmin 1/2 f^T H f + g^T f s.t. A f = b, C f <= d, if ``active`` (bool per row of
-    C) is its active set, else None: the KKT system with the active rows as equalities,
-    accepted when the solution satisfies every row of C (to ``tol``, relative) and the
-    active rows' multipliers are >= 0 -- then it is the optimum exactly (a convex QP's
-    KKT conditions). An empty ``active`` is the equality-constrained minimiser."""
-    C_w, d_w = C[active], d[active]
-    n, m, w = len(g), len(b), len(d_w)
-    kkt = np.zeros((n + m + w, n + m + w))
-    kkt[:n, :n] = H
-    kkt[:n, n:n + m], kkt[n:n + m, :n] = A.T, A
-    kkt[:n, n + m:], kkt[n + m:, :n] = C_w.T, C_w
-    try:
-        z = np.linalg.solve(kkt, np.concatenate([-g, b, d_w]))
-    except np.linalg.LinAlgError:  # dependent active rows
-        return None
-    f, multipliers = z[:n], z[n + m:]
-    scale = 1.0 + np.abs(d).max()
-    if np.all(C @ f <= d + tol * scale) and np.all(multipliers >= -tol * scale):
-        return f
-    return None
 
 
 class ComSinusoid(LeafSystem):

@@ -1,5 +1,5 @@
 """OSQP through Drake's ``MathematicalProgram``, set up the way the controllers use it,
-and the QP controllers' failure policy."""
+the exact short-cut tried before it, and the QP controllers' failure policy."""
 
 import numpy as np
 from pydrake.solvers import OsqpSolver, SolverOptions
@@ -32,3 +32,47 @@ def qp_failure_policy(t, solved, counts, *, max_ticks, what, cause=""):
         raise QpFailure(t, f"{what} failed {int(consecutive)} ticks in a row (the last good "
                         f"solution is kept for at most {max_ticks}): {cause}")
     return np.array([consecutive, total])
+
+
+def active_set_minimum(H, g, A, b, C, d, active, tol=1e-9):
+    """argmin 1/2 f^T H f + g^T f s.t. A f = b, C f <= d, if ``active`` (bool per row of
+    C) is its active set, else None: the KKT system with the active rows as equalities,
+    accepted when the solution satisfies every row of C (to ``tol``, relative) and the
+    active rows' multipliers are >= 0 -- then it is the optimum exactly (a convex QP's
+    KKT conditions). An empty ``active`` is the equality-constrained minimiser."""
+    C_w, d_w = C[active], d[active]
+    n, m, w = len(g), len(b), len(d_w)
+    kkt = np.zeros((n + m + w, n + m + w))
+    kkt[:n, :n] = H
+    kkt[:n, n:n + m], kkt[n:n + m, :n] = A.T, A
+    kkt[:n, n + m:], kkt[n + m:, :n] = C_w.T, C_w
+    try:
+        z = np.linalg.solve(kkt, np.concatenate([-g, b, d_w]))
+    except np.linalg.LinAlgError:  # dependent active rows
+        return None
+    f, multipliers = z[:n], z[n + m:]
+    scale = 1.0 + np.abs(d).max()
+    if np.all(C @ f <= d + tol * scale) and np.all(multipliers >= -tol * scale):
+        return f
+    return None
+
+
+def exact_qp_solution(H, g, A, b, C, d, hint=None):
+    """(x, active set) of min 1/2 x^T H x + g^T x s.t. A x = b, C x <= d when it follows
+    exactly from a KKT solve with no inequality active or with the ``hint`` (a previous
+    tick's active set, bool per row of C) active (``active_set_minimum``); None when
+    neither is the optimum (then OSQP's turn)."""
+    guesses = [np.zeros(len(d), bool)]
+    if hint is not None and hint.any():
+        guesses.append(hint)
+    for active in guesses:
+        x = active_set_minimum(H, g, A, b, C, d, active)
+        if x is not None:
+            return x, active
+    return None
+
+
+def active_rows(C, d, x, tol=1e-6):
+    """The rows of C x <= d that ``x`` (e.g. OSQP's solution) meets within ``tol``
+    (relative): the active-set hint for the next tick."""
+    return C @ x >= d - tol * (1.0 + np.abs(d).max())

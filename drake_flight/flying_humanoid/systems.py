@@ -25,7 +25,7 @@ from drake_flight.core.errors import qp_failure_cause
 from drake_flight.core.faults import FaultKind
 from drake_flight.core.quaternion import rotation
 from drake_flight.core.constants import GRAVITY
-from drake_flight.core.osqp import osqp, qp_failure_policy
+from drake_flight.core.osqp import active_rows, exact_qp_solution, osqp, qp_failure_policy
 from drake_flight.core.scratch import declare_scratch
 from drake_flight.humanoid.robot import per_joint
 
@@ -106,7 +106,7 @@ class MomentumFlightController(LeafSystem):
     ``momentum_reference`` h_d (6, linear first), ``momentum_error`` h_tilde (6),
     ``xi`` xi_tilde (6), ``integral_term`` I (6), ``qp_status`` (1: 1 solved, 0 failed),
     ``qp_failures`` (2: failed ticks in a row, in total) and ``qp_iterations`` (1, OSQP
-    iterations). A failed solve keeps the last good (u1, u2) for at most
+    iterations; 0: answered by the exact short-cut). A failed solve keeps the last good (u1, u2) for at most
     ``max_qp_failure_ticks`` ticks in a row; one more stops the run with a ``QpFailure``
     naming the likely cause. (No wall-clock values: solve times are the benchmarks'.)
 
@@ -172,6 +172,10 @@ class MomentumFlightController(LeafSystem):
         self.Q[:k, :k] = self.W
         self.Q[k:, k:] = (g.lambda_p + g.lambda_s) * np.eye(self.n)
         self.K_D_plus_1 = self.K_D + np.eye(6)
+        # QP (23)'s box as inequality rows, for the exact short-cut (core.osqp)
+        size = k + self.n
+        self._box_rows = np.vstack([np.eye(size), -np.eye(size)])
+        self._no_rows, self._no_rhs = np.zeros((0, size)), np.zeros(0)
 
     def new_workspace(self):
         """Scratch of one context: the model's plant scratch and the QP (23) (program,
@@ -182,7 +186,7 @@ class MomentumFlightController(LeafSystem):
         cost = prog.AddQuadraticCost(np.eye(n), np.zeros(n), u, is_convex=True)
         bounds = prog.AddBoundingBoxConstraint(-np.ones(n), np.ones(n), u)
         return SimpleNamespace(plant=self.model.new_scratch(), prog=prog, u=u, cost=cost,
-                               bounds=bounds)
+                               bounds=bounds, active=None)
 
     def terms(self, x, T, ref, q_Rd, integral, workspace=None):
         """(15)'s delta, A, B, the posture task p and the diagnostics, at one state."""
@@ -221,7 +225,8 @@ class MomentumFlightController(LeafSystem):
     def solve(self, t, terms, T, warm_start, s=None, workspace=None, T_max=None):
         """(u1, u2, iterations, failure cause): the QP (23), or (15) exactly (0
         iterations); a failed solve returns the ``warm_start`` and its cause ("" if
-        solved)."""
+        solved). The QP first tries its exact KKT solution with no bound or the previous
+        tick's bounds active (``core.osqp.exact_qp_solution``; 0 iterations), else OSQP."""
         g, k, n = self.gains, self.k, self.n
         ws = workspace or self._offline
         G = np.hstack([terms["A"], terms["B"]])
@@ -245,13 +250,23 @@ class MomentumFlightController(LeafSystem):
         lo = np.concatenate([np.maximum(-g.max_thrust_rate_N_s, (self.T_lo - T) / h), v_lo])
         T_hi = self.T_hi if T_max is None else T_max
         hi = np.concatenate([np.minimum(g.max_thrust_rate_N_s, (T_hi - T) / h), v_hi])
-        ws.bounds.evaluator().set_bounds(lo, np.maximum(hi, lo))
+        hi = np.maximum(hi, lo)
+        # the box as rows [1; -1] u <= [hi; -lo]: the exact short-cut of core.osqp first
+        bounds = np.concatenate([hi, -lo])
+        exact = exact_qp_solution(H, c, self._no_rows, self._no_rhs, self._box_rows, bounds,
+                                  ws.active)
+        if exact is not None:
+            u, ws.active = exact
+            return u[:k], u[k:], 0, ""
+        ws.bounds.evaluator().set_bounds(lo, hi)
         result = self.osqp.Solve(ws.prog, warm_start, self.options)
         iterations = result.get_solver_details().iter
         if not result.is_success():
+            ws.active = None
             return warm_start[:k], warm_start[k:], iterations, qp_failure_cause(
                 result.get_solution_result())
         u = result.GetSolution(ws.u)
+        ws.active = active_rows(self._box_rows, bounds, u)
         return u[:k], u[k:], iterations, ""
 
     def _update(self, context, state):
