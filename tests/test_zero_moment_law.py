@@ -111,8 +111,8 @@ def test_fact_1_force_mismatch_decays_exponentially_in_drake_loop():
     built.controller.set_controller_state(
         built.controller.GetMyMutableContextFromRoot(context), q_d=q0, f=f0)
     simulator.AdvanceTo(4.0)
-    log = built.loggers["force_error"].FindLog(context)
-    t, f_delta = log.sample_times(), log.data().T
+    log = built.loggers["diagnostics"].FindLog(context)
+    t, f_delta = log.sample_times(), log.data().T[:, 0:3]  # f_Delta: the first three
     expected = out0.f_delta[None, :] * np.exp(-law.gains.k_delta * t)[:, None]
     assert np.linalg.norm(out0.f_delta) > 1.0
     assert np.abs(f_delta - expected).max() < 1e-6 * np.linalg.norm(out0.f_delta)

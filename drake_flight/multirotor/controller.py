@@ -233,7 +233,8 @@ class ZeroMomentController(LeafSystem):
       - ``force_error`` (3) f_Delta (N), ``attitude_error`` (4) q_Delta,
         ``angular_velocity_error`` (3) omega_Delta (rad/s), ``desired_angular_velocity``
         (3) omega_d (rad/s), ``nu`` (3) (N/s), ``desired_angular_acceleration`` (3)
-        omega_dd (rad/s^2).
+        omega_dd (rad/s^2); ``diagnostics`` (19): these six stacked in this order (one
+        port for a logger).
 
     ``period_s`` > 0: discrete update at 1/period_s Hz (q_d advanced by the exact
     quaternion exponential, f by Euler); ``period_s`` = 0: continuous state (q_d, f).
@@ -278,6 +279,7 @@ class ZeroMomentController(LeafSystem):
             self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
             self._u_out = self.DeclareStateOutputPort("rotor_command", self._u)
             self._xc_out = self.DeclareStateOutputPort("controller_state", self._xc)
+            self.DeclareStateOutputPort("diagnostics", self._diag)  # all of them, C++
             start = 0
             for name, size, _ in self.DIAGNOSTICS:
                 self.DeclareVectorOutputPort(
@@ -308,6 +310,11 @@ class ZeroMomentController(LeafSystem):
                     name, size, lambda c, out, attr=attr: out.SetFromVector(
                         getattr(self._law_output.Eval(c), attr)),
                     prerequisites_of_calc=law_ticket)
+            self.DeclareVectorOutputPort(
+                "diagnostics", sum(size for _, size, _ in self.DIAGNOSTICS),
+                lambda c, out: out.SetFromVector(np.concatenate([
+                    getattr(self._law_output.Eval(c), attr)
+                    for _, _, attr in self.DIAGNOSTICS])), prerequisites_of_calc=law_ticket)
 
     # -- helpers -------------------------------------------------------------------------
     def _controller_state(self, context):

@@ -233,7 +233,7 @@ def build_multirotor_diagram(scenario, *, initial_rpy_rad=None, meshcat=None,
     # Logging (Drake's LogVectorOutput) and visualisation.
     loggers["state"] = plant.get_state_output_port(model)
     if not constant_command:
-        for name in [nm for nm, _, _ in ZeroMomentController.DIAGNOSTICS] + ["controller_state"]:
+        for name in ("diagnostics", "controller_state"):  # one logger for the six
             loggers[name] = controller.GetOutputPort(name)
     sinks = add_logs_and_visualization(builder, loggers, run, meshcat=meshcat)
     diagram = builder.Build()
@@ -284,6 +284,10 @@ def multirotor_signals(raw):
     """
     logs = dict(raw)
     state = logs.pop("state")
+    if "diagnostics" in logs:  # the controller's six diagnostics, stacked
+        stacked, start = logs.pop("diagnostics"), 0
+        for name, size, _ in ZeroMomentController.DIAGNOSTICS:
+            logs[name], start = stacked[:, start:start + size], start + size
     logs["position"], logs["quaternion"], logs["velocity"], logs["angular_velocity"] = \
         split_free_body_log(state)
     xc = logs.pop("controller_state")
