@@ -393,3 +393,21 @@ def test_flight_qp_short_cut_equals_osqp(rng, monkeypatch):
             assert np.all(gradient[u >= hi - span] <= tol)  # pushing outward is the cost
             assert np.all(gradient[u <= lo + span] >= -tol)
     assert exact_answers >= 2
+
+
+def test_compiled_torque_loop_matches_its_numpy_reference(rng):
+    """(24)-(25) through the compiled kernel against the readable numpy version, to
+    1e-10 of the torques' scale, at random states, with a model-error factor."""
+    from drake_flight.flying_humanoid.systems import JointVelocityTorqueLoop
+
+    plant, _, robot, model = make_model()
+    loop = JointVelocityTorqueLoop(model=model, model_error_factor=1.1)
+    n = len(model.joint_v)
+    for _ in range(5):
+        x = random_state(plant, rng)
+        T = rng.uniform(10, 100, size=len(robot.thrusters))
+        u2, integral = rng.normal(size=n), rng.normal(size=n) * 0.01
+        tau, error = loop.torque(x, T, u2, integral)
+        tau_ref, error_ref = loop.torque_reference(x, T, u2, integral)
+        assert_allclose(tau, tau_ref, rtol=0, atol=1e-10 * max(1.0, np.abs(tau_ref).max()))
+        assert_allclose(error, error_ref, rtol=0, atol=1e-12)

@@ -25,6 +25,7 @@ from drake_flight.core.errors import qp_failure_cause
 from drake_flight.core.faults import FaultKind
 from drake_flight.core.quaternion import rotation
 from drake_flight.core.constants import GRAVITY
+from drake_flight.core.compiled import kernel, readonly
 from drake_flight.core.osqp import active_rows, exact_qp_solution, osqp, qp_failure_policy
 from drake_flight.core.scratch import declare_scratch
 from drake_flight.humanoid.robot import per_joint
@@ -317,8 +318,20 @@ class JointVelocityTorqueLoop(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("joint_torque", self._tau)
         self._scratch = declare_scratch(self, model.new_scratch)
+        # compile or load the kernel now, with a simulation's argument types (the
+        # integral comes read-only from Drake)
+        x0 = model.plant.GetPositionsAndVelocities(model.context)
+        self.torque(x0, np.zeros(k), np.zeros(n), readonly(np.zeros(n)))
 
     def torque(self, x, T, u2, integral, scratch=None):
+        """(tau, u2 - s_dot) of (24)-(25) at plant state ``x``, through the compiled
+        ``torque_loop_kernel`` (``torque_reference``: the same in numpy)."""
+        mq = self.model.compute(x, T, momentum=False, scratch=scratch)
+        return torque_loop_kernel(mq.M, mq.b, mq.f, self.model.joint_v, self.factor,
+                                  self.k_p, self.k_i, x[self.model.nq:], u2, integral)
+
+    def torque_reference(self, x, T, u2, integral, scratch=None):
+        """``torque`` in readable numpy."""
         mq = self.model.compute(x, T, momentum=False, scratch=scratch)
         M, b = self.factor * mq.M, self.factor * mq.b
         base, jv = slice(0, 6), self.model.joint_v
@@ -441,3 +454,26 @@ class JetFaults(LeafSystem):
                 caps[f.target - 1] = min(caps[f.target - 1], fraction * self.max_thrust[
                     f.target - 1])
         return caps
+
+
+@kernel
+def torque_loop_kernel(M, b, f, jv, factor, k_p, k_i, v, u2, integral):
+    """``JointVelocityTorqueLoop.torque_reference`` compiled: (tau, u2 - s_dot) from the
+    Drake-order M, b = C v + G, the jets' generalized force f and the plant velocity v."""
+    n = len(jv)
+    I_bb = factor * np.ascontiguousarray(M[0:6, 0:6])
+    F_bs = np.empty((6, n))
+    H_ss = np.empty((n, n))
+    for c in range(n):
+        for r in range(6):
+            F_bs[r, c] = factor * M[r, jv[c]]
+        for r in range(n):
+            H_ss[r, c] = factor * M[jv[r], jv[c]]
+    F_I = np.linalg.solve(I_bb, F_bs).T.copy()  # F^T I^-1
+    M_bar = H_ss - F_I @ F_bs  # (24b)
+    b_j, f_j, v_j = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        b_j[i], f_j[i], v_j[i] = factor * b[jv[i]], f[jv[i]], v[jv[i]]
+    b_bar = b_j - f_j + F_I @ (f[0:6] - factor * b[0:6])
+    error = u2 - v_j
+    return b_bar + M_bar @ (k_p * error + k_i * integral), error
