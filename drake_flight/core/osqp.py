@@ -59,12 +59,12 @@ def active_set_minimum(H, g, A, b, C, d, active, tol=1e-9):
 
 def exact_qp_solution(H, g, A, b, C, d, hint=None):
     """(x, active set) of min 1/2 x^T H x + g^T x s.t. A x = b, C x <= d when it follows
-    exactly from a KKT solve with no inequality active or with the ``hint`` (a previous
-    tick's active set, bool per row of C) active (``active_set_minimum``); None when
-    neither is the optimum (then OSQP's turn)."""
-    guesses = [np.zeros(len(d), bool)]
+    exactly from a KKT solve with the ``hint`` (a previous tick's active set, bool per
+    row of C) or no inequality active (``active_set_minimum``); None when neither is the
+    optimum (then OSQP's turn)."""
+    guesses = [np.zeros(len(d), bool)]  # the hint first: active sets change slowly
     if hint is not None and hint.any():
-        guesses.append(hint)
+        guesses.insert(0, hint)
     for active in guesses:
         x = active_set_minimum(H, g, A, b, C, d, active)
         if x is not None:
