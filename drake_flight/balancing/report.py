@@ -14,6 +14,7 @@ def balancing_metrics(logs):
     e_q = logs["joint_error_norm"][:, 0]
     e_c = com_tracking_error(logs)
     early = e_q[(t > 0.5) & (t < 2.0)]
+    normal_forces = logs["contact_wrench"][t > 0][:, 2::6]
     return {
         "max_momentum_error": float(np.abs(logs["momentum_error"]).max()),
         "final_momentum_error_norm": float(np.linalg.norm(logs["momentum_error"][-1])),
@@ -22,8 +23,10 @@ def balancing_metrics(logs):
         "joint_error_norm_growth": float(e_q[-1] / max(early.mean(), 1e-12))
         if len(early) else float("nan"),
         "com_error_rms_m": float(np.sqrt(np.mean(e_c ** 2))),
-        "max_normal_force_N": float(logs["contact_wrench"][:, 2].max()),
-        "min_normal_force_N": float(logs["contact_wrench"][:, 2].min()),
+        # every foot's f_z (rows 2, 8), once the balancer has ticked (the t = 0 sample
+        # holds the initial zeros)
+        "max_normal_force_N": float(normal_forces.max()) if normal_forces.size else 0.0,
+        "min_normal_force_N": float(normal_forces.min()) if normal_forces.size else 0.0,
         "max_sole_displacement_m": float(logs["sole_motion"][:, 0::2].max()),
         "max_sole_rotation_rad": float(logs["sole_motion"][:, 1::2].max()),
         "qp_failures": int(logs["qp_failures"][-1, 1]),  # failed ticks in total
