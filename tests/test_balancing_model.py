@@ -276,8 +276,7 @@ def test_two_feet_qp_short_cut_equals_osqp(rng, monkeypatch):
     _, f, _, _, q, status = c.control(x, ref, np.zeros(3))
     C, d = c.wrench_constraints(q.sole_rotations)
     assert status == 1.0 and np.all(C @ f <= d + 1e-9)
-    monkeypatch.setattr(balancer, "equality_constrained_minimum",
-                        lambda H, g, A, b: np.full(len(g), 1e9))  # never feasible
+    monkeypatch.setattr(balancer, "exact_qp_solution", lambda *args: None)  # OSQP only
     _, f_osqp, _, _, _, status = c.control(x, ref, np.zeros(3), workspace=c.new_workspace())
     assert status == 1.0
     assert_allclose(f_osqp, f, atol=1e-3)

@@ -33,9 +33,11 @@ a small regularisation of f) subject to (16c) sum_k J_bar_b,k^T f_k = H_dot* + m
 per foot in its sole frame, a minimum normal force, the friction pyramid inscribed in the
 cone of coefficient mu, the centre-of-pressure rectangle of the sole (scaled by
 ``center_of_pressure_fraction``, default 0.5: a margin from the edges, without which the
-compliant feet of the contact setup roll over) and a torsional limit. It is built once,
-updated in place and solved by OSQP each tick (warm-started, status checked); if a solve fails, the previous wrenches are kept for that tick and
-``qp_status`` reads 0.
+compliant feet of the contact setup roll over) and a torsional limit. Each tick first
+tries its exact KKT solution (the previous tick's active set, or none active;
+``core.osqp.exact_qp_solution``), else OSQP on the program built once and updated in place
+(warm-started, status checked); if a solve fails, the previous wrenches are kept for that
+tick and ``qp_status`` reads 0.
 """
 
 import math
@@ -64,7 +66,7 @@ PSEUDO_INVERSES = ("inertia_weighted", "moore_penrose", "least_acceleration")
 #: Postural gains of a robot whose YAML gives none (one value for every joint).
 DEFAULT_POSTURE_KP, DEFAULT_POSTURE_KD = [10.0], [6.3]
 #: Forms of the classical law's postural gains K_p^j, K_d^j of (15c).
-CLASSICAL_POSTURES = ("plain", "inertia_scaled")
+CLASSICAL_POSTURES = compiled_balancer.POSTURES
 
 
 @dataclass
@@ -151,9 +153,8 @@ class MomentumBalancer(LeafSystem):
         # the same gains as the compiled kernel takes them (diagonals, codes)
         self._k_p = np.asarray(gains.k_p, float)
         self._k_i_of = {name: np.diag(K).copy() for name, K in self.K_i_of.items()}
-        self._posture_code = CLASSICAL_POSTURES.index(gains.classical_posture)
-        self._inverse_code = ("moore_penrose", "inertia_weighted",
-                              "least_acceleration").index(pseudo_inverse)
+        self._posture_code = compiled_balancer.POSTURES.index(gains.classical_posture)
+        self._inverse_code = compiled_balancer.INVERSES.index(pseudo_inverse)
         self.K_i = self.K_i_of[variant]
         x0 = np.asarray(initial_state, float)
         self.q_d = x0[model.joint_q]
@@ -352,9 +353,10 @@ class MomentumBalancer(LeafSystem):
 
     def tick(self, x, ref, integral_omega, t=0.0, warm_start=None, workspace=None,
              variant=None):
-        """(tau, f, H~, status): ``control`` through the compiled kernel
-        (``compiled_balancer.balancer_tick``); the QP (16) goes to OSQP only when its
-        equality-constrained minimiser violates an inequality."""
+        """(tau, f, H~, status, q_j): ``control`` through the compiled kernel
+        (``compiled_balancer.balancer_tick``); on two feet the kernel's equality-
+        constrained minimiser of (16) stands when it meets every inequality, else
+        ``qp_wrenches``."""
         ws = workspace or self._offline
         variant = variant or self.variant
         p = self.model.plant_terms(x, self.feet, scratch=ws.plant)
@@ -398,14 +400,6 @@ class MomentumBalancer(LeafSystem):
                             ("joint_error_norm", [np.linalg.norm(q_j - self.q_d)]),
                             ("qp_status", [status]), ("qp_failures", failures)):
             state.set_value(self._out[name], np.asarray(value, float))
-
-
-def equality_constrained_minimum(H, g, A, b):
-    """argmin 1/2 f^T H f + g^T f subject to A f = b (H positive definite), by its KKT
-    system."""
-    n, m = len(g), len(b)
-    kkt = np.block([[H, A.T], [A, np.zeros((m, m))]])
-    return np.linalg.solve(kkt, np.concatenate([-g, b]))[:n]
 
 
 class ComSinusoid(LeafSystem):

@@ -9,21 +9,17 @@ every inequality holds there (then it is the optimum). The same maths as the rea
 ``control`` (tests check the two agree to 1e-10 on random states); the linear solves are
 LU instead of Cholesky, which changes results at rounding level only.
 
-Codes: ``law`` 0 classical, 1 stable; ``posture`` 0 plain, 1 inertia_scaled (classical
-only); ``inverse`` 0 moore_penrose, 1 inertia_weighted, 2 least_acceleration.
+Codes: ``law`` 0 classical, 1 stable; ``posture`` and ``inverse``: indices into
+``POSTURES`` (classical only) and ``INVERSES``.
 """
 
 import numpy as np
 
-from drake_flight.core.compiled import kernel
+from drake_flight.core.compiled import kernel, skew as _skew
 
-
-@kernel
-def _skew(v):
-    S = np.zeros((3, 3))
-    S[0, 1], S[0, 2], S[1, 2] = -v[2], v[1], -v[0]
-    S[1, 0], S[2, 0], S[2, 1] = v[2], -v[1], v[0]
-    return S
+#: The kernel's codes for ``gains.classical_posture`` and ``pseudo_inverse``.
+POSTURES = ("plain", "inertia_scaled")
+INVERSES = ("moore_penrose", "inertia_weighted", "least_acceleration")
 
 
 @kernel

@@ -41,3 +41,12 @@ def readonly(array):
     out = np.array(array, float)
     out.flags.writeable = False
     return out
+
+
+@kernel
+def skew(v):
+    """S(v) (3 x 3) with S(v) w = v x w: ``core.quaternion.skew`` for kernels."""
+    S = np.zeros((3, 3))
+    S[0, 1], S[0, 2], S[1, 2] = -v[2], v[1], -v[0]
+    S[1, 0], S[2, 0], S[2, 1] = v[2], -v[1], v[0]
+    return S

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
-from drake_flight.core.compiled import kernel
+from drake_flight.core.compiled import kernel, skew as compiled_skew
 from drake_flight.humanoid.centroidal import bias_and_gravity, centroidal_momentum_matrix
 from drake_flight.core.quaternion import skew
 from drake_flight.core.constants import GRAVITY
@@ -137,8 +137,7 @@ def jet_terms(jacobians, rotations, axes_in_frame, points, T, com, J_h_linear, m
         J_w, J_v = np.ascontiguousarray(jacobians[i, 0:3]), np.ascontiguousarray(
             jacobians[i, 3:6])
         f += T[i] * (a @ J_v)
-        S_a = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-        S_r = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+        S_a, S_r = compiled_skew(a), compiled_skew(r)
         A[0:3, i] = a
         A[3:6, i] = S_r @ a
         S_w = S_a @ J_w

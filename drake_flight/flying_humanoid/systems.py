@@ -107,9 +107,9 @@ class MomentumFlightController(LeafSystem):
     ``momentum_reference`` h_d (6, linear first), ``momentum_error`` h_tilde (6),
     ``xi`` xi_tilde (6), ``integral_term`` I (6), ``qp_status`` (1: 1 solved, 0 failed),
     ``qp_failures`` (2: failed ticks in a row, in total) and ``qp_iterations`` (1, OSQP
-    iterations; 0: answered by the exact short-cut). A failed solve keeps the last good (u1, u2) for at most
-    ``max_qp_failure_ticks`` ticks in a row; one more stops the run with a ``QpFailure``
-    naming the likely cause. (No wall-clock values: solve times are the benchmarks'.)
+    iterations; 0: answered by the exact short-cut). A failed solve keeps the last good
+    (u1, u2) for at most ``max_qp_failure_ticks`` ticks in a row; one more stops the run
+    with a ``QpFailure`` naming the likely cause. (No wall-clock values: solve times are the benchmarks'.)
 
     ``model``: a ``FlyingHumanoidModel`` of the controller's own plant;
     ``model_error_factor`` scales its mass, M, C v + G and J_h (1.1 in Sec. IV-C);

@@ -184,7 +184,6 @@ class ZeroMomentLaw:
             omega_dd=np.array(omega_dd), f_delta=np.array(f_delta),
             q_delta=np.array(q_delta), omega_delta=np.array(omega_delta), nu=np.array(nu))
 
-
     def kernel_params(self, period_s):
         """The ``params`` array of ``compiled_law.zero_moment_tick``."""
         G = self.gains
@@ -270,7 +269,6 @@ class ZeroMomentController(LeafSystem):
             diagnostics0[3] = 1.0  # q_delta = identity
             self._diag = self.DeclareDiscreteState(diagnostics0)
             self._params = law.kernel_params(self.period_s)
-            self._f_min = 1e-6 * law.m * law.g
             self._scratch = declare_scratch(self, self._new_scratch)
             # compile (first use on this machine) or load the kernel now, not in the run
             hover = np.concatenate([IDENTITY, np.zeros(9)])
@@ -360,14 +358,12 @@ class ZeroMomentController(LeafSystem):
     def _new_scratch(self):
         """Per-context: the kernel's output buffer and, once known, which optional
         inputs are connected (fixed once a diagram is built)."""
-        return SimpleNamespace(out=np.zeros(compiled_law.U + self.n), connected=None,
-                               constants={})
+        return SimpleNamespace(out=np.zeros(compiled_law.U + self.n), connected=None)
 
     def _update(self, context, discrete_state):
         """One tick through the compiled law (``compiled_law.zero_moment_tick``)."""
         x_c = context.get_discrete_state(self._xc).get_value()
-        if not abs(x_c[4]) > self._f_min:
-            self._check_force(context, x_c[4])
+        self._check_force(context, x_c[4])
         scratch = self._scratch(context)
         if scratch.connected is None:
             scratch.connected = tuple(port.HasValue(context) for port in (
@@ -375,15 +371,11 @@ class ZeroMomentController(LeafSystem):
         has_d, has_q_r, has_k_q, has_health = scratch.connected
         d = self._d_in.Eval(context) if has_d else self.d_star
         health = self._health_in.Eval(context) if has_health else None
-        key = (d.tobytes(), None if health is None else health.tobytes())
-        constants = scratch.constants.get(key)
-        if constants is None:
-            try:
-                constants = scratch.constants[key] = self.law.kernel_constants(
-                    self._params, d, health)
-            except ConfigError as e:  # the known rotor set cannot produce the allocation
-                raise SimulationFailure(context.get_time(), f"with rotor health "
-                                        f"{np.round(health, 3).tolist()}: {e}") from e
+        try:  # memoised per (d*, health) by the law
+            constants = self.law.kernel_constants(self._params, d, health)
+        except ConfigError as e:  # the known rotor set cannot produce the allocation
+            raise SimulationFailure(context.get_time(), f"with rotor health "
+                                    f"{np.round(health, 3).tolist()}: {e}") from e
         out = scratch.out
         compiled_law.zero_moment_tick(
             constants, x_c, self._state_in.Eval(context), self._p_r_in.Eval(context),
