@@ -22,8 +22,7 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
 from drake_flight.core.compiled import kernel, skew as compiled_skew
-from drake_flight.humanoid.centroidal import bias_and_gravity, centroidal_momentum_matrix
-from drake_flight.core.quaternion import skew
+from drake_flight.humanoid.centroidal import bias_and_gravity
 from drake_flight.core.constants import GRAVITY
 from drake_flight.humanoid.plant import PlantScratch, joint_limits, thruster_frame_pose
 
@@ -70,17 +69,18 @@ class FlyingHumanoidModel:
         self.mass = plant.CalcTotalMass(self.context, [model])
         self.world = plant.world_frame()
         self.forces = MultibodyForces(plant)
+        self._origin = np.zeros(3)
 
     def new_scratch(self):
         """A ``PlantScratch`` of its own for ``compute``."""
         return PlantScratch(self.plant.CreateDefaultContext(), MultibodyForces(self.plant))
 
-    def compute(self, x, T, *, momentum=True, dynamics=True, scratch=None):
+    def compute(self, x, T, *, dynamics=True, scratch=None):
         """Quantities at plant state ``x`` (nq + nv) with jet thrusts ``T`` (k, N).
 
-        ``momentum``: J_h, A, Lambda, locked inertia (the momentum controller's needs);
-        ``dynamics``: b and f (the torque loop's); skipped fields are None.
+        ``dynamics``: also b = C v + G (the torque loop's; None otherwise).
         ``scratch``: a ``new_scratch()`` to evaluate on (default: the model's own).
+        The Drake calls are here; the algebra is the compiled ``model_terms``.
         """
         ctx, forces = (self.context, self.forces) if scratch is None \
             else (scratch.context, scratch.forces)
@@ -90,32 +90,53 @@ class FlyingHumanoidModel:
         M = plant.CalcMassMatrix(ctx)
         b = bias_and_gravity(plant, ctx, forces) if dynamics else None  # C v + G
         X_WB = plant.EvalBodyPoseInWorld(ctx, self.base)
-        J_h = A = Lambda = locked = None
-        if momentum:
-            J_h = centroidal_momentum_matrix(M, X_WB.translation(), com)
-            r = X_WB.translation() - com
-            # Locked inertia: angular momentum of the rigid motion (omega, v_Bo = omega x r).
-            locked = J_h[3:6, 0:3] - J_h[3:6, 3:6] @ skew(r)
-            locked = 0.5 * (locked + locked.T)
-        k_jets = len(self.jet_frames)
-        jacobians, rotations = np.zeros((k_jets, 6, self.nv)), np.zeros((k_jets, 3, 3))
-        points = np.zeros((k_jets, 3))
-        for i, frame in enumerate(self.jet_frames):  # the Drake calls; the algebra below
-            X_WF = frame.CalcPoseInWorld(ctx)
-            rotations[i], points[i] = X_WF.rotation().matrix(), X_WF.translation()
-            jacobians[i] = plant.CalcJacobianSpatialVelocity(
-                ctx, JacobianWrtVariable.kV, frame, np.zeros(3), W, W)  # [w; v_o]
-        axes, A_jets, Lambda_jets, f_jets = jet_terms(
-            jacobians, rotations, self.axes_array, points, np.asarray(T, float), com,
-            np.zeros((3, self.nv)) if J_h is None else np.ascontiguousarray(J_h[0:3]),
+        poses = np.array([frame.CalcPoseInWorld(ctx).GetAsMatrix34()
+                          for frame in self.jet_frames]).reshape(-1, 3, 4)
+        jacobians = np.array([plant.CalcJacobianSpatialVelocity(
+            ctx, JacobianWrtVariable.kV, frame, self._origin, W, W)  # [w; v_o]
+            for frame in self.jet_frames]).reshape(-1, 6, self.nv)
+        p_B = X_WB.translation()
+        J_h, locked, axes, points, A, Lambda, f = model_terms(
+            M, p_B, com, jacobians, poses, self.axes_array, np.asarray(T, float),
             self.mass)
-        if momentum:
-            A, Lambda = A_jets, Lambda_jets
-        f = f_jets if dynamics else None
         return HumanoidQuantities(
             mass=self.mass, com=com, J_h=J_h, A=A, Lambda=Lambda, M=M, b=b, f=f,
             locked_inertia=locked, R_B=X_WB.rotation().matrix(), thrust_axes=axes,
             thrust_points=points)
+
+
+@kernel
+def model_terms(M, p_B, com, jacobians, poses, axes_in_frame, T, mass):
+    """(J_h, locked inertia, jet axes, jet points, A, Lambda, f), compiled, from Drake's
+    mass matrix M (Drake v), the base origin p_B, the CoM, and per jet its Jacobian
+    [J_w; J_v] (6 x nv) and pose [R | o] (3 x 4) in world.
+
+    J_h: the base rows of M v are the spatial momentum about the base origin (angular,
+    linear); shifting it to the CoM gives h = J_h v
+    (``humanoid.centroidal.centroidal_momentum_matrix``, tested against Drake's spatial
+    momentum). The locked inertia (20)-(21) is the angular momentum of the rigid motion
+    (omega, v_Bo = omega x (p_B - c)). The jets' terms are ``jet_terms``.
+    """
+    S_r = compiled_skew(p_B - com)
+    J_h = np.empty((6, M.shape[1]))
+    J_h[0:3] = M[3:6]
+    J_h[3:6] = M[0:3] + S_r @ np.ascontiguousarray(M[3:6])
+    locked = np.ascontiguousarray(J_h[3:6, 0:3]) - np.ascontiguousarray(J_h[3:6, 3:6]) @ S_r
+    locked = 0.5 * (locked + locked.T)
+    k = len(T)
+    rotations, points = np.empty((k, 3, 3)), np.empty((k, 3))
+    for i in range(k):
+        rotations[i] = poses[i, :, 0:3]
+        points[i] = poses[i, :, 3]
+    axes, A, Lambda, f = jet_terms(jacobians, rotations, axes_in_frame, points, T, com,
+                                   np.ascontiguousarray(J_h[0:3]), mass)
+    return J_h, locked, axes, points, A, Lambda, f
+
+
+@kernel
+def _cross(a, b):
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
 @kernel
@@ -129,20 +150,29 @@ def jet_terms(jacobians, rotations, axes_in_frame, points, T, com, J_h_linear, m
     k, nv = len(T), jacobians.shape[2]
     axes, A = np.zeros((k, 3)), np.zeros((6, k))
     Lambda, f = np.zeros((6, nv)), np.zeros(nv)
-    J_c = J_h_linear / mass
-    for i in range(k):
-        a = rotations[i] @ axes_in_frame[i]
+    for i in range(k):  # column by column: small products in loops, no BLAS calls
+        R, e = rotations[i], axes_in_frame[i]
+        a = np.array([R[0, 0] * e[0] + R[0, 1] * e[1] + R[0, 2] * e[2],
+                      R[1, 0] * e[0] + R[1, 1] * e[1] + R[1, 2] * e[2],
+                      R[2, 0] * e[0] + R[2, 1] * e[1] + R[2, 2] * e[2]])
         axes[i] = a
         r = points[i] - com
-        J_w, J_v = np.ascontiguousarray(jacobians[i, 0:3]), np.ascontiguousarray(
-            jacobians[i, 3:6])
-        f += T[i] * (a @ J_v)
-        S_a, S_r = compiled_skew(a), compiled_skew(r)
         A[0:3, i] = a
-        A[3:6, i] = S_r @ a
-        S_w = S_a @ J_w
-        Lambda[0:3] -= T[i] * S_w
-        Lambda[3:6] -= T[i] * (S_a @ (J_v - J_c) + S_r @ S_w)
+        A[3:6, i] = _cross(r, a)
+        a0, a1, a2, r0, r1, r2, Ti = a[0], a[1], a[2], r[0], r[1], r[2], T[i]
+        for c in range(nv):  # scalars only: no allocation per column
+            w0, w1, w2 = jacobians[i, 0, c], jacobians[i, 1, c], jacobians[i, 2, c]
+            v0, v1, v2 = jacobians[i, 3, c], jacobians[i, 4, c], jacobians[i, 5, c]
+            u0, u1, u2 = (v0 - J_h_linear[0, c] / mass, v1 - J_h_linear[1, c] / mass,
+                          v2 - J_h_linear[2, c] / mass)  # J_v - J_c
+            f[c] += Ti * (a0 * v0 + a1 * v1 + a2 * v2)
+            s0, s1, s2 = a1 * w2 - a2 * w1, a2 * w0 - a0 * w2, a0 * w1 - a1 * w0  # a x w
+            Lambda[0, c] -= Ti * s0
+            Lambda[1, c] -= Ti * s1
+            Lambda[2, c] -= Ti * s2
+            Lambda[3, c] -= Ti * ((a1 * u2 - a2 * u1) + (r1 * s2 - r2 * s1))
+            Lambda[4, c] -= Ti * ((a2 * u0 - a0 * u2) + (r2 * s0 - r0 * s2))
+            Lambda[5, c] -= Ti * ((a0 * u1 - a1 * u0) + (r0 * s1 - r1 * s0))
     return axes, A, Lambda, f
 
 

@@ -326,13 +326,13 @@ class JointVelocityTorqueLoop(LeafSystem):
     def torque(self, x, T, u2, integral, scratch=None):
         """(tau, u2 - s_dot) of (24)-(25) at plant state ``x``, through the compiled
         ``torque_loop_kernel`` (``torque_reference``: the same in numpy)."""
-        mq = self.model.compute(x, T, momentum=False, scratch=scratch)
+        mq = self.model.compute(x, T, scratch=scratch)
         return torque_loop_kernel(mq.M, mq.b, mq.f, self.model.joint_v, self.factor,
                                   self.k_p, self.k_i, x[self.model.nq:], u2, integral)
 
     def torque_reference(self, x, T, u2, integral, scratch=None):
         """``torque`` in readable numpy."""
-        mq = self.model.compute(x, T, momentum=False, scratch=scratch)
+        mq = self.model.compute(x, T, scratch=scratch)
         M, b = self.factor * mq.M, self.factor * mq.b
         base, jv = slice(0, 6), self.model.joint_v
         I_bb, F_bs, H_ss = M[base, base], M[base][:, jv], M[np.ix_(jv, jv)]
