@@ -2,9 +2,10 @@
 
     .venv/bin/python benchmarks/bench_flying_humanoid.py [--duration 20]
 
-Prints, in one run: the controller tick (model quantities + QP (23), one
-MomentumFlightController update through Drake) and the torque-loop tick, median and p99
-in us; OSQP iterations and solve time; the real-time factor of simulation 1 at 1 kHz;
+Prints, in one run: the controller tick (the shared model evaluation
+``ModelQuantities`` + terms and QP (23): one MomentumFlightController update through
+Drake, with the evaluation's cache invalidated first) and the torque-loop tick (reading
+the evaluation the controller's tick made, as in a simulation), median and p99 in us; OSQP iterations and solve time; the real-time factor of simulation 1 at 1 kHz;
 and the floor: the same plant, jets and logging driven by constant C++ thrusts and zero
 torques (no Python in the loop).
 """
@@ -27,17 +28,19 @@ def ticks(built, scenario, samples=100, repeats=5):
         built.plant.GetMyMutableContextFromRoot(context), built.model_instance,
         built.initial_state)
     out = {"controller": [], "torque loop": []}
+    thrust_state = built.integrator.GetMyMutableContextFromRoot(context)
     for t in np.linspace(0.05, scenario.run.duration_s, samples):
         simulator.AdvanceTo(t)
-        for name, system in (("controller", built.controller),
-                             ("torque loop", built.torque_loop)):
-            sub = system.GetMyContextFromRoot(context)
-            for i in range(repeats):
-                context.SetTime(t + 1e-9 * (i + 1))
+        for i in range(repeats):
+            context.SetTime(t + 1e-9 * (i + 1))
+            thrust_state.get_mutable_discrete_state_vector()  # the evaluation is out of date
+            for name, system in (("controller", built.controller),
+                                 ("torque loop", built.torque_loop)):
+                sub = system.GetMyContextFromRoot(context)
                 start = time.perf_counter()
                 system.EvalUniquePeriodicDiscreteUpdate(sub)
                 out[name].append(time.perf_counter() - start)
-            context.SetTime(t)
+        context.SetTime(t)
     return {k: np.array(v) * 1e6 for k, v in out.items()}
 
 

@@ -411,3 +411,75 @@ def test_compiled_torque_loop_matches_its_numpy_reference(rng):
         tau_ref, error_ref = loop.torque_reference(x, T, u2, integral)
         assert_allclose(tau, tau_ref, rtol=0, atol=1e-10 * max(1.0, np.abs(tau_ref).max()))
         assert_allclose(error, error_ref, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("form", ["18", "20", "21"])
+def test_compiled_flight_tick_matches_terms_and_solve(form, rng):
+    """The compiled tick (``flight_tick``: terms, QP (23)'s cost and box, its exact
+    short-cut) against the readable ``terms`` + ``solve``, to 1e-10 of each value's
+    scale, at random states with a model-error factor, a random integral and R_d; the
+    short-cut answers on both paths in most draws (the draws where either falls back to
+    OSQP compare only the diagnostics)."""
+    from drake_flight.flying_humanoid.systems import FlightGains, MomentumFlightController
+
+    plant, _, robot, model = make_model()
+    ctrl = MomentumFlightController(
+        model=model, gains=FlightGains(posture=robot.posture_gains), period_s=1e-3,
+        integral_form=form, model_error_factor=1.1, posture_reference=np.zeros(25),
+        min_thrust_N=[0] * 4, max_thrust_N=[100] * 4,
+        joint_limits=(np.full(25, -1.0), np.full(25, 1.0)))
+    compared = 0
+    for scale in (0.02, 0.05, 0.05, 0.1, 0.2, 0.3):
+        x = random_state(plant, rng, scale)
+        T = rng.uniform(60, 95, 4)
+        ref = np.concatenate([rng.normal(size=3) * 0.2, rng.normal(size=9) * 0.1])
+        q_Rd = rng.normal(size=4)
+        integral = rng.normal(size=6) * 0.1
+        ws, c_ws = ctrl.new_workspace(), ctrl.new_workspace()
+        terms = ctrl.terms(x, T, ref, q_Rd, integral, ws)
+        quantities = model.compute(x, T, dynamics=False)
+        for _ in range(2):
+            u1, u2, iterations, cause = ctrl.solve(0.0, terms, T, np.zeros(29),
+                                                   x[model.joint_q], ws)
+            c1, c2, c_iterations, c_cause, out = ctrl.tick(quantities, x, T, ref, q_Rd,
+                                                           integral, c_ws)
+        for name in ("h", "h_d", "h_tilde", "xi", "I"):
+            assert_allclose(out[name], terms[name], rtol=0,
+                            atol=1e-10 * max(1.0, np.abs(terms[name]).max()))
+        assert cause == c_cause == ""
+        if iterations == 0 and c_iterations == 0:
+            compared += 1
+            u, c_u = np.concatenate([u1, u2]), np.concatenate([c1, c2])
+            assert_allclose(c_u, u, rtol=0, atol=1e-10 * max(1.0, np.abs(u).max()))
+    assert compared >= 4
+
+
+def test_compiled_box_short_cut_matches_the_kkt_one(rng):
+    """``exact_box_qp_solution`` (compiled, box alone) against ``exact_qp_solution``
+    with the box as rows, on random convex QPs and hints: the same verdict (optimum or
+    OSQP's turn) and the same answer to 1e-10."""
+    from drake_flight.core.osqp import exact_box_qp_solution, exact_qp_solution
+
+    n, accepted = 8, 0
+    rows = np.vstack([np.eye(n), -np.eye(n)])
+    for draw in range(200):
+        L = rng.normal(size=(n, n))
+        H = L @ L.T + 0.1 * np.eye(n)
+        lo, hi = -rng.uniform(0.1, 1.0, n), rng.uniform(0.1, 1.0, n)
+        # a QP with a known optimum: active set, x* and multipliers drawn, g from the KKT
+        true_active = rng.choice(np.array([-1, 0, 0, 1], np.int8), size=n)
+        x_star = np.where(true_active == 1, hi, np.where(true_active == -1, lo,
+                                                            0.5 * rng.uniform(lo, hi)))
+        g = -H @ x_star - true_active * rng.uniform(0.1, 2.0, n)
+        hint = true_active if draw % 2 else rng.choice(np.array([-1, 0, 1], np.int8), n)
+        x, active, ok = exact_box_qp_solution(H, g, lo, hi, hint)
+        reference = exact_qp_solution(H, g, np.zeros((0, n)), np.zeros(0), rows,
+                                      np.concatenate([hi, -lo]),
+                                      np.concatenate([hint == 1, hint == -1]))
+        assert ok == (reference is not None)
+        if ok:
+            accepted += 1
+            assert_allclose(x, reference[0], rtol=0, atol=1e-10)
+            assert_allclose(x, x_star, rtol=0, atol=1e-9)
+            assert np.array_equal(np.concatenate([active == 1, active == -1]), reference[1])
+    assert accepted >= 90

@@ -4,6 +4,7 @@ the exact short-cut tried before it, and the QP controllers' failure policy."""
 import numpy as np
 from pydrake.solvers import OsqpSolver, SolverOptions
 
+from drake_flight.core.compiled import kernel
 from drake_flight.core.errors import QpFailure
 
 
@@ -76,3 +77,72 @@ def active_rows(C, d, x, tol=1e-6):
     """The rows of C x <= d that ``x`` (e.g. OSQP's solution) meets within ``tol``
     (relative): the active-set hint for the next tick."""
     return C @ x >= d - tol * (1.0 + np.abs(d).max())
+
+
+@kernel
+def box_qp_minimum(H, g, lo, hi, active, tol=1e-9):
+    """Compiled ``active_set_minimum`` for a box lo <= x <= hi alone (no equalities):
+    ``active`` (int8 per variable: 1 at hi, -1 at lo, 0 free) fixes the active
+    variables at their bounds and the free ones solve H_ff x_f = -(g_f + H_fa x_a).
+    Returns (x, accepted): accepted when x is within the box (``tol``, relative to
+    1 + max |bound|, as ``active_set_minimum``) and the multipliers (the gradient
+    H x + g, signed by the bound) are >= 0: then x is the optimum exactly. H must be
+    positive definite."""
+    n = len(g)
+    x = np.empty(n)
+    free = np.empty(n, np.int64)
+    n_free = 0
+    scale = 1.0
+    for i in range(n):
+        scale = max(scale, 1.0 + abs(lo[i]), 1.0 + abs(hi[i]))
+        if active[i] == 1:
+            x[i] = hi[i]
+        elif active[i] == -1:
+            x[i] = lo[i]
+        else:
+            free[n_free] = i
+            n_free += 1
+    H_ff, rhs = np.empty((n_free, n_free)), np.empty(n_free)
+    for a in range(n_free):
+        i = free[a]
+        value = -g[i]
+        for j in range(n):
+            if active[j] != 0:
+                value -= H[i, j] * x[j]
+        rhs[a] = value
+        for b in range(n_free):
+            H_ff[a, b] = H[i, free[b]]
+    if n_free > 0:
+        x_free = np.linalg.solve(H_ff, rhs)
+        for a in range(n_free):
+            x[free[a]] = x_free[a]
+    margin = tol * scale
+    gradient = H @ x + g
+    for i in range(n):
+        if x[i] < lo[i] - margin or x[i] > hi[i] + margin:
+            return x, False
+        if (active[i] == 1 and gradient[i] > margin) or (active[i] == -1
+                                                           and gradient[i] < -margin):
+            return x, False
+    return x, True
+
+
+@kernel
+def exact_box_qp_solution(H, g, lo, hi, hint):
+    """Compiled ``exact_qp_solution`` for a box alone: (x, active, accepted) from the
+    ``hint`` (int8 per variable, see ``box_qp_minimum``), else with no bound active;
+    accepted False: neither is the optimum (OSQP's turn)."""
+    if np.any(hint != 0):
+        x, accepted = box_qp_minimum(H, g, lo, hi, hint)
+        if accepted:
+            return x, hint.copy(), True
+    none = np.zeros(len(g), np.int8)
+    x, accepted = box_qp_minimum(H, g, lo, hi, none)
+    return x, none, accepted
+
+
+def box_active(lo, hi, x, tol=1e-6):
+    """The bounds that ``x`` meets within ``tol`` (relative, as ``active_rows``), as the
+    int8 hint of ``exact_box_qp_solution`` (1 at hi, -1 at lo, 0 free)."""
+    span = tol * (1.0 + max(np.abs(lo).max(), np.abs(hi).max()))
+    return ((x >= hi - span).astype(np.int8) - (x <= lo + span).astype(np.int8))

@@ -28,8 +28,8 @@ from drake_flight.core.faults import FaultActivity, of_kind, with_dropout
 from drake_flight.core.interactive import OperatorInputs
 from drake_flight.flying_humanoid.interactive import operator_controls
 from drake_flight.flying_humanoid.systems import (
-    JET_FAULTS, ComReference, JetFaults, JointVelocityTorqueLoop, MomentumFlightController,
-    ThrustRateIntegrator, VelocityComReference, yawed_orientation)
+    JET_FAULTS, ComReference, JetFaults, JointVelocityTorqueLoop, ModelQuantities,
+    MomentumFlightController, ThrustRateIntegrator, VelocityComReference, yawed_orientation)
 
 
 @dataclass
@@ -143,9 +143,14 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
     measured = with_dropout(builder, measured_state(
         builder, state, sim_model, scenario.sensor_noise, c.period_s), faults, c.period_s)
     thrust = integrator.GetOutputPort("thrust")
-    for system in (controller, loop):
+    # one model evaluation per tick, shared by the controller and the torque loop
+    quantities = builder.AddNamedSystem("model_quantities",
+                                        ModelQuantities(model=controller_model()))
+    for system in (controller, loop, quantities):
         builder.Connect(measured, system.GetInputPort("state"))
         builder.Connect(thrust, system.GetInputPort("thrust"))
+    for system in (controller, loop):
+        builder.Connect(quantities.get_output_port(), system.GetInputPort("quantities"))
     builder.Connect(reference.get_output_port(), controller.GetInputPort("com_reference"))
     builder.Connect(orientation, controller.GetInputPort("orientation_reference"))
     builder.Connect(controller.GetOutputPort("thrust_rate"), integrator.GetInputPort(

@@ -19,6 +19,7 @@ from types import SimpleNamespace
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.solvers import MathematicalProgram
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from drake_flight.core.errors import qp_failure_cause
@@ -26,7 +27,10 @@ from drake_flight.core.faults import FaultKind
 from drake_flight.core.quaternion import rotation
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.compiled import kernel, readonly
-from drake_flight.core.osqp import active_rows, exact_qp_solution, osqp, qp_failure_policy
+from drake_flight.core.osqp import (
+    active_rows, box_active, exact_qp_solution, osqp, qp_failure_policy)
+from drake_flight.flying_humanoid.compiled_flight import FORMS, flight_tick
+from drake_flight.flying_humanoid.model import HumanoidQuantities
 from drake_flight.core.scratch import declare_scratch
 from drake_flight.humanoid.robot import per_joint
 
@@ -101,7 +105,9 @@ class MomentumFlightController(LeafSystem):
     Input ports: ``state`` (plant state, nq + nv), ``thrust`` (k, N),
     ``com_reference`` (12: r, r_dot, r_ddot, r_dddot), ``orientation_reference`` (4,
     quaternion of R_d; used by I of (20), (21)), ``max_thrust`` (k, N, optional: the
-    jets' upper limits when a fault is known; unconnected: ``max_thrust_N``).
+    jets' upper limits when a fault is known; unconnected: ``max_thrust_N``),
+    ``quantities`` (optional: ``ModelQuantities``' output at the same state and thrust,
+    shared with the torque loop; unconnected: the controller evaluates its model).
     Output ports (held discrete state): ``thrust_rate`` u1* (k, N/s),
     ``joint_velocity_reference`` u2* (n, rad/s), ``momentum`` h and
     ``momentum_reference`` h_d (6, linear first), ``momentum_error`` h_tilde (6),
@@ -146,6 +152,7 @@ class MomentumFlightController(LeafSystem):
         self.K_tilde = self.K_P + self.K_D + np.linalg.inv(self.K_O)  # (14c)
         # empty: 1 for every joint
         self.K_posture = np.diag(per_joint(g.posture or [1.0], self.n, "gains.posture"))
+        self._posture_diag = np.diag(self.K_posture).copy()
         k = self.k
         self.W = np.eye(k) + g.w_s_norm * (np.eye(k) - np.ones((k, k)) / k)
         self._state = self.DeclareVectorInputPort("state", model.nq + model.nv)
@@ -154,6 +161,8 @@ class MomentumFlightController(LeafSystem):
         self._R_d = self.DeclareVectorInputPort("orientation_reference", 4)
         # optional: the jets' upper thrust limits as the controller knows them (faults)
         self._max_thrust = self.DeclareVectorInputPort("max_thrust", k)
+        self._quantities = self.DeclareAbstractInputPort(
+            "quantities", AbstractValue.Make(HumanoidQuantities.__new__(HumanoidQuantities)))
         self._integral = self.DeclareDiscreteState(6)  # integral of h_tilde
         self._u1 = self.DeclareDiscreteState(k)
         self._u2 = self.DeclareDiscreteState(self.n)
@@ -177,6 +186,13 @@ class MomentumFlightController(LeafSystem):
         size = k + self.n
         self._box_rows = np.vstack([np.eye(size), -np.eye(size)])
         self._no_rows, self._no_rhs = np.zeros((0, size)), np.zeros(0)
+        self._velocity_limit = np.full(self.n, g.max_joint_velocity_rad_s)
+        # compile or load the tick now, with a simulation's argument types (Drake hands
+        # the integral read-only, port values writeable)
+        x0 = model.plant.GetPositionsAndVelocities(model.context)
+        T0 = np.clip(np.zeros(k), self.T_lo, self.T_hi)
+        self.tick(model.compute(x0, T0, dynamics=False), x0, T0, np.zeros(12),
+                  np.array([1.0, 0, 0, 0]), readonly(np.zeros(6)), self.new_workspace())
 
     def new_workspace(self):
         """Scratch of one context: the model's plant scratch and the QP (23) (program,
@@ -187,12 +203,15 @@ class MomentumFlightController(LeafSystem):
         cost = prog.AddQuadraticCost(np.eye(n), np.zeros(n), u, is_convex=True)
         bounds = prog.AddBoundingBoxConstraint(-np.ones(n), np.ones(n), u)
         return SimpleNamespace(plant=self.model.new_scratch(), prog=prog, u=u, cost=cost,
-                               bounds=bounds, active=None)
+                               bounds=bounds, active=None,
+                               box_active=np.zeros(n, np.int8), last_u=np.zeros(n))
 
-    def terms(self, x, T, ref, q_Rd, integral, workspace=None):
-        """(15)'s delta, A, B, the posture task p and the diagnostics, at one state."""
+    def terms(self, x, T, ref, q_Rd, integral, workspace=None, quantities=None):
+        """(15)'s delta, A, B, the posture task p and the diagnostics, at one state
+        (readable numpy; ``tick`` is the compiled path). ``quantities``: the model's at
+        (x, T) if already evaluated."""
         ws = workspace or self._offline
-        mq = self.model.compute(x, T, dynamics=False, scratch=ws.plant)
+        mq = quantities or self.model.compute(x, T, dynamics=False, scratch=ws.plant)
         f = self.factor
         m, J_h = f * mq.mass, f * mq.J_h
         v = x[self.nq:]
@@ -270,30 +289,94 @@ class MomentumFlightController(LeafSystem):
         ws.active = active_rows(self._box_rows, bounds, u)
         return u[:k], u[k:], iterations, ""
 
+    def tick(self, quantities, x, T, ref, q_Rd, integral, workspace, T_max=None):
+        """(u1, u2, iterations, failure cause, diagnostics) of one tick, QP form: the
+        compiled ``flight_tick`` (``terms`` + ``solve`` in one kernel), OSQP only when
+        its exact short-cut is not the optimum (``iterations`` 0 otherwise); a failed
+        solve returns the workspace's last good (u1, u2)."""
+        ws, g, mq, k = workspace, self.gains, quantities, self.k
+        u, exact, H, c, lo, hi, active, h, h_d, h_tilde, xi, I = flight_tick(
+            mq.J_h, mq.A, mq.Lambda, mq.locked_inertia, mq.com, mq.R_B, mq.mass,
+            x[self.nq:], x[self.model.joint_q], T, ref, q_Rd, integral, self.factor,
+            FORMS.index(self.form), GRAVITY, self.K_P, self.K_D, self.K_tilde,
+            self._posture_diag, self.s_r, self.Q, g.lambda_m, g.lambda_p, self.T_lo,
+            self.T_hi if T_max is None else T_max, g.max_thrust_rate_N_s,
+            g.max_joint_velocity_rad_s, self.s_lo, self.s_hi, self.JOINT_LIMIT_HORIZON_S,
+            self.period_s, self.model.joint_v, ws.box_active)
+        diagnostics = dict(h=h, h_d=h_d, h_tilde=h_tilde, xi=xi, I=I)
+        if exact:
+            ws.box_active = active
+            return u[:k], u[k:], 0, "", diagnostics
+        ws.cost.evaluator().UpdateCoefficients(H, c, 0.0, True)  # convex by construction
+        ws.bounds.evaluator().set_bounds(lo, hi)
+        result = self.osqp.Solve(ws.prog, ws.last_u, self.options)
+        iterations = result.get_solver_details().iter
+        if not result.is_success():
+            ws.box_active[:] = 0
+            return ws.last_u[:k], ws.last_u[k:], iterations, qp_failure_cause(
+                result.get_solution_result()), diagnostics
+        u = result.GetSolution(ws.u)
+        ws.box_active = box_active(lo, hi, u)
+        return u[:k], u[k:], iterations, "", diagnostics
+
     def _update(self, context, state):
         x, T = self._state.Eval(context), self._thrust.Eval(context)
         ws = self._scratch(context)
         integral = context.get_discrete_state(self._integral).get_value()
-        terms = self.terms(x, T, self._ref.Eval(context), self._R_d.Eval(context), integral, ws)
-        warm = np.concatenate([context.get_discrete_state(self._u1).get_value(),
-                               context.get_discrete_state(self._u2).get_value()])
+        mq = self._quantities.Eval(context) if self._quantities.HasValue(context) else \
+            self.model.compute(x, T, dynamics=False, scratch=ws.plant)
+        ref, q_Rd = self._ref.Eval(context), self._R_d.Eval(context)
+        ws.last_u = np.concatenate([context.get_discrete_state(self._u1).get_value(),
+                                    context.get_discrete_state(self._u2).get_value()])
         T_max = np.minimum(self.T_hi, self._max_thrust.Eval(context)) \
             if self._max_thrust.HasValue(context) else None
-        u1, u2, iterations, cause = self.solve(context.get_time(), terms, T, warm,
-                                               x[self.model.joint_q], ws, T_max)
+        if self.solver == "qp":
+            u1, u2, iterations, cause, out = self.tick(mq, x, T, ref, q_Rd, integral, ws,
+                                                       T_max)
+        else:  # (15) exactly, readable
+            terms = self.terms(x, T, ref, q_Rd, integral, ws, mq)
+            u1, u2, iterations, cause = self.solve(context.get_time(), terms, T, ws.last_u,
+                                                   x[self.model.joint_q], ws, T_max)
+            out = dict(h=terms["h"], h_d=terms["h_d"], h_tilde=terms["h_tilde"],
+                       xi=terms["xi"], I=terms["I"])
         failures = qp_failure_policy(
             context.get_time(), not cause,
             context.get_discrete_state(self._out["qp_failures"]).get_value(),
             max_ticks=self.max_qp_failure_ticks, what="the momentum QP (23)", cause=cause)
-        state.set_value(self._integral, integral + self.period_s * terms["h_tilde"])
+        state.set_value(self._integral, integral + self.period_s * out["h_tilde"])
         state.set_value(self._u1, u1)
         state.set_value(self._u2, u2)
-        for name, value in (("momentum", terms["h"]), ("momentum_reference", terms["h_d"]),
-                            ("momentum_error", terms["h_tilde"]), ("xi", terms["xi"]),
-                            ("integral_term", terms["I"]),
+        for name, value in (("momentum", out["h"]), ("momentum_reference", out["h_d"]),
+                            ("momentum_error", out["h_tilde"]), ("xi", out["xi"]),
+                            ("integral_term", out["I"]),
                             ("qp_status", [0.0 if cause else 1.0]), ("qp_failures", failures),
                             ("qp_iterations", [iterations])):
             state.set_value(self._out[name], np.asarray(value, float))
+
+
+class ModelQuantities(LeafSystem):
+    """The controller model's ``HumanoidQuantities`` (``FlyingHumanoidModel.compute``,
+    b included) at the measured state and thrust, for the momentum controller and the
+    torque loop: Drake caches the output, so both read one evaluation per tick.
+
+    Ports: inputs ``state`` (nq + nv), ``thrust`` (k, N); output ``quantities``
+    (abstract ``HumanoidQuantities``; recomputed only when an input changes)."""
+
+    def __init__(self, *, model):
+        super().__init__()
+        self.model = model
+        self._state = self.DeclareVectorInputPort("state", model.nq + model.nv)
+        self._thrust = self.DeclareVectorInputPort("thrust", len(model.jets))
+        self._scratch = declare_scratch(self, model.new_scratch)
+        self.DeclareAbstractOutputPort(
+            "quantities", lambda: AbstractValue.Make(HumanoidQuantities.__new__(
+                HumanoidQuantities)), self._calc,
+            prerequisites_of_calc={self._state.ticket(), self._thrust.ticket()})
+
+    def _calc(self, context, output):
+        output.set_value(self.model.compute(self._state.Eval(context),
+                                            self._thrust.Eval(context),
+                                            scratch=self._scratch(context)))
 
 
 class JointVelocityTorqueLoop(LeafSystem):
@@ -301,8 +384,10 @@ class JointVelocityTorqueLoop(LeafSystem):
 
     tau = b_bar + M_bar (K_P^s (u2* - s_dot) + K_I^s int (u2* - s_dot)), with M_bar, b_bar
     of (24b) from the controller's model (scaled by ``model_error_factor``).
-    Ports: inputs ``state``, ``thrust`` (k), ``joint_velocity_reference`` (n); output
-    ``joint_torque`` (n, N m, held). Defaults K_I^s = 1e3, K_P^s = 2 sqrt(K_I^s).
+    Ports: inputs ``state``, ``thrust`` (k), ``joint_velocity_reference`` (n), optional
+    ``quantities`` (``ModelQuantities``' output; unconnected: the loop evaluates its
+    model); output ``joint_torque`` (n, N m, held). Defaults K_I^s = 1e3,
+    K_P^s = 2 sqrt(K_I^s).
     """
 
     def __init__(self, *, model, period_s=0.001, k_i=1e3, k_p=None, model_error_factor=1.0):
@@ -313,6 +398,8 @@ class JointVelocityTorqueLoop(LeafSystem):
         self._state = self.DeclareVectorInputPort("state", model.nq + model.nv)
         self._thrust = self.DeclareVectorInputPort("thrust", k)
         self._u2 = self.DeclareVectorInputPort("joint_velocity_reference", n)
+        self._quantities = self.DeclareAbstractInputPort(
+            "quantities", AbstractValue.Make(HumanoidQuantities.__new__(HumanoidQuantities)))
         self._integral = self.DeclareDiscreteState(n)
         self._tau = self.DeclareDiscreteState(n)
         self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
@@ -323,10 +410,11 @@ class JointVelocityTorqueLoop(LeafSystem):
         x0 = model.plant.GetPositionsAndVelocities(model.context)
         self.torque(x0, np.zeros(k), np.zeros(n), readonly(np.zeros(n)))
 
-    def torque(self, x, T, u2, integral, scratch=None):
+    def torque(self, x, T, u2, integral, scratch=None, quantities=None):
         """(tau, u2 - s_dot) of (24)-(25) at plant state ``x``, through the compiled
-        ``torque_loop_kernel`` (``torque_reference``: the same in numpy)."""
-        mq = self.model.compute(x, T, scratch=scratch)
+        ``torque_loop_kernel`` (``torque_reference``: the same in numpy);
+        ``quantities``: the model's at (x, T) if already evaluated."""
+        mq = quantities or self.model.compute(x, T, scratch=scratch)
         return torque_loop_kernel(mq.M, mq.b, mq.f, self.model.joint_v, self.factor,
                                   self.k_p, self.k_i, x[self.model.nq:], u2, integral)
 
@@ -344,8 +432,11 @@ class JointVelocityTorqueLoop(LeafSystem):
 
     def _update(self, context, state):
         integral = context.get_discrete_state(self._integral).get_value()
+        shared = self._quantities.Eval(context) if self._quantities.HasValue(context) \
+            else None
         tau, error = self.torque(self._state.Eval(context), self._thrust.Eval(context),
-                                 self._u2.Eval(context), integral, self._scratch(context))
+                                 self._u2.Eval(context), integral, self._scratch(context),
+                                 shared)
         state.set_value(self._integral, integral + self.period_s * error)
         state.set_value(self._tau, tau)
 
