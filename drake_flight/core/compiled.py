@@ -50,3 +50,47 @@ def skew(v):
     S[0, 1], S[0, 2], S[1, 2] = -v[2], v[1], -v[0]
     S[1, 0], S[2, 0], S[2, 1] = v[2], -v[1], v[0]
     return S
+
+
+@kernel
+def cholesky(A):
+    """L (lower) with L L^T = A for a symmetric positive definite A, in plain loops (for
+    the small systems of a tick several times faster than numba's LAPACK call with its
+    copies and checks). A not positive definite: ValueError."""
+    n = A.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            raise ValueError("cholesky: the matrix is not positive definite")
+        L[j, j] = np.sqrt(d)
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    return L
+
+
+@kernel
+def cholesky_solve(L, b):
+    """x with L L^T x = b (b: a vector), L from ``cholesky``."""
+    n = len(b)
+    x = b.copy()
+    for i in range(n):  # L y = b
+        for k in range(i):
+            x[i] -= L[i, k] * x[k]
+        x[i] /= L[i, i]
+    for i in range(n - 1, -1, -1):  # L^T x = y
+        for k in range(i + 1, n):
+            x[i] -= L[k, i] * x[k]
+        x[i] /= L[i, i]
+    return x
+
+
+@kernel
+def spd_solve(A, b):
+    """x with A x = b, A symmetric positive definite, b a vector (``cholesky``)."""
+    return cholesky_solve(cholesky(A), b)

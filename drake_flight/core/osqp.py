@@ -4,7 +4,7 @@ the exact short-cut tried before it, and the QP controllers' failure policy."""
 import numpy as np
 from pydrake.solvers import OsqpSolver, SolverOptions
 
-from drake_flight.core.compiled import kernel
+from drake_flight.core.compiled import kernel, spd_solve
 from drake_flight.core.errors import QpFailure
 
 
@@ -113,7 +113,7 @@ def box_qp_minimum(H, g, lo, hi, active, tol=1e-9):
         for b in range(n_free):
             H_ff[a, b] = H[i, free[b]]
     if n_free > 0:
-        x_free = np.linalg.solve(H_ff, rhs)
+        x_free = spd_solve(H_ff, rhs)
         for a in range(n_free):
             x[free[a]] = x_free[a]
     margin = tol * scale

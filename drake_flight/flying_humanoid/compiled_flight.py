@@ -35,10 +35,12 @@ def _rotation(q):
 def flight_tick(J_h, A, Lambda, locked, com, R_B, mass, v, s, T, ref, q_Rd, integral,
                 factor, form, gravity, K_P, K_D, K_tilde, posture_gains, s_r, Q, lambda_m,
                 lambda_p, T_lo, T_hi, max_rate, max_joint_velocity, s_lo, s_hi, horizon,
-                period, joint_v, hint):
-    """(u = (u1, u2), exact, H, c, lo, hi, active, h, h_d, h~, xi, I): ``exact`` tells
-    whether u is QP (23)'s optimum from the KKT short-cut (else run OSQP on H, c, lo,
-    hi); ``active`` is the short-cut's active set (``hint`` for the next tick)."""
+                period, joint_v, hint, u, diagnostics, H, c_qp, lo, hi):
+    """Fills u = (u1, u2) (k + n), ``diagnostics`` (30: h, h_d, h~, xi, I) and QP
+    (23)'s H, c, lo, hi (output buffers: nothing is boxed for Python); returns whether u
+    is the optimum from the exact short-cut (else run OSQP on H, c, lo, hi). ``hint``
+    (int8, ``core.osqp.exact_box_qp_solution``) is updated to the short-cut's active
+    set when it answers."""
     k, n = len(T), len(joint_v)
     m = factor * mass
     J = factor * J_h
@@ -74,17 +76,22 @@ def flight_tick(J_h, A, Lambda, locked, com, R_B, mass, v, s, T, ref, q_Rd, inte
             G[r, k + c] = Lambda[r, joint_v[c]] + B[r, c]
     p = -posture_gains * (s - s_r)  # (22)
     # QP (23): min lambda_m |G u + delta|^2 + u^T Q u - 2 lambda_p p^T u2 over the box
-    H = 2.0 * (lambda_m * (G.T @ G) + Q)
-    c_qp = 2.0 * lambda_m * (G.T @ delta)
+    H[:] = 2.0 * (lambda_m * (G.T @ G) + Q)
+    c_qp[:] = 2.0 * lambda_m * (G.T @ delta)
     for j in range(n):
         c_qp[k + j] -= 2.0 * lambda_p * p[j]
-    lo, hi = np.empty(k + n), np.empty(k + n)
     for i in range(k):
         lo[i] = max(-max_rate, (T_lo[i] - T[i]) / period)
         hi[i] = min(max_rate, (T_hi[i] - T[i]) / period)
     for j in range(n):  # keep clear of the joint limits
         lo[k + j] = max(-max_joint_velocity, min((s_lo[j] - s[j]) / horizon, 0.0))
         hi[k + j] = min(max_joint_velocity, max((s_hi[j] - s[j]) / horizon, 0.0))
-    hi = np.maximum(hi, lo)
-    u, active, exact = exact_box_qp_solution(H, c_qp, lo, hi, hint)
-    return u, exact, H, c_qp, lo, hi, active, h, h_d, h_tilde, xi, I
+    for i in range(k + n):
+        hi[i] = max(hi[i], lo[i])
+    for i, part in enumerate((h, h_d, h_tilde, xi, I)):
+        diagnostics[6 * i:6 * i + 6] = part
+    x, active, exact = exact_box_qp_solution(H, c_qp, lo, hi, hint)
+    if exact:
+        u[:] = x
+        hint[:] = active
+    return exact

@@ -13,6 +13,8 @@ and kg m^2/s. Each system keeps its own plant context and QP as scratch that eve
 overwrites: nothing that matters between ticks lives outside the Drake context.
 """
 
+import math
+from bisect import bisect_right
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 
@@ -26,7 +28,7 @@ from drake_flight.core.errors import qp_failure_cause
 from drake_flight.core.faults import FaultKind
 from drake_flight.core.quaternion import rotation
 from drake_flight.core.constants import GRAVITY
-from drake_flight.core.compiled import kernel, readonly
+from drake_flight.core.compiled import cholesky, cholesky_solve, kernel, readonly
 from drake_flight.core.osqp import (
     active_rows, box_active, exact_qp_solution, osqp, qp_failure_policy)
 from drake_flight.flying_humanoid.compiled_flight import FORMS, flight_tick
@@ -166,12 +168,22 @@ class MomentumFlightController(LeafSystem):
         self._integral = self.DeclareDiscreteState(6)  # integral of h_tilde
         self._u1 = self.DeclareDiscreteState(k)
         self._u2 = self.DeclareDiscreteState(self.n)
-        self._out = {name: self.DeclareDiscreteState(size) for name, size in self.OUTPUTS}
+        # the OUTPUTS in one state group (one write per tick), each output port a slice
+        # of it (evaluated at the loggers' rate only)
+        self._diagnostics = self.DeclareDiscreteState(sum(size for _, size in self.OUTPUTS))
+        self._slices, start = {}, 0
+        for name, size in self.OUTPUTS:
+            self._slices[name] = slice(start, start + size)
+            start += size
         self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("thrust_rate", self._u1)
         self.DeclareStateOutputPort("joint_velocity_reference", self._u2)
         for name, _ in self.OUTPUTS:
-            self.DeclareStateOutputPort(name, self._out[name])
+            self.DeclareVectorOutputPort(
+                name, self._slices[name].stop - self._slices[name].start,
+                lambda context, output, part=self._slices[name]: output.SetFromVector(
+                    context.get_discrete_state(self._diagnostics).get_value()[part]),
+                prerequisites_of_calc={self.discrete_state_ticket(self._diagnostics)})
         # QP (23), built once per context (scratch); costs and bounds are updated in place
         # every tick. The solver and its options are read-only, shared.
         self.osqp, self.options = osqp(eps=1e-5)
@@ -204,7 +216,11 @@ class MomentumFlightController(LeafSystem):
         bounds = prog.AddBoundingBoxConstraint(-np.ones(n), np.ones(n), u)
         return SimpleNamespace(plant=self.model.new_scratch(), prog=prog, u=u, cost=cost,
                                bounds=bounds, active=None,
-                               box_active=np.zeros(n, np.int8), last_u=np.zeros(n))
+                               box_active=np.zeros(n, np.int8), last_u=np.zeros(n),
+                               buffers=SimpleNamespace(  # flight_tick's outputs
+                                   u=np.zeros(n), diagnostics=np.zeros(30),
+                                   H=np.zeros((n, n)), c=np.zeros(n), lo=np.zeros(n),
+                                   hi=np.zeros(n)))
 
     def terms(self, x, T, ref, q_Rd, integral, workspace=None, quantities=None):
         """(15)'s delta, A, B, the posture task p and the diagnostics, at one state
@@ -295,20 +311,22 @@ class MomentumFlightController(LeafSystem):
         its exact short-cut is not the optimum (``iterations`` 0 otherwise); a failed
         solve returns the workspace's last good (u1, u2)."""
         ws, g, mq, k = workspace, self.gains, quantities, self.k
-        u, exact, H, c, lo, hi, active, h, h_d, h_tilde, xi, I = flight_tick(
+        b = ws.buffers
+        exact = flight_tick(
             mq.J_h, mq.A, mq.Lambda, mq.locked_inertia, mq.com, mq.R_B, mq.mass,
             x[self.nq:], x[self.model.joint_q], T, ref, q_Rd, integral, self.factor,
             FORMS.index(self.form), GRAVITY, self.K_P, self.K_D, self.K_tilde,
             self._posture_diag, self.s_r, self.Q, g.lambda_m, g.lambda_p, self.T_lo,
             self.T_hi if T_max is None else T_max, g.max_thrust_rate_N_s,
             g.max_joint_velocity_rad_s, self.s_lo, self.s_hi, self.JOINT_LIMIT_HORIZON_S,
-            self.period_s, self.model.joint_v, ws.box_active)
-        diagnostics = dict(h=h, h_d=h_d, h_tilde=h_tilde, xi=xi, I=I)
+            self.period_s, self.model.joint_v, ws.box_active, b.u, b.diagnostics, b.H, b.c,
+            b.lo, b.hi)
+        d = b.diagnostics.copy()
+        diagnostics = dict(h=d[0:6], h_d=d[6:12], h_tilde=d[12:18], xi=d[18:24], I=d[24:30])
         if exact:
-            ws.box_active = active
-            return u[:k], u[k:], 0, "", diagnostics
-        ws.cost.evaluator().UpdateCoefficients(H, c, 0.0, True)  # convex by construction
-        ws.bounds.evaluator().set_bounds(lo, hi)
+            return b.u[:k].copy(), b.u[k:].copy(), 0, "", diagnostics
+        ws.cost.evaluator().UpdateCoefficients(b.H, b.c, 0.0, True)  # convex by construction
+        ws.bounds.evaluator().set_bounds(b.lo, b.hi)
         result = self.osqp.Solve(ws.prog, ws.last_u, self.options)
         iterations = result.get_solver_details().iter
         if not result.is_success():
@@ -316,7 +334,7 @@ class MomentumFlightController(LeafSystem):
             return ws.last_u[:k], ws.last_u[k:], iterations, qp_failure_cause(
                 result.get_solution_result()), diagnostics
         u = result.GetSolution(ws.u)
-        ws.box_active = box_active(lo, hi, u)
+        ws.box_active[:] = box_active(b.lo, b.hi, u)
         return u[:k], u[k:], iterations, "", diagnostics
 
     def _update(self, context, state):
@@ -339,19 +357,20 @@ class MomentumFlightController(LeafSystem):
                                                    x[self.model.joint_q], ws, T_max)
             out = dict(h=terms["h"], h_d=terms["h_d"], h_tilde=terms["h_tilde"],
                        xi=terms["xi"], I=terms["I"])
-        failures = qp_failure_policy(
-            context.get_time(), not cause,
-            context.get_discrete_state(self._out["qp_failures"]).get_value(),
+        slices = self._slices
+        diagnostics = context.get_discrete_state(self._diagnostics).get_value().copy()
+        diagnostics[slices["qp_failures"]] = qp_failure_policy(
+            context.get_time(), not cause, diagnostics[slices["qp_failures"]],
             max_ticks=self.max_qp_failure_ticks, what="the momentum QP (23)", cause=cause)
+        for name, key in (("momentum", "h"), ("momentum_reference", "h_d"),
+                          ("momentum_error", "h_tilde"), ("xi", "xi"), ("integral_term", "I")):
+            diagnostics[slices[name]] = out[key]
+        diagnostics[slices["qp_status"]] = 0.0 if cause else 1.0
+        diagnostics[slices["qp_iterations"]] = iterations
         state.set_value(self._integral, integral + self.period_s * out["h_tilde"])
         state.set_value(self._u1, u1)
         state.set_value(self._u2, u2)
-        for name, value in (("momentum", out["h"]), ("momentum_reference", out["h_d"]),
-                            ("momentum_error", out["h_tilde"]), ("xi", out["xi"]),
-                            ("integral_term", out["I"]),
-                            ("qp_status", [0.0 if cause else 1.0]), ("qp_failures", failures),
-                            ("qp_iterations", [iterations])):
-            state.set_value(self._out[name], np.asarray(value, float))
+        state.set_value(self._diagnostics, diagnostics)
 
 
 class ModelQuantities(LeafSystem):
@@ -456,29 +475,40 @@ class ComReference(LeafSystem):
         self.velocities = np.asarray(velocities, float).reshape(-1, 3)
         self.switch_times = np.asarray(switch_times, float)
         self.radius, self.ramp_s, self.omega, self.climb = radius, ramp_s, omega, climb
+        self._steps = None
         self.DeclareVectorOutputPort("com_reference", 12, self._calc)
 
     def at(self, t):
+        """(r, r_dot, r_ddot, r_dddot) at time ``t`` (s), 12 values (on plain floats:
+        it runs once per tick)."""
         if self.kind == "velocity_steps":
-            edges = np.concatenate([[0.0], self.switch_times, [np.inf]])
-            r = self.start.copy()
-            for i, v in enumerate(self.velocities):
-                r += v * max(min(t, edges[i + 1]) - edges[i], 0.0)
-            i = min(int(np.searchsorted(self.switch_times, t, side="right")),
-                    len(self.velocities) - 1)
-            return np.concatenate([r, self.velocities[i], np.zeros(6)])
+            if self._steps is None:  # segment starts and the positions there
+                starts = [0.0] + self.switch_times.tolist()
+                positions, r = [], self.start.tolist()
+                for i, v in enumerate(self.velocities.tolist()):
+                    positions.append(r)
+                    if i + 1 < len(starts):
+                        r = [a + b * (starts[i + 1] - starts[i]) for a, b in zip(r, v)]
+                self._steps = (starts, positions, self.velocities.tolist())
+            starts, positions, velocities = self._steps
+            i = bisect_right(starts, t) - 1 if t >= 0 else 0
+            dt = t - starts[i]
+            v = velocities[i]
+            p = positions[i]
+            return np.array([p[0] + v[0] * dt, p[1] + v[1] * dt, p[2] + v[2] * dt,
+                             *v, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
         w = self.omega
         if t < self.ramp_s:
             a, a1 = self.radius * t / self.ramp_s, self.radius / self.ramp_s
         else:
             a, a1 = self.radius, 0.0
-        c, s = np.cos(w * t), np.sin(w * t)
-        r = self.start + np.array([a * c, a * s, self.climb * t])
-        r1 = np.array([a1 * c - a * w * s, a1 * s + a * w * c, self.climb])
-        r2 = np.array([-2 * a1 * w * s - a * w * w * c, 2 * a1 * w * c - a * w * w * s, 0.0])
-        r3 = np.array([-3 * a1 * w * w * c + a * w ** 3 * s,
-                       -3 * a1 * w * w * s - a * w ** 3 * c, 0.0])
-        return np.concatenate([r, r1, r2, r3])
+        c, s = math.cos(w * t), math.sin(w * t)
+        x0, y0, z0 = self.start.tolist()
+        return np.array([
+            x0 + a * c, y0 + a * s, z0 + self.climb * t,
+            a1 * c - a * w * s, a1 * s + a * w * c, self.climb,
+            -2 * a1 * w * s - a * w * w * c, 2 * a1 * w * c - a * w * w * s, 0.0,
+            -3 * a1 * w * w * c + a * w ** 3 * s, -3 * a1 * w * w * s - a * w ** 3 * c, 0.0])
 
     def _calc(self, context, output):
         output.SetFromVector(self.at(context.get_time()))
@@ -560,7 +590,10 @@ def torque_loop_kernel(M, b, f, jv, factor, k_p, k_i, v, u2, integral):
             F_bs[r, c] = factor * M[r, jv[c]]
         for r in range(n):
             H_ss[r, c] = factor * M[jv[r], jv[c]]
-    F_I = np.linalg.solve(I_bb, F_bs).T.copy()  # F^T I^-1
+    L = cholesky(I_bb)  # the base's (locked) spatial inertia: positive definite
+    F_I = np.empty((n, 6))  # F^T I^-1
+    for c in range(n):
+        F_I[c] = cholesky_solve(L, np.ascontiguousarray(F_bs[:, c]))
     M_bar = H_ss - F_I @ F_bs  # (24b)
     b_j, f_j, v_j = np.empty(n), np.empty(n), np.empty(n)
     for i in range(n):
