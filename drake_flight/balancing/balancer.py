@@ -362,8 +362,8 @@ class MomentumBalancer(LeafSystem):
         p = self.model.plant_terms(x, self.feet, scratch=ws.plant)
         law = 1 if variant == "stable" else 0
         a, f, H_tilde, Hqp, gqp, A_eq, b_eq, T_f = compiled_balancer.balancer_tick(
-            p.M, p.com, p.p_B, p.M_ahead, p.com_ahead, p.p_B_ahead, p.eps, p.h, p.nu, p.J,
-            p.J_dot_nu, p.q_j, p.q_j_dot, p.sole_positions, ref, integral_omega,
+            p.M, p.com, p.p_B, p.M_ahead, p.com_ahead, p.p_B_ahead, p.eps, p.h, p.v, p.J,
+            p.J_dot_v, self.model.order, p.q_j, p.q_j_dot, p.sole_poses, ref, integral_omega,
             self.model.mass, GRAVITY, self._k_p, self._k_i_of[variant], self.posture_kp,
             self.posture_kd, self.q_d, self.M_j_d, self.J_G_omega_d, law,
             self._posture_code, self._inverse_code, self.pseudo_inverse_damping,

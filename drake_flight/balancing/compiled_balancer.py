@@ -15,7 +15,7 @@ Codes: ``law`` 0 classical, 1 stable; ``posture`` and ``inverse``: indices into
 
 import numpy as np
 
-from drake_flight.core.compiled import kernel, skew as _skew
+from drake_flight.core.compiled import cholesky, cholesky_solve, kernel, skew as _skew
 
 #: The kernel's codes for ``gains.classical_posture`` and ``pseudo_inverse``.
 POSTURES = ("plain", "inertia_scaled")
@@ -25,31 +25,65 @@ INVERSES = ("moore_penrose", "inertia_weighted", "least_acceleration")
 @kernel
 def _centroidal_velocity(M, com, p_B, nu):
     """First six rows of T(q) nu (``BalancingModel._centroidal_velocity``)."""
-    v = np.linalg.solve(M[0:6, 0:6], M[0:6] @ nu)
+    v = cholesky_solve(cholesky(np.ascontiguousarray(M[0:6, 0:6])), M[0:6] @ nu)
     v[0:3] -= _skew(com - p_B) @ v[3:6]
     return v
 
 
 @kernel
-def balancer_tick(M, com, p_B, M_ahead, com_ahead, p_B_ahead, eps, h, nu, J, J_dot_nu,
-                  q_j, q_j_dot, sole_positions, ref, integral_omega, mass, gravity, K_p,
-                  K_i, posture_kp, posture_kd, q_d, M_j_d, J_G_omega_d, law, posture,
-                  inverse, damping, regularisation):
+def _solve_many(L, B):
+    """X with L L^T X = B (B: n x m), L from ``cholesky``."""
+    X = np.empty_like(B)
+    for c in range(B.shape[1]):
+        X[:, c] = cholesky_solve(L, np.ascontiguousarray(B[:, c]))
+    return X
+
+
+@kernel
+def _in_paper_order(M, order):
+    """M[order][:, order] (a Drake-order mass matrix in the paper's order)."""
+    n = len(order)
+    out = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = M[order[i], order[j]]
+    return out
+
+
+@kernel
+def balancer_tick(M_drake, com, p_B, M_ahead_drake, com_ahead, p_B_ahead, eps, h_drake,
+                  v, J_drake, J_dot_v, order, q_j, q_j_dot, sole_poses, ref, integral_omega,
+                  mass, gravity, K_p, K_i, posture_kp, posture_kd, q_d, M_j_d, J_G_omega_d,
+                  law, posture, inverse, damping, regularisation):
     """(tau (n; on two feet: a, tau*(0)), f, H_tilde, QP Hessian, QP gradient, A_eq,
-    b_eq, T_f); see the module docstring. One foot: f is (13)'s wrench and tau a + T_f f;
-    two feet: f is the equality-constrained minimiser of (16)."""
-    nv = len(nu)
+    b_eq, T_f); see the module docstring. The plant's terms come in Drake's order
+    (``BalancingModel.plant_terms``) and are put in the paper's with ``order`` first.
+    One foot: f is (13)'s wrench and tau a + T_f f; two feet: f is the equality-
+    constrained minimiser of (16)."""
+    nv = len(v)
     n = nv - 6
+    M, M_ahead = _in_paper_order(M_drake, order), _in_paper_order(M_ahead_drake, order)
+    nu, h = np.empty(nv), np.empty(nv)
+    for i in range(nv):
+        nu[i], h[i] = v[order[i]], h_drake[order[i]]
+    k = J_drake.shape[0]
+    J, J_dot_nu = np.empty((k, nv)), np.empty(k)
+    for row in range(k):  # spatial [w; v] rows to the paper's (v; w), columns to nu
+        source = row - row % 6 + (row % 6 + 3) % 6
+        J_dot_nu[row] = J_dot_v[source]
+        for c in range(nv):
+            J[row, c] = J_drake[source, order[c]]
     # Lemma 1 (block_diagonalize), by blocks: T = [[X, X A], [0, 1]],
     # T^-1 = [[X^-1, -A], [0, 1]], A = M_b^-1 M_bj
     S = _skew(com - p_B)
     M_b = np.ascontiguousarray(M[0:6, 0:6])
-    A = np.linalg.solve(M_b, np.ascontiguousarray(M[0:6, 6:]))
+    L_b = cholesky(M_b)
+    A = _solve_many(L_b, np.ascontiguousarray(M[0:6, 6:]))
     M_j = M[6:, 6:] - np.ascontiguousarray(M[6:, 0:6]) @ A
     M_j = 0.5 * (M_j + M_j.T)
     # T_dot nu (its first six rows; the rest is 0), h_bar = T^-T (h - M T^-1 T_dot nu), H
     T_nu = M[0:6] @ nu  # = M_b (T nu)_b before X: (T nu)_b = X M_b^-1 (M nu)_b
-    v_b = np.linalg.solve(M_b, T_nu)
+    v_b = cholesky_solve(L_b, T_nu)
     v_b[0:3] -= S @ v_b[3:6]
     t6 = (_centroidal_velocity(M_ahead, com_ahead, p_B_ahead, nu) - v_b) / eps
     w = np.zeros(nv)  # T^-1 T_dot nu = [X^-1 t6; 0]
@@ -74,7 +108,6 @@ def balancer_tick(M, com, p_B, M_ahead, com_ahead, p_B_ahead, eps, h, nu, J, J_d
     J_bar_b = J_b.copy()
     J_bar_b[:, 3:6] += np.ascontiguousarray(J_b[:, 0:3]) @ S
     J_bar_j = np.ascontiguousarray(J[:, 6:]) - J_b @ A
-    k = J.shape[0]
     # One solve with M_j serves Lambda and J M^-1 [h, J^T]: M^-1 = T^-1 M_bar^-1 T^-T
     # (Lemma 1, M_bar = blkdiag(M_bar_b, M_j)), so J M^-1 x = J_bar_b M_bar_b^-1 y_b +
     # J_bar_j M_j^-1 y_j with y = T^-T x: y_b = X^-T x_b, y_j = x_j - A^T x_b.
@@ -86,12 +119,12 @@ def balancer_tick(M, com, p_B, M_ahead, com_ahead, p_B_ahead, eps, h, nu, J, J_d
     rhs_j = np.empty((n, 1 + 2 * k))
     rhs_j[:, 0:k] = J_bar_j.T
     rhs_j[:, k:] = x_rhs[6:] - A.T @ x_rhs[0:6]
-    sol_j = np.linalg.solve(M_j, rhs_j)
+    sol_j = _solve_many(cholesky(M_j), rhs_j)
     Lam = np.ascontiguousarray(sol_j[:, 0:k].T)  # J_bar_j M_j^-1
     X_inv = np.eye(6)
     X_inv[0:3, 3:6] = S
     M_bar_b = X_inv.T @ M_b @ X_inv
-    J_M_inv = J_bar_b @ np.linalg.solve(M_bar_b, y_b) + J_bar_j @ np.ascontiguousarray(
+    J_M_inv = J_bar_b @ _solve_many(cholesky(M_bar_b), y_b) + J_bar_j @ np.ascontiguousarray(
         sol_j[:, k:])
     if inverse == 0:
         Lam_pinv = np.linalg.solve(Lam @ Lam.T + damping ** 2 * np.eye(k), Lam).T.copy()
@@ -121,7 +154,7 @@ def balancer_tick(M, com, p_B, M_ahead, com_ahead, p_B_ahead, eps, h, nu, J, J_d
     A_eq = np.ascontiguousarray(J_bar_b.T)
     if k == 6:  # (13)
         f = b_eq.copy()
-        f[3:6] -= _skew(sole_positions[0] - com) @ b_eq[0:3]
+        f[3:6] -= _skew(sole_poses[0, :, 3] - com) @ b_eq[0:3]
         return a + T_f @ f, f, H_tilde, np.zeros((0, 0)), np.zeros(0), A_eq, b_eq, T_f
     Hqp = 2.0 * (T_f.T @ T_f + regularisation * np.eye(k))
     gqp = 2.0 * (T_f.T @ a)

@@ -7,6 +7,7 @@ difference of T(q) nu along q_dot), and per contact foot its Jacobian J (rows: s
 velocity, angular velocity), J_dot nu and sole pose.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,23 +41,32 @@ class BalancingQuantities:
 
 @dataclass
 class PlantTerms:
-    """What ``BalancingModel.plant_terms`` reads off the plant (paper order)."""
+    """What ``BalancingModel.plant_terms`` reads off the plant, in Drake's order (v =
+    [w_B, v_B, joints], spatial vectors [angular; linear]); ``order`` gives the paper's
+    (``core.state.paper_order``): ``compute`` and the compiled kernel permute."""
 
-    M: np.ndarray
+    M: np.ndarray  # Drake order
     com: np.ndarray
     p_B: np.ndarray  # base origin
     M_ahead: np.ndarray  # the same three at x advanced by eps along q_dot
     com_ahead: np.ndarray
     p_B_ahead: np.ndarray
     eps: float  # s
-    h: np.ndarray
-    nu: np.ndarray
-    J: np.ndarray  # stacked contact Jacobians (6 per foot)
-    J_dot_nu: np.ndarray
-    sole_positions: np.ndarray  # (feet, 3)
-    sole_rotations: np.ndarray  # (feet, 3, 3)
+    h: np.ndarray  # C v + G, Drake order
+    v: np.ndarray
+    J: np.ndarray  # per foot its spatial Jacobian, stacked (6 per foot: [w; v]), Drake v
+    J_dot_v: np.ndarray  # per foot its bias spatial acceleration [angular; linear]
+    sole_poses: np.ndarray  # (feet, 3, 4): [R | p] of each sole in world
     q_j: np.ndarray
     q_j_dot: np.ndarray
+
+    @property
+    def sole_positions(self):
+        return self.sole_poses[:, :, 3]
+
+    @property
+    def sole_rotations(self):
+        return self.sole_poses[:, :, 0:3]
 
 
 class BalancingModel:
@@ -81,18 +91,11 @@ class BalancingModel:
         self._paper_rows_cols = np.ix_(self.order, self.order)
         self.mass = plant.CalcTotalMass(self.context, [model])
         self.forces = MultibodyForces(plant)
+        self._origin = np.zeros(3)
 
     def new_scratch(self):
         """A ``PlantScratch`` of its own for ``compute``."""
         return PlantScratch(self.plant.CreateDefaultContext(), MultibodyForces(self.plant))
-
-    def _paper_mass_matrix(self, x, ctx):
-        """(M in the paper's order, CoM, base origin) at Drake state ``x``."""
-        plant = self.plant
-        plant.SetPositionsAndVelocities(ctx, x)
-        M = plant.CalcMassMatrix(ctx)[self._paper_rows_cols]
-        com = plant.CalcCenterOfMassPositionInWorld(ctx, [self.model])
-        return M, com, plant.EvalBodyPoseInWorld(ctx, self.base).translation()
 
     @staticmethod
     def _centroidal_velocity(M, com, p_B, nu):
@@ -102,55 +105,65 @@ class BalancingModel:
         return v
 
     def plant_terms(self, x, feet, eps=1e-7, scratch=None):
-        """The Drake evaluations a tick needs at state ``x`` (``PlantTerms``), nothing
-        else: the paper-order mass matrix, CoM and base origin at x and at x advanced by
-        ``eps`` seconds along q_dot = N(q) v (for T_dot nu), h, and per foot in ``feet``
-        its Jacobian, J_dot nu and sole pose (``scratch``: a ``new_scratch()``)."""
+        """The Drake evaluations a tick needs at state ``x`` (``PlantTerms``, Drake
+        order), nothing else: the mass matrix, CoM and base origin at x and at x
+        advanced by ``eps`` seconds along q_dot = N(q) v (for T_dot nu), h, and per foot
+        in ``feet`` its Jacobian, bias acceleration and sole pose (``scratch``: a
+        ``new_scratch()``)."""
         ctx, forces = (self.context, self.forces) if scratch is None \
             else (scratch.context, scratch.forces)
-        plant, W = self.plant, self.plant.world_frame()
+        plant, W, model, base = self.plant, self.plant.world_frame(), self.model, self.base
         nq = self.nq
         v = x[nq:]
         plant.SetPositionsAndVelocities(ctx, x)
         xs = x.copy()
         xs[:nq] += eps * plant.MapVelocityToQDot(ctx, v)
-        xs[:4] /= np.linalg.norm(xs[:4])
-        ahead = self._paper_mass_matrix(xs, ctx)
-        M, com, p_B = self._paper_mass_matrix(x, ctx)
-        h = bias_and_gravity(plant, ctx, forces)[self.order]
-        n_f = len(feet)
-        J, J_dot_nu = np.zeros((6 * n_f, self.nv)), np.zeros(6 * n_f)
-        ps, Rs = np.zeros((n_f, 3)), np.zeros((n_f, 3, 3))
-        for k, name in enumerate(feet):
-            frame = self.feet[name]
-            J[6 * k:6 * k + 6] = spatial_jacobian_to_paper(plant.CalcJacobianSpatialVelocity(
-                ctx, JacobianWrtVariable.kV, frame, np.zeros(3), W, W), self.order)
-            a = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, frame,
-                                                  np.zeros(3), W, W)
-            J_dot_nu[6 * k:6 * k + 3], J_dot_nu[6 * k + 3:6 * k + 6] = \
-                a.translational(), a.rotational()
-            X = frame.CalcPoseInWorld(ctx)
-            ps[k], Rs[k] = X.translation(), X.rotation().matrix()
-        return PlantTerms(M=M, com=com, p_B=p_B, M_ahead=ahead[0], com_ahead=ahead[1],
-                          p_B_ahead=ahead[2], eps=eps, h=h, nu=v[self.order], J=J,
-                          J_dot_nu=J_dot_nu, sole_positions=ps, sole_rotations=Rs,
-                          q_j=x[self.joint_q], q_j_dot=v[self.joint_v])
+        w, qx, qy, qz = xs[0:4].tolist()
+        xs[0:4] /= math.sqrt(w * w + qx * qx + qy * qy + qz * qz)
+        plant.SetPositionsAndVelocities(ctx, xs)  # ahead first: the context ends at x
+        M_ahead = plant.CalcMassMatrix(ctx)
+        com_ahead = plant.CalcCenterOfMassPositionInWorld(ctx, [model])
+        p_B_ahead = plant.EvalBodyPoseInWorld(ctx, base).translation()
+        plant.SetPositionsAndVelocities(ctx, x)
+        M = plant.CalcMassMatrix(ctx)
+        com = plant.CalcCenterOfMassPositionInWorld(ctx, [model])
+        p_B = plant.EvalBodyPoseInWorld(ctx, base).translation()
+        h = bias_and_gravity(plant, ctx, forces)
+        frames = [self.feet[name] for name in feet]
+        J = np.array([plant.CalcJacobianSpatialVelocity(
+            ctx, JacobianWrtVariable.kV, frame, self._origin, W, W) for frame in frames])
+        J_dot_v = np.array([plant.CalcBiasSpatialAcceleration(
+            ctx, JacobianWrtVariable.kV, frame, self._origin, W, W).get_coeffs()
+            for frame in frames])
+        poses = np.array([frame.CalcPoseInWorld(ctx).GetAsMatrix34() for frame in frames])
+        n_f = len(frames)
+        return PlantTerms(M=M, com=com, p_B=p_B, M_ahead=M_ahead, com_ahead=com_ahead,
+                          p_B_ahead=p_B_ahead, eps=eps, h=h, v=v,
+                          J=J.reshape(6 * n_f, self.nv), J_dot_v=J_dot_v.reshape(6 * n_f),
+                          sole_poses=poses.reshape(n_f, 3, 4), q_j=x[self.joint_q],
+                          q_j_dot=v[self.joint_v])
 
     def compute(self, x, feet, eps=1e-7, scratch=None):
         """Quantities at Drake state ``x`` for the contact feet named in ``feet``
         (``scratch``: a ``new_scratch()`` to evaluate on; default the model's own)."""
         t = self.plant_terms(x, feet, eps, scratch)
-        M, com, p_B, nu = t.M, t.com, t.p_B, t.nu
+        order, paper = self.order, self._paper_rows_cols
+        M, com, p_B, nu, h = t.M[paper], t.com, t.p_B, t.v[order], t.h[order]
+        J = np.vstack([spatial_jacobian_to_paper(t.J[6 * k:6 * k + 6], order)
+                       for k in range(len(feet))]) if feet else np.zeros((0, self.nv))
+        J_dot_nu = np.concatenate([np.concatenate([t.J_dot_v[6 * k + 3:6 * k + 6],
+                                                   t.J_dot_v[6 * k:6 * k + 3]])
+                                   for k in range(len(feet))]) if feet else np.zeros(0)
         # T_dot nu by a forward difference of T(q) nu along q_dot (only T's first six
         # rows depend on q); ``eps`` is the step in seconds.
-        ahead = self._centroidal_velocity(t.M_ahead, t.com_ahead, t.p_B_ahead, nu)
+        ahead = self._centroidal_velocity(t.M_ahead[paper], t.com_ahead, t.p_B_ahead, nu)
         T_dot_nu = np.zeros(self.nv)
         lemma1 = block_diagonalize(M, p_B, com)
         T_dot_nu[0:6] = (ahead - lemma1.T[0:6] @ nu) / eps
-        h_bar = lemma1.generalized_forces(t.h - M @ (lemma1.T_inv @ T_dot_nu))
+        h_bar = lemma1.generalized_forces(h - M @ (lemma1.T_inv @ T_dot_nu))
         H = M[0:6] @ nu  # spatial momentum about the base origin, (linear, angular) ...
         H[3:6] -= skew(com - p_B) @ H[0:3]  # ... shifted to the CoM
         return BalancingQuantities(
-            mass=self.mass, com=com, nu=nu, M=M, h=t.h, lemma1=lemma1, h_bar=h_bar, H=H,
-            J=t.J, J_dot_nu=t.J_dot_nu, sole_positions=t.sole_positions,
-            sole_rotations=t.sole_rotations, q_j=t.q_j, q_j_dot=t.q_j_dot)
+            mass=self.mass, com=com, nu=nu, M=M, h=h, lemma1=lemma1, h_bar=h_bar, H=H,
+            J=J, J_dot_nu=J_dot_nu, sole_positions=t.sole_positions.copy(),
+            sole_rotations=t.sole_rotations.copy(), q_j=t.q_j, q_j_dot=t.q_j_dot)
