@@ -54,6 +54,7 @@ from drake_flight.core.linalg import solve_spd
 from drake_flight.core.quaternion import skew
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.errors import qp_failure_cause
+from drake_flight.core.outputs import declare_output_group
 from drake_flight.core.osqp import active_rows, exact_qp_solution, osqp, qp_failure_policy
 from drake_flight.core.scratch import declare_scratch
 from drake_flight.humanoid.robot import per_joint
@@ -170,12 +171,10 @@ class MomentumBalancer(LeafSystem):
         self._integral = self.DeclareDiscreteState(3)  # int H~^omega (classical)
         self._tau = self.DeclareDiscreteState(self.n)
         self._wrench = self.DeclareDiscreteState(6 * len(self.feet))
-        self._out = {name: self.DeclareDiscreteState(size) for name, size in self.OUTPUTS}
         self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("joint_torque", self._tau)
         self.DeclareStateOutputPort("contact_wrench", self._wrench)
-        for name, _ in self.OUTPUTS:
-            self.DeclareStateOutputPort(name, self._out[name])
+        self._diagnostics, self._slices = declare_output_group(self, self.OUTPUTS)
         self.contact = contact or ContactLimits()
         self.sole_sizes = [(f.length_m, f.width_m) for name in self.feet
                            for f in model.robot.feet if f.name == name]
@@ -388,18 +387,20 @@ class MomentumBalancer(LeafSystem):
         tau, f, H_tilde, status, q_j = self.tick(
             self._state.Eval(context), self._ref.Eval(context), integral, context.get_time(),
             context.get_discrete_state(self._wrench).get_value(), ws, variant)
-        failures = qp_failure_policy(
-            context.get_time(), status > 0.5,
-            context.get_discrete_state(self._out["qp_failures"]).get_value(),
+        slices = self._slices
+        diagnostics = context.get_discrete_state(self._diagnostics).get_value().copy()
+        diagnostics[slices["qp_failures"]] = qp_failure_policy(
+            context.get_time(), status > 0.5, diagnostics[slices["qp_failures"]],
             max_ticks=self.contact.max_qp_failure_ticks, what="the contact QP (16)",
             cause=ws.failure_cause)
+        diagnostics[slices["momentum_error"]] = H_tilde
+        e = q_j - self.q_d
+        diagnostics[slices["joint_error_norm"]] = math.sqrt(e @ e)
+        diagnostics[slices["qp_status"]] = status
         state.set_value(self._integral, integral + self.period_s * H_tilde[3:6])
         state.set_value(self._tau, tau)
         state.set_value(self._wrench, f)
-        for name, value in (("momentum_error", H_tilde),
-                            ("joint_error_norm", [np.linalg.norm(q_j - self.q_d)]),
-                            ("qp_status", [status]), ("qp_failures", failures)):
-            state.set_value(self._out[name], np.asarray(value, float))
+        state.set_value(self._diagnostics, diagnostics)
 
 
 class ComSinusoid(LeafSystem):

@@ -29,6 +29,7 @@ from drake_flight.core.faults import FaultKind
 from drake_flight.core.quaternion import rotation
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.compiled import cholesky, cholesky_solve, kernel, readonly
+from drake_flight.core.outputs import declare_output_group
 from drake_flight.core.osqp import (
     active_rows, box_active, exact_qp_solution, osqp, qp_failure_policy)
 from drake_flight.flying_humanoid.compiled_flight import FORMS, flight_tick
@@ -168,22 +169,10 @@ class MomentumFlightController(LeafSystem):
         self._integral = self.DeclareDiscreteState(6)  # integral of h_tilde
         self._u1 = self.DeclareDiscreteState(k)
         self._u2 = self.DeclareDiscreteState(self.n)
-        # the OUTPUTS in one state group (one write per tick), each output port a slice
-        # of it (evaluated at the loggers' rate only)
-        self._diagnostics = self.DeclareDiscreteState(sum(size for _, size in self.OUTPUTS))
-        self._slices, start = {}, 0
-        for name, size in self.OUTPUTS:
-            self._slices[name] = slice(start, start + size)
-            start += size
         self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("thrust_rate", self._u1)
         self.DeclareStateOutputPort("joint_velocity_reference", self._u2)
-        for name, _ in self.OUTPUTS:
-            self.DeclareVectorOutputPort(
-                name, self._slices[name].stop - self._slices[name].start,
-                lambda context, output, part=self._slices[name]: output.SetFromVector(
-                    context.get_discrete_state(self._diagnostics).get_value()[part]),
-                prerequisites_of_calc={self.discrete_state_ticket(self._diagnostics)})
+        self._diagnostics, self._slices = declare_output_group(self, self.OUTPUTS)
         # QP (23), built once per context (scratch); costs and bounds are updated in place
         # every tick. The solver and its options are read-only, shared.
         self.osqp, self.options = osqp(eps=1e-5)
