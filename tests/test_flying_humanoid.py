@@ -483,3 +483,42 @@ def test_compiled_box_short_cut_matches_the_kkt_one(rng):
             assert_allclose(x, x_star, rtol=0, atol=1e-9)
             assert np.array_equal(np.concatenate([active == 1, active == -1]), reference[1])
     assert accepted >= 90
+
+
+@pytest.mark.parametrize("cap_input", [False, True])
+def test_thrust_integrator_in_cpp_matches_its_formula(cap_input):
+    """The C++ thrust integrator (symbolic, state T - T(0)) against T_{j+1} =
+    clamp(T_j + h u1, T_min, min(T_max, cap)) iterated in numpy: one update per period
+    from t = 0, starting at the initial thrust, each jet reaching its limit at its own
+    tick."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from drake_flight.flying_humanoid.systems import ThrustRateIntegrator
+
+    builder = DiagramBuilder()
+    integrator = builder.AddSystem(ThrustRateIntegrator(
+        min_thrust_N=[0, 5, 0, 0], max_thrust_N=[100] * 4, period_s=1e-3,
+        initial_thrust_N=[50, 20, 60, 99], cap_input=cap_input))
+    u1, cap = np.array([400.0, -300.0, 100.0, 30.0]), np.array([100.0, 100.0, 70.0, 100.0])
+    rate = builder.AddSystem(ConstantVectorSource(u1))
+    builder.Connect(rate.get_output_port(), integrator.GetInputPort("thrust_rate"))
+    if cap_input:
+        source = builder.AddSystem(ConstantVectorSource(cap))
+        builder.Connect(source.get_output_port(), integrator.GetInputPort("max_thrust"))
+    simulator = Simulator(builder.Build())
+    T = np.array([50.0, 20.0, 60.0, 99.0])
+    context = integrator.GetMyContextFromRoot(simulator.get_context())
+    assert_allclose(integrator.GetOutputPort("thrust").Eval(context), T)  # a new context
+    for ticks in range(1, 200, 7):  # after the updates at t = 0, 1, ..., ticks - 1 ms
+        simulator.AdvanceTo((ticks - 0.5) * 1e-3)
+        expected = T.copy()
+        for _ in range(ticks):
+            expected = integrator.thrust(expected, u1, cap if cap_input else None)
+        got = integrator.GetOutputPort("thrust").Eval(
+            integrator.GetMyContextFromRoot(simulator.get_context()))
+        assert_allclose(got, expected, rtol=0, atol=1e-9)
+    # after 197 ticks: jet 1 at its maximum, jet 2 at its minimum, jet 3 at its cap or
+    # still ramping (60 + 197 x 0.1 N), jet 4 at its maximum
+    assert_allclose(got, [100.0, 5.0, 70.0 if cap_input else 79.7, 100.0], atol=1e-9)

@@ -111,8 +111,10 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
     loop = builder.AddNamedSystem("torque_loop", JointVelocityTorqueLoop(
         model=controller_model(), period_s=scenario.torque_loop.period_s,
         k_i=scenario.torque_loop.k_i, model_error_factor=c.model_error_factor))
+    known_faults = any(f.controller_knows for f in of_kind(faults, *JET_FAULTS))
     integrator = builder.AddNamedSystem("thrust_integrator", ThrustRateIntegrator(
-        min_thrust_N=lo, max_thrust_N=hi, period_s=c.period_s, initial_thrust_N=T0))
+        min_thrust_N=lo, max_thrust_N=hi, period_s=c.period_s, initial_thrust_N=T0,
+        cap_input=known_faults))
     r = scenario.reference
     R_d = yawed_orientation(scenario.orientation_yaw_offset_deg, q0.R_B)
     operator_ports = {}
@@ -166,7 +168,7 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
         if operator_ports:  # the operator's "Fail jet" buttons
             builder.Connect(operator_ports["jet_mask"], jet_faults.GetInputPort("operator_mask"))
         applied = fault_ports["applied_thrust"] = jet_faults.GetOutputPort("applied")
-        if any(f.controller_knows for f in of_kind(faults, *JET_FAULTS)):
+        if known_faults:
             known = fault_ports["max_thrust"] = jet_faults.GetOutputPort("max_thrust")
             builder.Connect(known, controller.GetInputPort("max_thrust"))
             builder.Connect(known, integrator.GetInputPort("max_thrust"))

@@ -22,7 +22,10 @@ import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.solvers import MathematicalProgram
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem
+from pydrake.symbolic import MakeVectorVariable
+from pydrake.symbolic import max as max_, min as min_
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Multiplexer, SymbolicVectorSystem
 
 from drake_flight.core.errors import qp_failure_cause
 from drake_flight.core.faults import FaultKind
@@ -53,31 +56,49 @@ def yawed_orientation(yaw_deg, R_B):
     return yaw.multiply(RotationMatrix(R_B).ToQuaternion()).wxyz()
 
 
-class ThrustRateIntegrator(LeafSystem):
-    """Jet thrusts T (k, N) integrating the rate input u1 = T_dot (N/s) every ``period_s``.
+class ThrustRateIntegrator(Diagram):
+    """Jet thrusts T (k, N) integrating the rate input u1 = T_dot (N/s) every ``period_s``:
+    T_{j+1} = clamp(T_j + h u1_j, T_min, T_max), from ``initial_thrust_N``.
 
-    Ports: input ``thrust_rate`` (k) and optional ``max_thrust`` (k, N: a lower upper
-    limit, e.g. a jet fault the controller is told of), output ``thrust`` (k, held
-    state). The thrust stays in [min_thrust_N, max_thrust_N] per jet.
+    Ports: input ``thrust_rate`` (k) and, with ``cap_input``, ``max_thrust`` (k, N: a
+    lower upper limit, e.g. a jet fault the controller is told of; then it must be
+    connected); output ``thrust`` (k, held state). All C++: a discrete
+    ``SymbolicVectorSystem`` whose state is T - T(0) (so every new context starts at
+    ``initial_thrust_N``).
     """
 
-    def __init__(self, *, min_thrust_N, max_thrust_N, period_s, initial_thrust_N):
+    def __init__(self, *, min_thrust_N, max_thrust_N, period_s, initial_thrust_N,
+                 cap_input=False):
         super().__init__()
         self.lo, self.hi = np.asarray(min_thrust_N, float), np.asarray(max_thrust_N, float)
         self.period_s = float(period_s)
+        self.initial_thrust = np.clip(np.asarray(initial_thrust_N, float), self.lo, self.hi)
         k = len(self.lo)
-        self._u1 = self.DeclareVectorInputPort("thrust_rate", k)
-        self._max = self.DeclareVectorInputPort("max_thrust", k)
-        self._T = self.DeclareDiscreteState(np.clip(initial_thrust_N, self.lo, self.hi))
-        self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
-        self.DeclareStateOutputPort("thrust", self._T)
+        z, u1 = MakeVectorVariable(k, "z"), MakeVectorVariable(k, "u1")
+        cap = MakeVectorVariable(k, "max_thrust") if cap_input else None
+        inputs = np.concatenate([u1, cap]) if cap_input else u1
+        T = [z[i] + float(self.initial_thrust[i]) for i in range(k)]
+        upper = [min_(self.hi[i], cap[i]) if cap_input else self.hi[i] for i in range(k)]
+        T_next = [min_(max_(T[i] + self.period_s * u1[i], self.lo[i]), upper[i]) -
+                  self.initial_thrust[i] for i in range(k)]
+        builder = DiagramBuilder()
+        system = builder.AddNamedSystem("integrator", SymbolicVectorSystem(
+            state=z, input=inputs, dynamics=T_next, output=T, time_period=self.period_s))
+        if cap_input:
+            stacked = builder.AddNamedSystem("inputs", Multiplexer([k, k]))
+            builder.Connect(stacked.get_output_port(), system.get_input_port())
+            builder.ExportInput(stacked.get_input_port(0), "thrust_rate")
+            builder.ExportInput(stacked.get_input_port(1), "max_thrust")
+        else:
+            builder.ExportInput(system.get_input_port(), "thrust_rate")
+        builder.ExportOutput(system.get_output_port(), "thrust")
+        builder.BuildInto(self)
+        self.set_name("thrust_integrator")
 
-    def _update(self, context, state):
-        T = context.get_discrete_state(self._T).get_value()
-        hi = np.minimum(self.hi, self._max.Eval(context)) if self._max.HasValue(context) \
-            else self.hi
-        state.set_value(self._T, np.clip(T + self.period_s * self._u1.Eval(context), self.lo,
-                                         hi))
+    def thrust(self, T, u1, max_thrust=None):
+        """The next thrust (numpy; the same maths)."""
+        hi = self.hi if max_thrust is None else np.minimum(self.hi, max_thrust)
+        return np.minimum(np.maximum(T + self.period_s * np.asarray(u1), self.lo), hi)
 
 
 @dataclass
