@@ -509,13 +509,34 @@ def test_two_feet_qp_active_set_short_cut_equals_osqp(rng):
     assert_allclose((C @ f_exact)[active], d[active], atol=1e-8 * (1 + np.abs(d).max()))
     # the same problem with a wrong active set: none (the equality-only minimiser
     # violates a row) or one inactive row more (its multiplier turns negative): refused
-    seen = []
-    qp_wrenches = c.qp_wrenches
-    c.qp_wrenches = lambda *args: seen.append(args) or qp_wrenches(*args)
-    c.tick(x, ref, np.zeros(3), workspace=ws)
-    H, g, A, b, C2, d2 = seen[0][:6]
+    H, g, A, b, C2, d2 = c.qp_problem(x, ref, np.zeros(3))
+    assert_allclose(C2, C, atol=1e-12)
     assert_allclose(active_set_minimum(H, g, A, b, C2, d2, active), f_exact, atol=1e-12)
     assert active_set_minimum(H, g, A, b, C2, d2, np.zeros(len(d2), bool)) is None
     wrong = active.copy()
     wrong[np.flatnonzero(~active)[0]] = True
     assert active_set_minimum(H, g, A, b, C2, d2, wrong) is None
+
+
+def test_compiled_qp_short_cut_matches_the_numpy_one(rng):
+    """``compiled_exact_qp_solution`` (the balancer's tick) against ``exact_qp_solution``
+    (the readable path) on random QPs of (16)'s shape (12 unknowns, 6 equalities, 22
+    inequalities) and random active-set hints: the same verdict, answer (1e-10) and
+    active set; about one in ten draws is answered exactly."""
+    from drake_flight.core.osqp import compiled_exact_qp_solution, exact_qp_solution
+
+    n, m, r, accepted = 12, 6, 22, 0
+    for _ in range(300):
+        L = rng.normal(size=(n, n))
+        H, g = L @ L.T + 0.1 * np.eye(n), rng.normal(size=n)
+        A, b = rng.normal(size=(m, n)), rng.normal(size=m)
+        C, d = rng.normal(size=(r, n)), rng.uniform(0.5, 3.0, r)
+        hint = rng.random(r) < 0.1
+        x, active, exact = compiled_exact_qp_solution(H, g, A, b, C, d, hint)
+        reference = exact_qp_solution(H, g, A, b, C, d, hint)
+        assert exact == (reference is not None)
+        if exact:
+            accepted += 1
+            assert_allclose(x, reference[0], rtol=0, atol=1e-10)
+            assert np.array_equal(active, reference[1])
+    assert accepted >= 15

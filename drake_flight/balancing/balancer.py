@@ -182,9 +182,13 @@ class MomentumBalancer(LeafSystem):
             self.sole_rows = [self._sole_rows(k) for k in range(2)]  # constant per foot
             self.sole_bounds = np.concatenate([d for _, d in self.sole_rows])
             self.no_lower_bounds = np.full(len(self.sole_bounds), -np.inf)
+            self._sole_rows_stacked = np.vstack([C_k for C_k, _ in self.sole_rows])
             # 1e-6: the wrenches to ~1e-4 N; the active CoP limits make ADMM slow to
             # settle, re-tuning rho every 5 iterations halves the iterations (~450 -> ~125)
             self.osqp, self.options = osqp(eps=1e-6, adaptive_rho_interval=5)
+        else:  # the kernel's (16b) arguments, empty
+            self.sole_bounds, self._sole_rows_stacked = np.zeros(0), np.zeros((0, 6))
+        self._no_active = np.zeros(len(self.sole_bounds), bool)
         self._scratch = declare_scratch(self, self.new_workspace)
         self._offline = self.new_workspace()  # for calls outside a simulation
         # compile (first use on this machine) or load the kernel now, not in the run, for
@@ -353,30 +357,45 @@ class MomentumBalancer(LeafSystem):
     def tick(self, x, ref, integral_omega, t=0.0, warm_start=None, workspace=None,
              variant=None):
         """(tau, f, H~, status, q_j): ``control`` through the compiled kernel
-        (``compiled_balancer.balancer_tick``); on two feet the kernel's equality-
-        constrained minimiser of (16) stands when it meets every inequality, else
-        ``qp_wrenches``."""
+        (``compiled_balancer.balancer_tick``); on two feet the kernel's exact optimum of
+        (16) (previous tick's active set, or none active) stands when it is one, else
+        OSQP answers (``_solve_with_osqp``)."""
         ws = workspace or self._offline
-        variant = variant or self.variant
         p = self.model.plant_terms(x, self.feet, scratch=ws.plant)
-        law = 1 if variant == "stable" else 0
-        a, f, H_tilde, Hqp, gqp, A_eq, b_eq, T_f = compiled_balancer.balancer_tick(
-            p.M, p.com, p.p_B, p.M_ahead, p.com_ahead, p.p_B_ahead, p.eps, p.h, p.v, p.J,
-            p.J_dot_v, self.model.order, p.q_j, p.q_j_dot, p.sole_poses, ref, integral_omega,
-            self.model.mass, GRAVITY, self._k_p, self._k_i_of[variant], self.posture_kp,
-            self.posture_kd, self.q_d, self.M_j_d, self.J_G_omega_d, law,
-            self._posture_code, self._inverse_code, self.pseudo_inverse_damping,
-            self.contact.regularisation)
+        a, f, H_tilde, Hqp, gqp, A_eq, b_eq, T_f, C, active, exact = self._kernel(
+            p, ref, integral_omega, variant or self.variant, ws.active)
         if len(self.feet) == 1:
             return a, f, H_tilde, 1.0, p.q_j
-        C, d = self.wrench_constraints(p.sole_rotations)
         status = 1.0
-        if not np.all(C @ f <= d + 1e-9):  # an inequality is active
+        if exact:
+            ws.active = active
+        else:  # OSQP, its active rows the next tick's hint
             warm = np.zeros(12) if warm_start is None else warm_start
-            f, status = self.qp_wrenches(Hqp, gqp, A_eq, b_eq, C, d, warm, ws)
-        else:
-            ws.active = np.zeros(len(d), bool)
+            f, status = self._solve_with_osqp(Hqp, gqp, A_eq, b_eq, C, self.sole_bounds,
+                                              warm, ws)
+            ws.active = active_rows(C, self.sole_bounds, f) if status else None
         return a + T_f @ f, f, H_tilde, status, p.q_j
+
+    def _kernel(self, p, ref, integral_omega, variant, hint):
+        """``compiled_balancer.balancer_tick`` on ``PlantTerms`` p with this balancer's
+        gains; ``hint``: QP (16)'s active set of the previous tick (None: none)."""
+        return compiled_balancer.balancer_tick(
+            p.M, p.com, p.p_B, p.M_ahead, p.com_ahead, p.p_B_ahead, p.eps, p.h, p.v, p.J,
+            p.J_dot_v, self.model.order, p.q_j, p.q_j_dot, p.sole_poses, ref,
+            integral_omega, self.model.mass, GRAVITY, self._k_p, self._k_i_of[variant],
+            self.posture_kp, self.posture_kd, self.q_d, self.M_j_d, self.J_G_omega_d,
+            1 if variant == "stable" else 0, self._posture_code, self._inverse_code,
+            self.pseudo_inverse_damping, self.contact.regularisation,
+            self._sole_rows_stacked, self.sole_bounds,
+            self._no_active if hint is None else hint)
+
+    def qp_problem(self, x, ref, integral_omega, variant=None):
+        """QP (16) as a two-feet tick poses it at state ``x``: (H, g, A_eq, b_eq, C, d)
+        of min 1/2 f^T H f + g^T f s.t. A_eq f = b_eq, C f <= d (the compiled path)."""
+        p = self.model.plant_terms(x, self.feet, scratch=self._offline.plant)
+        _, _, _, H, g, A_eq, b_eq, _, C, _, _ = self._kernel(
+            p, ref, integral_omega, variant or self.variant, None)
+        return H, g, A_eq, b_eq, C, self.sole_bounds
 
     def _update(self, context, state):
         integral = context.get_discrete_state(self._integral).get_value()

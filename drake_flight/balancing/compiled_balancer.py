@@ -16,6 +16,7 @@ Codes: ``law`` 0 classical, 1 stable; ``posture`` and ``inverse``: indices into
 import numpy as np
 
 from drake_flight.core.compiled import cholesky, cholesky_solve, kernel, skew as _skew
+from drake_flight.core.osqp import compiled_exact_qp_solution
 
 #: The kernel's codes for ``gains.classical_posture`` and ``pseudo_inverse``.
 POSTURES = ("plain", "inertia_scaled")
@@ -54,12 +55,16 @@ def _in_paper_order(M, order):
 def balancer_tick(M_drake, com, p_B, M_ahead_drake, com_ahead, p_B_ahead, eps, h_drake,
                   v, J_drake, J_dot_v, order, q_j, q_j_dot, sole_poses, ref, integral_omega,
                   mass, gravity, K_p, K_i, posture_kp, posture_kd, q_d, M_j_d, J_G_omega_d,
-                  law, posture, inverse, damping, regularisation):
+                  law, posture, inverse, damping, regularisation, sole_rows, sole_bounds,
+                  hint):
     """(tau (n; on two feet: a, tau*(0)), f, H_tilde, QP Hessian, QP gradient, A_eq,
-    b_eq, T_f); see the module docstring. The plant's terms come in Drake's order
-    (``BalancingModel.plant_terms``) and are put in the paper's with ``order`` first.
-    One foot: f is (13)'s wrench and tau a + T_f f; two feet: f is the equality-
-    constrained minimiser of (16)."""
+    b_eq, T_f, C, active, exact); see the module docstring. The plant's terms come in
+    Drake's order (``BalancingModel.plant_terms``) and are put in the paper's with
+    ``order`` first. One foot: f is (13)'s wrench and tau a + T_f f. Two feet: C f <=
+    ``sole_bounds`` is (16b) in world axes (``sole_rows``: each foot's rows in its sole
+    frame, stacked); f is QP (16)'s optimum by ``core.osqp.compiled_exact_qp_solution``
+    (from the active set ``hint``) when ``exact``, else the caller's OSQP must answer
+    (``active``: the short-cut's active set, the next tick's hint)."""
     nv = len(v)
     n = nv - 6
     M, M_ahead = _in_paper_order(M_drake, order), _in_paper_order(M_ahead_drake, order)
@@ -155,15 +160,20 @@ def balancer_tick(M_drake, com, p_B, M_ahead_drake, com_ahead, p_B_ahead, eps, h
     if k == 6:  # (13)
         f = b_eq.copy()
         f[3:6] -= _skew(sole_poses[0, :, 3] - com) @ b_eq[0:3]
-        return a + T_f @ f, f, H_tilde, np.zeros((0, 0)), np.zeros(0), A_eq, b_eq, T_f
+        return (a + T_f @ f, f, H_tilde, np.zeros((0, 0)), np.zeros(0), A_eq, b_eq, T_f,
+                np.zeros((0, k)), np.zeros(0, np.bool_), True)
     Hqp = 2.0 * (T_f.T @ T_f + regularisation * np.eye(k))
     gqp = 2.0 * (T_f.T @ a)
-    kkt = np.zeros((k + 6, k + 6))
-    kkt[0:k, 0:k] = Hqp
-    kkt[0:k, k:] = A_eq.T
-    kkt[k:, 0:k] = A_eq
-    rhs_kkt = np.empty(k + 6)
-    rhs_kkt[0:k] = -gqp
-    rhs_kkt[k:] = b_eq
-    f = np.linalg.solve(kkt, rhs_kkt)[0:k]
-    return a, f, H_tilde, Hqp, gqp, A_eq, b_eq, T_f
+    # (16b) in world axes: each foot's sole-frame rows, force and torque rotated
+    n_feet = k // 6
+    per_foot = sole_rows.shape[0] // n_feet
+    C = np.zeros((sole_rows.shape[0], k))
+    for foot in range(n_feet):
+        R_t = np.ascontiguousarray(sole_poses[foot, :, 0:3].T)
+        rows = np.ascontiguousarray(sole_rows[foot * per_foot:(foot + 1) * per_foot])
+        C[foot * per_foot:(foot + 1) * per_foot, 6 * foot:6 * foot + 3] = (
+            np.ascontiguousarray(rows[:, 0:3]) @ R_t)
+        C[foot * per_foot:(foot + 1) * per_foot, 6 * foot + 3:6 * foot + 6] = (
+            np.ascontiguousarray(rows[:, 3:6]) @ R_t)
+    f, active, exact = compiled_exact_qp_solution(Hqp, gqp, A_eq, b_eq, C, sole_bounds, hint)
+    return a, f, H_tilde, Hqp, gqp, A_eq, b_eq, T_f, C, active, exact

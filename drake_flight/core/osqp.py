@@ -146,3 +146,45 @@ def box_active(lo, hi, x, tol=1e-6):
     int8 hint of ``exact_box_qp_solution`` (1 at hi, -1 at lo, 0 free)."""
     span = tol * (1.0 + max(np.abs(lo).max(), np.abs(hi).max()))
     return ((x >= hi - span).astype(np.int8) - (x <= lo + span).astype(np.int8))
+
+
+@kernel
+def kkt_minimum(H, g, A, b, C, d, active, tol=1e-9):
+    """Compiled ``active_set_minimum``: (x, accepted) for ``active`` (bool per row of
+    C); accepted False also when the KKT matrix is singular (dependent active rows)."""
+    n, m = len(g), len(b)
+    rows = np.nonzero(active)[0]
+    size = n + m + len(rows)
+    kkt, rhs = np.zeros((size, size)), np.empty(size)
+    kkt[:n, :n] = H
+    kkt[:n, n:n + m] = A.T
+    kkt[n:n + m, :n] = A
+    rhs[:n] = -g
+    rhs[n:n + m] = b
+    for a in range(len(rows)):
+        kkt[:n, n + m + a] = C[rows[a]]
+        kkt[n + m + a, :n] = C[rows[a]]
+        rhs[n + m + a] = d[rows[a]]
+    try:
+        z = np.linalg.solve(kkt, rhs)
+    except Exception:  # singular: dependent active rows
+        return np.zeros(n), False
+    x = z[:n].copy()
+    margin = tol * (1.0 + np.abs(d).max()) if len(d) else tol
+    if np.any(C @ x > d + margin) or np.any(z[n + m:] < -margin):
+        return x, False
+    return x, True
+
+
+@kernel
+def compiled_exact_qp_solution(H, g, A, b, C, d, hint):
+    """Compiled ``exact_qp_solution``: (x, active, accepted) from the ``hint`` (bool per
+    row of C; all False: none), else with no inequality active; accepted False: neither
+    is the optimum (OSQP's turn)."""
+    if np.any(hint):
+        x, accepted = kkt_minimum(H, g, A, b, C, d, hint)
+        if accepted:
+            return x, hint.copy(), True
+    none = np.zeros(len(d), np.bool_)
+    x, accepted = kkt_minimum(H, g, A, b, C, d, none)
+    return x, none, accepted
