@@ -1,6 +1,6 @@
 """Cost ratios of the issue's reference runs (printed figures, never pass/fail).
 
-    .venv/bin/python benchmarks/bench_cost_ratios.py [--only hexarotor] [--all]
+    .venv/bin/python benchmarks/bench_cost_ratios.py [--only hexarotor] [--repeats 3] [--all]
 
 ``--all`` then runs the other benchmarks in the same run (controller ticks, OSQP
 iterations and us per solve, kernel start-up, sweep throughput with 1 and 2 workers),
@@ -13,6 +13,12 @@ discrete plant at 1 kHz, 30 simulated s, best of 3), rebuilt here. Each run is t
 command a user types, ``drake-flight run <scenario> [--duration S] --quiet``, in its own
 process; its simulation time and real-time factor come from its ``summary.json``
 (``realtime_factor``: the simulation alone, not the report).
+
+The machines here are shared and their speed moves within minutes (the calibration alone
+took 0.24-0.41 s per 30 s in one hour), so each run is measured ``--repeats`` times, each
+time beside a fresh calibration: the table's cost ratio is best run over best
+calibration (as the calibration itself is the best of 3), followed by the range of the
+rounds' own ratios.
 """
 
 import argparse
@@ -85,20 +91,26 @@ def run_summary(scenario, extra):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--only", default="", help="run only scenarios containing this")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="rounds of (calibration, run) per scenario")
     parser.add_argument("--all", action="store_true", help="also the other benchmarks")
     args = parser.parse_args()
     print(f"{'run':52s} {'status':8s} {'RTF':>6s} {'cal s/30 s':>10s} {'cost ratio':>10s}"
-          f" {'target':>6s}")
+          f" {'rounds':>12s} {'target':>6s}")
     for scenario, extra, target in RUNS:
         if args.only not in scenario:
             continue
-        calibration = calibration_wall_s()
-        summary = run_summary(scenario, extra)
-        rtf = summary["realtime_factor"]
+        rounds = []  # (calibration s, summary)
+        for _ in range(args.repeats):
+            rounds.append((calibration_wall_s(), run_summary(scenario, extra)))
+        calibration = min(c for c, _ in rounds)
+        rtf = max(s["realtime_factor"] for _, s in rounds)
         ratio = (1.0 / rtf) / (calibration / 30.0)
+        each = [(1.0 / s["realtime_factor"]) / (c / 30.0) for c, s in rounds]
+        status = ",".join(sorted({s["status"] for _, s in rounds}))
         label = " ".join([scenario, *extra])
-        print(f"{label:52s} {summary['status']:8s} {rtf:6.2f} {calibration:10.3f} "
-              f"{ratio:10.1f} {target:6d}")
+        print(f"{label:52s} {status:8s} {rtf:6.2f} {calibration:10.3f} {ratio:10.1f} "
+              f"{min(each):5.1f}-{max(each):5.1f} {target:6d}", flush=True)
     if args.all:
         here = Path(__file__).parent
         for script in ("bench_multirotor.py", "bench_flying_humanoid.py",

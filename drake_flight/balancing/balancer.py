@@ -449,13 +449,12 @@ class ComSinusoid(LeafSystem):
         A, A1, A2 = self._amplitude(t)
         w = self.w
         s, c = math.sin(w * t), math.cos(w * t)
-        out = np.zeros(9)
-        out[0:3] = self.start
+        out = self.start.tolist() + [0.0] * 6
         k = self.axis
         out[k] += A * s
         out[3 + k] = A1 * s + A * w * c
         out[6 + k] = A2 * s + 2 * A1 * w * c - A * w * w * s
-        return out
+        return np.array(out)
 
     def _calc(self, context, output):
         output.SetFromVector(self.at(context.get_time()))

@@ -24,15 +24,16 @@ def qp_failure_policy(t, solved, counts, *, max_ticks, what, cause=""):
     """The QP controllers' failure policy: a failed tick keeps the last good solution, at
     most ``max_ticks`` ticks in a row; one more raises ``QpFailure`` naming ``what`` and
     the likely ``cause``. ``counts``: (consecutive, total) failures before this tick;
-    returns them after it (the controllers keep them in discrete state)."""
+    returns them after it as a tuple of floats (the controllers keep them in discrete
+    state)."""
     consecutive, total = counts
     if solved:
-        return np.array([0.0, total])
+        return 0.0, float(total)
     consecutive, total = consecutive + 1, total + 1
     if consecutive > max_ticks:
         raise QpFailure(t, f"{what} failed {int(consecutive)} ticks in a row (the last good "
                         f"solution is kept for at most {max_ticks}): {cause}")
-    return np.array([consecutive, total])
+    return float(consecutive), float(total)
 
 
 def active_set_minimum(H, g, A, b, C, d, active, tol=1e-9):
