@@ -7,8 +7,11 @@ foot (closed form) and two feet (QP (16)-(19)), median and p99 in us (issue #11'
 80 / 200 us), split into the plant evaluations (``plant_terms``) and the compiled
 kernel; the real-time factors of the one-foot rigid and two-feet contact scenarios with,
 on two feet, how many ticks needed OSQP (the others take the exact equality-constrained
-optimum), its iterations and us per solve; and the floor: the same plants with constant
-C++ zero torques. Cost ratios: ``bench_cost_ratios.py``.
+optimum), its iterations and us per solve; the split of each run's wall time into the
+balancer's own updates and everything else (the plant, loggers, framework: "the plant's
+share"), which issue #11's contact target compares against (the run within 1.5 x the
+plant's share); and the floor: the same plants with constant C++ zero torques (the
+robot collapses; a rough figure). Cost ratios: ``bench_cost_ratios.py``.
 """
 
 import argparse
@@ -17,6 +20,7 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
+from drake_flight.balancing.balancer import MomentumBalancer
 from drake_flight.balancing.diagram import build_balancing_diagram
 from drake_flight.core.compiled import readonly
 from drake_flight.core.simulation import simulate_scenario
@@ -83,7 +87,20 @@ def main():
               f" (offline: plant_terms {plant_us:.0f} us + kernel and the rest {rest_us:.0f} us)")
     for name in ("balancing_one_foot_stable", "balancing_two_feet_contact_stable"):
         scenario = load_scenario(name, [f"run.duration_s={args.duration}"])
-        built = build_balancing_diagram(scenario)
+        spent = [0.0]
+        update = MomentumBalancer._update  # timed, for the split (before the build: the
+        # event holds the method it was declared with)
+
+        def timed_update(self, context, state):
+            start = time.perf_counter()
+            update(self, context, state)
+            spent[0] += time.perf_counter() - start
+
+        MomentumBalancer._update = timed_update
+        try:
+            built = build_balancing_diagram(scenario)
+        finally:
+            MomentumBalancer._update = update
         solver = None
         if len(built.controller.feet) == 2:
             solver = built.controller.osqp = TimedSolver(built.controller.osqp)
@@ -91,6 +108,11 @@ def main():
         note = "" if result.failure is None else f" (stopped at {result.failure.time:.2f} s)"
         print(f"{name}: {result.sim_time_s:.2f} s simulated in {result.wall_time_s:.2f} s, "
               f"real-time factor {result.realtime_factor:.2f}{note}")
+        us_per_ms = 1e3 / result.sim_time_s  # wall s per simulated s -> us per ms
+        total, balancer = result.wall_time_s * us_per_ms, spent[0] * us_per_ms
+        print(f"  per simulated ms: {total:.0f} us, of which the balancer's updates "
+              f"{balancer:.0f} us and the plant's share {total - balancer:.0f} us"
+              f" (run / plant's share = {total / (total - balancer):.2f})")
         if len(built.controller.feet) == 2:
             ticks_run = int(round(result.sim_time_s / built.controller.period_s))
             if solver.records:
