@@ -2,7 +2,8 @@
 
 - ``model``: J_h, A(q), Lambda, M, b, f of the jet-powered humanoid; the hover posture.
 - ``systems``: ``ThrustRateIntegrator``, ``MomentumFlightController`` (QP (23), OSQP),
-  ``JointVelocityTorqueLoop`` (25), ``ComReference``.
+  ``JointVelocityTorqueLoop`` (25), ``ModelQuantities`` (the model evaluation both
+  share), ``ComReference``; ``compiled_flight``: the controller's tick as one kernel.
 - ``config``: the ``flying_humanoid:`` scenario section; ``diagram``: builder and
   simulate; ``report``: metrics and Figs. 2-5.
 """

@@ -3,8 +3,9 @@
 ComReference -> MomentumFlightController (1 kHz, QP (23)) -> u1 -> ThrustRateIntegrator
   -> T -> Propeller (one per jet, thrust along the jet axis) -> MultibodyPlant (discrete)
            u2* -> JointVelocityTorqueLoop (1 kHz) -> tau -> applied generalized forces
-The controller and the torque loop evaluate their own copy of the robot model (scaled by
-``model_error_factor``); the simulated robot is exact.
+The controller and the torque loop read one evaluation per tick of the controller's own
+copy of the robot model (``ModelQuantities``; each scales it by ``model_error_factor``);
+the simulated robot is exact.
 """
 
 from dataclasses import dataclass, field, replace

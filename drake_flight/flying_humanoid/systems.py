@@ -1,10 +1,15 @@
 """Jet-powered humanoid flight (Pucci et al. 2017): thrust integrator, momentum QP, torque loop.
 
-- ``ThrustRateIntegrator``: T_{k+1} = clamp(T_k + h u1_k, T_min, T_max), input u1 = T_dot.
+- ``ThrustRateIntegrator``: T_{k+1} = clamp(T_k + h u1_k, T_min, T_max), input u1 = T_dot
+  (C++ blocks).
 - ``MomentumFlightController``: eqs. (6), (10), (14) with I as (18), (20) or (21), and
-  the QP (23) over (u1, u2) solved by OSQP each tick (built once, updated in place,
-  warm-started, status checked); ``solver="exact"`` instead satisfies (15) exactly
-  (minimum-norm, posture in the null space) for checking Theorem 1.
+  the QP (23) over (u1, u2): its exact KKT solution when that is the optimum, else OSQP
+  (built once, updated in place, warm-started, status checked); the tick is the compiled
+  ``compiled_flight.flight_tick``, the readable ``terms`` + ``solve`` stay;
+  ``solver="exact"`` instead satisfies (15) exactly (minimum-norm, posture in the null
+  space) for checking Theorem 1.
+- ``ModelQuantities``: the controller model's quantities at the measured state, one
+  evaluation per tick for the controller and the torque loop.
 - ``JointVelocityTorqueLoop``: (24)-(25), high-gain tracking of u2* = s_dot*.
 - ``ComReference``: r(t) and its first three derivatives, for (17)-(18), (26)-(28).
 
