@@ -33,10 +33,26 @@ def _centroidal_velocity(M, com, p_B, nu):
 
 @kernel
 def _solve_many(L, B):
-    """X with L L^T X = B (B: n x m), L from ``cholesky``."""
-    X = np.empty_like(B)
-    for c in range(B.shape[1]):
-        X[:, c] = cholesky_solve(L, np.ascontiguousarray(B[:, c]))
+    """X with L L^T X = B (B: n x m), L from ``cholesky``: the substitutions row by row
+    over all m columns at once (contiguous rows: the inner loops vectorise)."""
+    X = np.ascontiguousarray(B).copy()
+    n, m = X.shape
+    for i in range(n):  # L Y = B
+        for k in range(i):
+            l = L[i, k]
+            for c in range(m):
+                X[i, c] -= l * X[k, c]
+        d = 1.0 / L[i, i]
+        for c in range(m):
+            X[i, c] *= d
+    for i in range(n - 1, -1, -1):  # L^T X = Y
+        for k in range(i + 1, n):
+            l = L[k, i]
+            for c in range(m):
+                X[i, c] -= l * X[k, c]
+        d = 1.0 / L[i, i]
+        for c in range(m):
+            X[i, c] *= d
     return X
 
 
@@ -132,12 +148,12 @@ def balancer_tick(M_drake, com, p_B, M_ahead_drake, com_ahead, p_B_ahead, eps, h
     J_M_inv = J_bar_b @ _solve_many(cholesky(M_bar_b), y_b) + J_bar_j @ np.ascontiguousarray(
         sol_j[:, k:])
     if inverse == 0:
-        Lam_pinv = np.linalg.solve(Lam @ Lam.T + damping ** 2 * np.eye(k), Lam).T.copy()
+        Lam_pinv = _solve_many(cholesky(Lam @ Lam.T + damping ** 2 * np.eye(k)), Lam).T.copy()
     else:
         W_Lam_t = M_j @ Lam.T
         if inverse == 2:
             W_Lam_t = M_j @ W_Lam_t
-        Lam_pinv = np.linalg.solve(Lam @ W_Lam_t, np.ascontiguousarray(W_Lam_t.T)).T.copy()
+        Lam_pinv = _solve_many(cholesky(Lam @ W_Lam_t), np.ascontiguousarray(W_Lam_t.T)).T.copy()
     # postural torque (15c) / (23)
     if law == 1:
         u_p = M_j @ e_q
