@@ -15,7 +15,8 @@ Codes: ``law`` 0 classical, 1 stable; ``posture`` and ``inverse``: indices into
 
 import numpy as np
 
-from drake_flight.core.compiled import cholesky, cholesky_solve, kernel, skew as _skew
+from drake_flight.core.compiled import (
+    cholesky, cholesky_solve, cholesky_solve_many, kernel, skew as _skew)
 from drake_flight.core.osqp import compiled_exact_qp_solution
 
 #: The kernel's codes for ``gains.classical_posture`` and ``pseudo_inverse``.
@@ -29,31 +30,6 @@ def _centroidal_velocity(M, com, p_B, nu):
     v = cholesky_solve(cholesky(np.ascontiguousarray(M[0:6, 0:6])), M[0:6] @ nu)
     v[0:3] -= _skew(com - p_B) @ v[3:6]
     return v
-
-
-@kernel
-def _solve_many(L, B):
-    """X with L L^T X = B (B: n x m), L from ``cholesky``: the substitutions row by row
-    over all m columns at once (contiguous rows: the inner loops vectorise)."""
-    X = np.ascontiguousarray(B).copy()
-    n, m = X.shape
-    for i in range(n):  # L Y = B
-        for k in range(i):
-            l = L[i, k]
-            for c in range(m):
-                X[i, c] -= l * X[k, c]
-        d = 1.0 / L[i, i]
-        for c in range(m):
-            X[i, c] *= d
-    for i in range(n - 1, -1, -1):  # L^T X = Y
-        for k in range(i + 1, n):
-            l = L[k, i]
-            for c in range(m):
-                X[i, c] -= l * X[k, c]
-        d = 1.0 / L[i, i]
-        for c in range(m):
-            X[i, c] *= d
-    return X
 
 
 @kernel
@@ -99,7 +75,7 @@ def balancer_tick(M_drake, com, p_B, M_ahead_drake, com_ahead, p_B_ahead, eps, h
     S = _skew(com - p_B)
     M_b = np.ascontiguousarray(M[0:6, 0:6])
     L_b = cholesky(M_b)
-    A = _solve_many(L_b, np.ascontiguousarray(M[0:6, 6:]))
+    A = cholesky_solve_many(L_b, np.ascontiguousarray(M[0:6, 6:]))
     M_j = M[6:, 6:] - np.ascontiguousarray(M[6:, 0:6]) @ A
     M_j = 0.5 * (M_j + M_j.T)
     # T_dot nu (its first six rows; the rest is 0), h_bar = T^-T (h - M T^-1 T_dot nu), H
@@ -140,20 +116,20 @@ def balancer_tick(M_drake, com, p_B, M_ahead_drake, com_ahead, p_B_ahead, eps, h
     rhs_j = np.empty((n, 1 + 2 * k))
     rhs_j[:, 0:k] = J_bar_j.T
     rhs_j[:, k:] = x_rhs[6:] - A.T @ x_rhs[0:6]
-    sol_j = _solve_many(cholesky(M_j), rhs_j)
+    sol_j = cholesky_solve_many(cholesky(M_j), rhs_j)
     Lam = np.ascontiguousarray(sol_j[:, 0:k].T)  # J_bar_j M_j^-1
     X_inv = np.eye(6)
     X_inv[0:3, 3:6] = S
     M_bar_b = X_inv.T @ M_b @ X_inv
-    J_M_inv = J_bar_b @ _solve_many(cholesky(M_bar_b), y_b) + J_bar_j @ np.ascontiguousarray(
+    J_M_inv = J_bar_b @ cholesky_solve_many(cholesky(M_bar_b), y_b) + J_bar_j @ np.ascontiguousarray(
         sol_j[:, k:])
     if inverse == 0:
-        Lam_pinv = _solve_many(cholesky(Lam @ Lam.T + damping ** 2 * np.eye(k)), Lam).T.copy()
+        Lam_pinv = cholesky_solve_many(cholesky(Lam @ Lam.T + damping ** 2 * np.eye(k)), Lam).T.copy()
     else:
         W_Lam_t = M_j @ Lam.T
         if inverse == 2:
             W_Lam_t = M_j @ W_Lam_t
-        Lam_pinv = _solve_many(cholesky(Lam @ W_Lam_t), np.ascontiguousarray(W_Lam_t.T)).T.copy()
+        Lam_pinv = cholesky_solve_many(cholesky(Lam @ W_Lam_t), np.ascontiguousarray(W_Lam_t.T)).T.copy()
     # postural torque (15c) / (23)
     if law == 1:
         u_p = M_j @ e_q

@@ -91,6 +91,31 @@ def cholesky_solve(L, b):
 
 
 @kernel
+def cholesky_solve_many(L, B):
+    """X with L L^T X = B (B: n x m), L from ``cholesky``: the substitutions row by row
+    over all m columns at once (contiguous rows: the inner loops vectorise)."""
+    X = np.ascontiguousarray(B).copy()
+    n, m = X.shape
+    for i in range(n):  # L Y = B
+        for k in range(i):
+            l = L[i, k]
+            for c in range(m):
+                X[i, c] -= l * X[k, c]
+        d = 1.0 / L[i, i]
+        for c in range(m):
+            X[i, c] *= d
+    for i in range(n - 1, -1, -1):  # L^T X = Y
+        for k in range(i + 1, n):
+            l = L[k, i]
+            for c in range(m):
+                X[i, c] -= l * X[k, c]
+        d = 1.0 / L[i, i]
+        for c in range(m):
+            X[i, c] *= d
+    return X
+
+
+@kernel
 def spd_solve(A, b):
     """x with A x = b, A symmetric positive definite, b a vector (``cholesky``)."""
     return cholesky_solve(cholesky(A), b)

@@ -36,7 +36,7 @@ from drake_flight.core.errors import qp_failure_cause
 from drake_flight.core.faults import FaultKind
 from drake_flight.core.quaternion import rotation
 from drake_flight.core.constants import GRAVITY
-from drake_flight.core.compiled import cholesky, cholesky_solve, kernel, readonly
+from drake_flight.core.compiled import cholesky, cholesky_solve_many, kernel, readonly
 from drake_flight.core.outputs import declare_output_group
 from drake_flight.core.osqp import (
     active_rows, box_active, exact_qp_solution, osqp, qp_failure_policy)
@@ -605,10 +605,8 @@ def torque_loop_kernel(M, b, f, jv, factor, k_p, k_i, v, u2, integral):
             F_bs[r, c] = factor * M[r, jv[c]]
         for r in range(n):
             H_ss[r, c] = factor * M[jv[r], jv[c]]
-    L = cholesky(I_bb)  # the base's (locked) spatial inertia: positive definite
-    F_I = np.empty((n, 6))  # F^T I^-1
-    for c in range(n):
-        F_I[c] = cholesky_solve(L, np.ascontiguousarray(F_bs[:, c]))
+    # the base's (locked) spatial inertia is positive definite: F^T I^-1 by Cholesky
+    F_I = cholesky_solve_many(cholesky(I_bb), F_bs).T.copy()
     M_bar = H_ss - F_I @ F_bs  # (24b)
     b_j, f_j, v_j = np.empty(n), np.empty(n), np.empty(n)
     for i in range(n):
