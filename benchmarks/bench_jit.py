@@ -13,7 +13,8 @@ import subprocess
 import sys
 import tempfile
 
-SCENARIOS = ("hexarotor_three_phase", "balancing_one_foot_stable", "balancing_two_feet_stable")
+SCENARIOS = ("hexarotor_three_phase", "flying_humanoid_sim1", "balancing_one_foot_stable",
+             "balancing_two_feet_stable")
 
 CHILD = """
 import sys, time

@@ -1,5 +1,11 @@
 """OSQP through Drake's ``MathematicalProgram``, set up the way the controllers use it,
-the exact short-cut tried before it, and the QP controllers' failure policy."""
+the exact short-cut tried before it, and the QP controllers' failure policy.
+
+The short-cut: the KKT solution of the QP with a guessed active set (the previous
+tick's, then none) is its optimum exactly when it is feasible and its multipliers are
+>= 0. ``exact_qp_solution`` is the readable numpy form; ``compiled_exact_qp_solution``
+(equalities and inequality rows, the balancer's QP (16)) and ``exact_box_qp_solution``
+(a box alone, the flight QP (23)) are the compiled ones the ticks call."""
 
 import numpy as np
 from pydrake.solvers import OsqpSolver, SolverOptions
