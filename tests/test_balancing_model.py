@@ -74,6 +74,26 @@ def test_bias_and_gravity(name, model_file, rng):
 
 
 @pytest.mark.parametrize("name,model_file", MODELS)
+def test_com_and_qdot_without_the_plant(name, model_file, rng):
+    """What the ticks read off M and the state instead of asking the plant: the CoM from
+    M's base block and q_dot = N(q) v of the floating base, against Drake's
+    CalcCenterOfMassPositionInWorld and MapVelocityToQDot at random states."""
+    from drake_flight.humanoid.centroidal import com_from_mass_matrix, floating_base_qdot
+
+    plant, instance, robot, model = make(name, model_file)
+    ctx = plant.CreateDefaultContext()
+    for _ in range(5):
+        x = random_state(plant, rng)
+        plant.SetPositionsAndVelocities(ctx, x)
+        com = com_from_mass_matrix(plant.CalcMassMatrix(ctx), x[4:7], model.mass)
+        assert_allclose(com, plant.CalcCenterOfMassPositionInWorld(ctx, [instance]),
+                        rtol=0, atol=1e-12)
+        qdot = floating_base_qdot(x, plant.num_positions(), model.joint_q, model.joint_v)
+        assert_allclose(qdot, plant.MapVelocityToQDot(ctx, x[plant.num_positions():]),
+                        rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name,model_file", MODELS)
 def test_lemma_1_against_the_plant(name, model_file, rng):
     plant, instance, robot, model = make(name, model_file)
     for _ in range(3):

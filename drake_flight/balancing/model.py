@@ -16,7 +16,8 @@ from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 from drake_flight.core.linalg import solve_spd
 from drake_flight.core.quaternion import skew
 from drake_flight.humanoid.centroidal import (
-    bias_and_gravity, block_diagonalize)
+    bias_and_gravity, block_diagonalize, check_com_from_mass_matrix, com_from_mass_matrix,
+    floating_base_qdot)
 from drake_flight.core.state import paper_order, spatial_jacobian_to_paper
 from drake_flight.humanoid.plant import PlantScratch
 
@@ -80,6 +81,7 @@ class BalancingModel:
         self.nq, self.nv = plant.num_positions(), plant.num_velocities()
         self.base = plant.GetBodyByName(robot.base_link, model)
         assert self.base.floating_velocities_start_in_v() == 0
+        assert self.base.floating_positions_start() == 0  # q = [quaternion, position, ...]
         self.joint_q = np.array([plant.GetJointByName(j, model).position_start()
                                  for j in robot.joint_names()])
         self.joint_v = np.array([plant.GetJointByName(j, model).velocity_start()
@@ -92,6 +94,8 @@ class BalancingModel:
         self.mass = plant.CalcTotalMass(self.context, [model])
         self.forces = MultibodyForces(plant)
         self._origin = np.zeros(3)
+        self.world = plant.world_frame()
+        check_com_from_mass_matrix(plant, self.context, model, self.base)
 
     def new_scratch(self):
         """A ``PlantScratch`` of its own for ``compute``."""
@@ -112,22 +116,21 @@ class BalancingModel:
         ``new_scratch()``)."""
         ctx, forces = (self.context, self.forces) if scratch is None \
             else (scratch.context, scratch.forces)
-        plant, W, model, base = self.plant, self.plant.world_frame(), self.model, self.base
-        nq = self.nq
+        plant, W, nq, mass = self.plant, self.world, self.nq, self.mass
         v = x[nq:]
-        plant.SetPositionsAndVelocities(ctx, x)
         xs = x.copy()
-        xs[:nq] += eps * plant.MapVelocityToQDot(ctx, v)
+        xs[:nq] += eps * floating_base_qdot(x, nq, self.joint_q, self.joint_v)
         w, qx, qy, qz = xs[0:4].tolist()
         xs[0:4] /= math.sqrt(w * w + qx * qx + qy * qy + qz * qz)
+        # the base origin is in the state, the CoM follows from M (no plant calls)
         plant.SetPositionsAndVelocities(ctx, xs)  # ahead first: the context ends at x
         M_ahead = plant.CalcMassMatrix(ctx)
-        com_ahead = plant.CalcCenterOfMassPositionInWorld(ctx, [model])
-        p_B_ahead = plant.EvalBodyPoseInWorld(ctx, base).translation()
+        p_B_ahead = xs[4:7]
+        com_ahead = com_from_mass_matrix(M_ahead, p_B_ahead, mass)
         plant.SetPositionsAndVelocities(ctx, x)
         M = plant.CalcMassMatrix(ctx)
-        com = plant.CalcCenterOfMassPositionInWorld(ctx, [model])
-        p_B = plant.EvalBodyPoseInWorld(ctx, base).translation()
+        p_B = x[4:7].copy()
+        com = com_from_mass_matrix(M, p_B, mass)
         h = bias_and_gravity(plant, ctx, forces)
         frames = [self.feet[name] for name in feet]
         J = np.array([plant.CalcJacobianSpatialVelocity(

@@ -22,7 +22,9 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
 from drake_flight.core.compiled import kernel, skew as compiled_skew
-from drake_flight.humanoid.centroidal import bias_and_gravity
+from drake_flight.core.quaternion import rotation
+from drake_flight.humanoid.centroidal import (
+    bias_and_gravity, check_com_from_mass_matrix, com_from_mass_matrix)
 from drake_flight.core.constants import GRAVITY
 from drake_flight.humanoid.plant import PlantScratch, joint_limits, thruster_frame_pose
 
@@ -58,6 +60,7 @@ class FlyingHumanoidModel:
             raise ValueError(f"{robot.base_link} is not the floating base of the model")
         self.base_v = base.floating_velocities_start_in_v()
         assert self.base_v == 0, "the floating base's velocities must come first"
+        assert base.floating_positions_start() == 0, "q = [quaternion, position, joints]"
         self.joint_v = np.array([plant.GetJointByName(j, model).velocity_start()
                                  for j in robot.joint_names()])
         self.joint_q = np.array([plant.GetJointByName(j, model).position_start()
@@ -70,6 +73,7 @@ class FlyingHumanoidModel:
         self.world = plant.world_frame()
         self.forces = MultibodyForces(plant)
         self._origin = np.zeros(3)
+        check_com_from_mass_matrix(plant, self.context, model, base)
 
     def new_scratch(self):
         """A ``PlantScratch`` of its own for ``compute``."""
@@ -86,22 +90,21 @@ class FlyingHumanoidModel:
             else (scratch.context, scratch.forces)
         plant, W = self.plant, self.world
         plant.SetPositionsAndVelocities(ctx, x)
-        com = plant.CalcCenterOfMassPositionInWorld(ctx, [self.model])
         M = plant.CalcMassMatrix(ctx)
         b = bias_and_gravity(plant, ctx, forces) if dynamics else None  # C v + G
-        X_WB = plant.EvalBodyPoseInWorld(ctx, self.base)
+        p_B = x[4:7].copy()  # the base pose is in the state, the CoM follows from M
+        com = com_from_mass_matrix(M, p_B, self.mass)
         poses = np.array([frame.CalcPoseInWorld(ctx).GetAsMatrix34()
                           for frame in self.jet_frames]).reshape(-1, 3, 4)
         jacobians = np.array([plant.CalcJacobianSpatialVelocity(
             ctx, JacobianWrtVariable.kV, frame, self._origin, W, W)  # [w; v_o]
             for frame in self.jet_frames]).reshape(-1, 6, self.nv)
-        p_B = X_WB.translation()
         J_h, locked, axes, points, A, Lambda, f = model_terms(
             M, p_B, com, jacobians, poses, self.axes_array, np.asarray(T, float),
             self.mass)
         return HumanoidQuantities(
             mass=self.mass, com=com, J_h=J_h, A=A, Lambda=Lambda, M=M, b=b, f=f,
-            locked_inertia=locked, R_B=X_WB.rotation().matrix(), thrust_axes=axes,
+            locked_inertia=locked, R_B=rotation(x[0:4]), thrust_axes=axes,
             thrust_points=points)
 
 

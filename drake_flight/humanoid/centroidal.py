@@ -26,6 +26,43 @@ def centroidal_momentum_matrix(M, p_base, com):
     return np.vstack([base_rows[3:6], base_rows[0:3] + skew(r) @ base_rows[3:6]])
 
 
+def com_from_mass_matrix(M, p_base, mass):
+    """The centre of mass (world) from a floating-base mass matrix M (Drake v order):
+    its base block is the whole tree's spatial inertia about the base origin, whose
+    off-diagonal block M[0:3, 3:6] is mass S(c - p_base) (tested against Drake's
+    CalcCenterOfMassPositionInWorld); saves a plant call per evaluation."""
+    S = M[0:3, 3:6]
+    return np.asarray(p_base) + np.array([S[2, 1], S[0, 2], S[1, 0]]) / mass
+
+
+def check_com_from_mass_matrix(plant, context, model, base):
+    """ValueError unless ``com_from_mass_matrix`` gives Drake's CoM of ``model`` at
+    ``context`` (it does when the model instance is the whole tree outboard of its
+    floating ``base``)."""
+    M = plant.CalcMassMatrix(context)
+    com = plant.CalcCenterOfMassPositionInWorld(context, [model])
+    p_B = plant.EvalBodyPoseInWorld(context, base).translation()
+    mass = plant.CalcTotalMass(context, [model])
+    if not np.allclose(com_from_mass_matrix(M, p_B, mass), com, rtol=0, atol=1e-9):
+        raise ValueError("the robot's model instance is not the whole tree outboard of its "
+                         f"floating base {base.name()}: its CoM does not follow from M")
+
+
+def floating_base_qdot(x, nq, joint_q, joint_v):
+    """q_dot = N(q) v of a plant whose floating base comes first (q = [quaternion
+    (w, x, y, z), position], v = [w_W, v_W], world frame) and whose other positions are
+    1-dof joints (q_dot_j = v_j): the quaternion's rate is (0, w_W) q / 2 (tested
+    against Drake's MapVelocityToQDot); plain floats, no plant context."""
+    qdot = np.empty(nq)
+    w0, w1, w2 = x[nq:nq + 3].tolist()
+    qw, qx, qy, qz = x[0:4].tolist()
+    qdot[0:4] = (0.5 * (-w0 * qx - w1 * qy - w2 * qz), 0.5 * (w0 * qw + w1 * qz - w2 * qy),
+                 0.5 * (w1 * qw + w2 * qx - w0 * qz), 0.5 * (w2 * qw + w0 * qy - w1 * qx))
+    qdot[4:7] = x[nq + 3:nq + 6]
+    qdot[joint_q] = x[nq:][joint_v]
+    return qdot
+
+
 def bias_and_gravity(plant, context, forces):
     """C(q, v) v + G(q) (Drake v order) in one inverse-dynamics call with v_dot = 0,
     plus the model's other force elements (joint damping D v for URDFs that declare it).
