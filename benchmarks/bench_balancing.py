@@ -22,7 +22,6 @@ from pydrake.systems.analysis import Simulator
 
 from drake_flight.balancing.balancer import MomentumBalancer
 from drake_flight.balancing.diagram import build_balancing_diagram
-from drake_flight.core.compiled import readonly
 from drake_flight.core.simulation import simulate_scenario
 from drake_flight.core.config import load_scenario
 
@@ -64,7 +63,7 @@ def split(built, repeats=200):
     c = built.controller
     x = built.initial_state
     ref = np.concatenate([c.model.compute(x, []).com, np.zeros(6)])
-    integral = readonly(np.zeros(3))  # as Drake hands it to the update
+    integral = np.zeros(3)  # as the update hands it (a slice of its state group's copy)
     start = time.perf_counter()
     for _ in range(repeats):
         c.model.plant_terms(x, c.feet, scratch=c._offline.plant)

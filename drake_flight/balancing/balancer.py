@@ -49,7 +49,6 @@ from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
 from drake_flight.balancing import compiled_balancer
-from drake_flight.core.compiled import readonly
 from drake_flight.core.linalg import solve_spd
 from drake_flight.core.quaternion import skew
 from drake_flight.core.constants import GRAVITY
@@ -168,13 +167,14 @@ class MomentumBalancer(LeafSystem):
         self._ref = self.DeclareVectorInputPort("com_reference", 9)
         # optional: the law per tick (0 classical, 1 stable; unconnected: ``variant``)
         self._law = self.DeclareVectorInputPort("law", 1)
-        self._integral = self.DeclareDiscreteState(3)  # int H~^omega (classical)
         self._tau = self.DeclareDiscreteState(self.n)
-        self._wrench = self.DeclareDiscreteState(6 * len(self.feet))
         self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("joint_torque", self._tau)
-        self.DeclareStateOutputPort("contact_wrench", self._wrench)
-        self._diagnostics, self._slices = declare_output_group(self, self.OUTPUTS)
+        # the wrenches, the diagnostics and int H~^omega (classical) in one state group:
+        # one read and one write per tick
+        self._group, self._slices = declare_output_group(
+            self, (("contact_wrench", 6 * len(self.feet)), *self.OUTPUTS),
+            internal=(("integral", 3),))
         self.contact = contact or ContactLimits()
         self.sole_sizes = [(f.length_m, f.width_m) for name in self.feet
                            for f in model.robot.feet if f.name == name]
@@ -192,8 +192,9 @@ class MomentumBalancer(LeafSystem):
         self._scratch = declare_scratch(self, self.new_workspace)
         self._offline = self.new_workspace()  # for calls outside a simulation
         # compile (first use on this machine) or load the kernel now, not in the run, for
-        # the argument types of a simulation (the integral comes read-only from Drake)
-        self.tick(x0, np.concatenate([q0.com, np.zeros(6)]), readonly(np.zeros(3)))
+        # the argument types of a simulation (the integral: a slice of the state group's
+        # writeable copy)
+        self.tick(x0, np.concatenate([q0.com, np.zeros(6)]), np.zeros(3))
 
     def new_workspace(self):
         """Scratch of one context: the model's plant scratch and, on two feet, the QP (16)
@@ -398,28 +399,28 @@ class MomentumBalancer(LeafSystem):
         return H, g, A_eq, b_eq, C, self.sole_bounds
 
     def _update(self, context, state):
-        integral = context.get_discrete_state(self._integral).get_value()
+        slices = self._slices
+        group = context.get_discrete_state(self._group).get_value().copy()
+        integral = group[slices["integral"]]
         variant = None
         if self._law.HasValue(context):
             variant = "stable" if self._law.Eval(context)[0] >= 0.5 else "classical"
         ws = self._scratch(context)
         tau, f, H_tilde, status, q_j = self.tick(
             self._state.Eval(context), self._ref.Eval(context), integral, context.get_time(),
-            context.get_discrete_state(self._wrench).get_value(), ws, variant)
-        slices = self._slices
-        diagnostics = context.get_discrete_state(self._diagnostics).get_value().copy()
-        diagnostics[slices["qp_failures"]] = qp_failure_policy(
-            context.get_time(), status > 0.5, diagnostics[slices["qp_failures"]],
+            group[slices["contact_wrench"]], ws, variant)
+        group[slices["qp_failures"]] = qp_failure_policy(
+            context.get_time(), status > 0.5, group[slices["qp_failures"]],
             max_ticks=self.contact.max_qp_failure_ticks, what="the contact QP (16)",
             cause=ws.failure_cause)
-        diagnostics[slices["momentum_error"]] = H_tilde
+        group[slices["momentum_error"]] = H_tilde
         e = q_j - self.q_d
-        diagnostics[slices["joint_error_norm"]] = math.sqrt(e @ e)
-        diagnostics[slices["qp_status"]] = status
-        state.set_value(self._integral, integral + self.period_s * H_tilde[3:6])
+        group[slices["joint_error_norm"]] = math.sqrt(e @ e)
+        group[slices["qp_status"]] = status
+        group[slices["integral"]] = integral + self.period_s * H_tilde[3:6]
+        group[slices["contact_wrench"]] = f
         state.set_value(self._tau, tau)
-        state.set_value(self._wrench, f)
-        state.set_value(self._diagnostics, diagnostics)
+        state.set_value(self._group, group)
 
 
 class ComSinusoid(LeafSystem):

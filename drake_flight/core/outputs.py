@@ -3,12 +3,13 @@ an output port per signal slicing it (evaluated only when read, e.g. at the logg
 rate), instead of one state group and one write per signal."""
 
 
-def declare_output_group(system, outputs):
+def declare_output_group(system, outputs, internal=()):
     """On ``system`` (a LeafSystem, in its constructor): one discrete-state group holding
-    ``outputs`` ((name, size), ...) back to back, and an output port per name that
-    slices it. Returns (the group's state index, {name: slice})."""
+    ``outputs`` ((name, size), ...) and then ``internal`` ((name, size), ...: state a
+    tick reads back, no port) back to back, and an output port per name of ``outputs``
+    that slices it. Returns (the group's state index, {name: slice})."""
     slices, start = {}, 0
-    for name, size in outputs:
+    for name, size in (*outputs, *internal):
         slices[name] = slice(start, start + size)
         start += size
     group = system.DeclareDiscreteState(start)

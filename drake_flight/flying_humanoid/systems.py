@@ -192,13 +192,15 @@ class MomentumFlightController(LeafSystem):
         self._max_thrust = self.DeclareVectorInputPort("max_thrust", k)
         self._quantities = self.DeclareAbstractInputPort(
             "quantities", AbstractValue.Make(HumanoidQuantities.__new__(HumanoidQuantities)))
-        self._integral = self.DeclareDiscreteState(6)  # integral of h_tilde
         self._u1 = self.DeclareDiscreteState(k)
         self._u2 = self.DeclareDiscreteState(self.n)
         self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
         self.DeclareStateOutputPort("thrust_rate", self._u1)
         self.DeclareStateOutputPort("joint_velocity_reference", self._u2)
-        self._diagnostics, self._slices = declare_output_group(self, self.OUTPUTS)
+        # the diagnostics and the integral of h_tilde in one state group (one read and
+        # one write per tick)
+        self._diagnostics, self._slices = declare_output_group(
+            self, self.OUTPUTS, internal=(("integral", 6),))
         # QP (23), built once per context (scratch); costs and bounds are updated in place
         # every tick. The solver and its options are read-only, shared.
         self.osqp, self.options = osqp(eps=1e-5)
@@ -214,12 +216,12 @@ class MomentumFlightController(LeafSystem):
         self._box_rows = np.vstack([np.eye(size), -np.eye(size)])
         self._no_rows, self._no_rhs = np.zeros((0, size)), np.zeros(0)
         self._velocity_limit = np.full(self.n, g.max_joint_velocity_rad_s)
-        # compile or load the tick now, with a simulation's argument types (Drake hands
-        # the integral read-only, port values writeable)
+        # compile or load the tick now, with a simulation's argument types (port values
+        # and the integral, a slice of the state group's copy, are writeable)
         x0 = model.plant.GetPositionsAndVelocities(model.context)
         T0 = np.clip(np.zeros(k), self.T_lo, self.T_hi)
         self.tick(model.compute(x0, T0, dynamics=False), x0, T0, np.zeros(12),
-                  np.array([1.0, 0, 0, 0]), readonly(np.zeros(6)), self.new_workspace())
+                  np.array([1.0, 0, 0, 0]), np.zeros(6), self.new_workspace())
 
     def new_workspace(self):
         """Scratch of one context: the model's plant scratch and the QP (23) (program,
@@ -355,7 +357,9 @@ class MomentumFlightController(LeafSystem):
     def _update(self, context, state):
         x, T = self._state.Eval(context), self._thrust.Eval(context)
         ws = self._scratch(context)
-        integral = context.get_discrete_state(self._integral).get_value()
+        slices = self._slices
+        diagnostics = context.get_discrete_state(self._diagnostics).get_value().copy()
+        integral = diagnostics[slices["integral"]].copy()
         mq = self._quantities.Eval(context) if self._quantities.HasValue(context) else \
             self.model.compute(x, T, dynamics=False, scratch=ws.plant)
         ref, q_Rd = self._ref.Eval(context), self._R_d.Eval(context)
@@ -372,8 +376,6 @@ class MomentumFlightController(LeafSystem):
                                                    x[self.model.joint_q], ws, T_max)
             out = dict(h=terms["h"], h_d=terms["h_d"], h_tilde=terms["h_tilde"],
                        xi=terms["xi"], I=terms["I"])
-        slices = self._slices
-        diagnostics = context.get_discrete_state(self._diagnostics).get_value().copy()
         diagnostics[slices["qp_failures"]] = qp_failure_policy(
             context.get_time(), not cause, diagnostics[slices["qp_failures"]],
             max_ticks=self.max_qp_failure_ticks, what="the momentum QP (23)", cause=cause)
@@ -382,7 +384,7 @@ class MomentumFlightController(LeafSystem):
             diagnostics[slices[name]] = out[key]
         diagnostics[slices["qp_status"]] = 0.0 if cause else 1.0
         diagnostics[slices["qp_iterations"]] = iterations
-        state.set_value(self._integral, integral + self.period_s * out["h_tilde"])
+        diagnostics[slices["integral"]] = integral + self.period_s * out["h_tilde"]
         state.set_value(self._u1, u1)
         state.set_value(self._u2, u2)
         state.set_value(self._diagnostics, diagnostics)
