@@ -121,15 +121,17 @@ def balancer_tick(M_drake, com, p_B, M_ahead_drake, com_ahead, p_B_ahead, eps, h
     X_inv = np.eye(6)
     X_inv[0:3, 3:6] = S
     M_bar_b = X_inv.T @ M_b @ X_inv
-    J_M_inv = J_bar_b @ cholesky_solve_many(cholesky(M_bar_b), y_b) + J_bar_j @ np.ascontiguousarray(
-        sol_j[:, k:])
+    J_M_inv = (J_bar_b @ cholesky_solve_many(cholesky(M_bar_b), y_b)
+               + J_bar_j @ np.ascontiguousarray(sol_j[:, k:]))
     if inverse == 0:
-        Lam_pinv = cholesky_solve_many(cholesky(Lam @ Lam.T + damping ** 2 * np.eye(k)), Lam).T.copy()
+        L = cholesky(Lam @ Lam.T + damping ** 2 * np.eye(k))
+        Lam_pinv = cholesky_solve_many(L, Lam).T.copy()
     else:
         W_Lam_t = M_j @ Lam.T
         if inverse == 2:
             W_Lam_t = M_j @ W_Lam_t
-        Lam_pinv = cholesky_solve_many(cholesky(Lam @ W_Lam_t), np.ascontiguousarray(W_Lam_t.T)).T.copy()
+        L = cholesky(Lam @ W_Lam_t)  # (Lam W Lam^T symmetric positive definite)
+        Lam_pinv = cholesky_solve_many(L, np.ascontiguousarray(W_Lam_t.T)).T.copy()
     # postural torque (15c) / (23)
     if law == 1:
         u_p = M_j @ e_q

@@ -75,22 +75,6 @@ def cholesky(A):
 
 
 @kernel
-def cholesky_solve(L, b):
-    """x with L L^T x = b (b: a vector), L from ``cholesky``."""
-    n = len(b)
-    x = b.copy()
-    for i in range(n):  # L y = b
-        for k in range(i):
-            x[i] -= L[i, k] * x[k]
-        x[i] /= L[i, i]
-    for i in range(n - 1, -1, -1):  # L^T x = y
-        for k in range(i + 1, n):
-            x[i] -= L[k, i] * x[k]
-        x[i] /= L[i, i]
-    return x
-
-
-@kernel
 def cholesky_solve_many(L, B):
     """X with L L^T X = B (B: n x m), L from ``cholesky``: the substitutions row by row
     over all m columns at once (contiguous rows: the inner loops vectorise)."""
@@ -113,6 +97,13 @@ def cholesky_solve_many(L, B):
         for c in range(m):
             X[i, c] *= d
     return X
+
+
+@kernel
+def cholesky_solve(L, b):
+    """x with L L^T x = b (b: a vector), L from ``cholesky`` (``cholesky_solve_many``
+    on one column)."""
+    return cholesky_solve_many(L, np.ascontiguousarray(b).reshape(len(b), 1)).reshape(len(b))
 
 
 @kernel
