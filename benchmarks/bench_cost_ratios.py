@@ -11,8 +11,10 @@ calibration workload), the calibration timed right before each run. The calibrat
 an all-C++ Drake workload (a free body with six Propellers under a constant command,
 discrete plant at 1 kHz, 30 simulated s, best of 3), rebuilt here. Each run is the
 command a user types, ``drake-flight run <scenario> [--duration S] --quiet``, in its own
-process; its simulation time and real-time factor come from its ``summary.json``
-(``realtime_factor``: the simulation alone, not the report).
+process; as the cost ratio's definition asks, its ``wall_time_s`` (the whole run: build,
+simulation with the replay's recording, report and figures, files) and ``simulated_s``
+come from its ``summary.json``. The simulation alone (``realtime_factor``) is printed
+beside it as ``sim only``.
 
 The machines here are shared and their speed moves within minutes (the calibration alone
 took 0.24-0.41 s per 30 s in one hour), so each run is measured ``--repeats`` times, each
@@ -96,7 +98,7 @@ def main():
     parser.add_argument("--all", action="store_true", help="also the other benchmarks")
     args = parser.parse_args()
     print(f"{'run':52s} {'status':8s} {'RTF':>6s} {'cal s/30 s':>10s} {'cost ratio':>10s}"
-          f" {'rounds':>12s} {'target':>6s}")
+          f" {'rounds':>12s} {'sim only':>8s} {'target':>6s}")
     for scenario, extra, target in RUNS:
         if args.only not in scenario:
             continue
@@ -104,13 +106,14 @@ def main():
         for _ in range(args.repeats):
             rounds.append((calibration_wall_s(), run_summary(scenario, extra)))
         calibration = min(c for c, _ in rounds)
-        rtf = max(s["realtime_factor"] for _, s in rounds)
+        rtf = max(s["simulated_s"] / s["wall_time_s"] for _, s in rounds)
         ratio = (1.0 / rtf) / (calibration / 30.0)
-        each = [(1.0 / s["realtime_factor"]) / (c / 30.0) for c, s in rounds]
+        each = [s["wall_time_s"] / s["simulated_s"] / (c / 30.0) for c, s in rounds]
+        sim_only = (1.0 / max(s["realtime_factor"] for _, s in rounds)) / (calibration / 30.0)
         status = ",".join(sorted({s["status"] for _, s in rounds}))
         label = " ".join([scenario, *extra])
         print(f"{label:52s} {status:8s} {rtf:6.2f} {calibration:10.3f} {ratio:10.1f} "
-              f"{min(each):5.1f}-{max(each):5.1f} {target:6d}", flush=True)
+              f"{min(each):5.1f}-{max(each):5.1f} {sim_only:8.1f} {target:6d}", flush=True)
     if args.all:
         here = Path(__file__).parent
         for script in ("bench_multirotor.py", "bench_flying_humanoid.py",

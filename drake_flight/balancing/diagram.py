@@ -15,7 +15,7 @@ from pydrake.geometry import (
     CollisionFilterDeclaration,
     GeometrySet, HalfSpace, ProximityProperties)
 from pydrake.math import RigidTransform
-from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
@@ -24,7 +24,7 @@ from drake_flight.balancing.model import BalancingModel
 from drake_flight.core.errors import ConfigError
 from drake_flight.humanoid.plant import (
     add_base_force, add_robot, connect_joint_torques, humanoid_signals, model_actuators,
-    posed_context)
+    posed_context, robot_plant)
 from drake_flight.humanoid.robot import load_robot
 from drake_flight.humanoid.sensors import measured_state
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
@@ -172,6 +172,40 @@ def kicked_state(plant, model, x0, scenario):
     return plant.GetPositionsAndVelocities(context)
 
 
+@dataclass
+class Balancer:
+    """A balancing section's controller on the shared continuous plant of its robot
+    (``humanoid.plant.robot_plant``), without a diagram, and what it was made from:
+    ``standing_state`` (x(0) before any kick; the controller's q_j^d), ``model`` (a
+    second ``BalancingModel`` on the same plant, for the caller's own evaluations) and
+    ``com`` (the CoM at x(0), m)."""
+
+    controller: MomentumBalancer
+    robot: object
+    model_path: object
+    standing_state: np.ndarray
+    model: BalancingModel
+    com: np.ndarray
+
+
+def make_balancer(scenario):
+    """The ``Balancer`` of a ``BalancingScenario`` (the ``balancing:`` section)."""
+    robot, model_path = load_robot(scenario.robot, scenario.robot_model_file or None,
+                                   "balancing.robot")
+    plant, instance = robot_plant(robot, model_path, "balancing.robot")
+    x0 = standing_state(plant, instance, robot, scenario)
+    controller = MomentumBalancer(
+        model=BalancingModel(plant, instance, robot),
+        gains=balancing_gains(scenario.gains, robot),
+        variant=scenario.variant, feet=scenario.feet, initial_state=x0,
+        period_s=scenario.controller_period_s, contact=scenario.contact,
+        pseudo_inverse=scenario.pseudo_inverse,
+        pseudo_inverse_damping=scenario.pseudo_inverse_damping)
+    model = BalancingModel(plant, instance, robot)
+    return Balancer(controller=controller, robot=robot, model_path=model_path,
+                    standing_state=x0, model=model, com=model.compute(x0, []).com)
+
+
 def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False, operator=None):
     """Build the diagram of a balancing ``Scenario``.
 
@@ -182,12 +216,10 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False, operat
     ``zero_torque``: the balancer's torques replaced by a C++ zero source (the
     benchmark's floor; the balancer and its loggers are left out)."""
     run, faults, scenario = scenario.run, scenario.faults, scenario.section
-    robot, model_path = load_robot(scenario.robot, scenario.robot_model_file or None,
-                                   "balancing.robot")
-    control_plant = MultibodyPlant(0.0)
-    control_instance = add_robot(control_plant, robot, model_path)
-    control_plant.Finalize()
-    x0 = standing_state(control_plant, control_instance, robot, scenario)
+    balancer = make_balancer(scenario)
+    controller, robot, model_path, x0 = (balancer.controller, balancer.robot,
+                                         balancer.model_path, balancer.standing_state)
+    control_plant, control_instance = robot_plant(robot, model_path)
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(run.plant, builder)
     model = add_robot(plant, robot, model_path, "balancing.robot")
@@ -214,15 +246,7 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False, operat
             actuator.set_effort_limit(scenario.joint_torque_limit_N_m)
     plant.Finalize()
     exclude_self_collisions(plant, scene_graph, model)
-    controller = MomentumBalancer(
-        model=BalancingModel(control_plant, control_instance, robot),
-        gains=balancing_gains(scenario.gains, robot),
-        variant=scenario.variant, feet=scenario.feet, initial_state=x0,
-        period_s=scenario.controller_period_s, contact=scenario.contact,
-        pseudo_inverse=scenario.pseudo_inverse,
-        pseudo_inverse_damping=scenario.pseudo_inverse_damping)
-    sim_model = BalancingModel(control_plant, control_instance, robot)
-    com0 = sim_model.compute(x0, []).com
+    sim_model, com0 = balancer.model, balancer.com
     r = scenario.reference
     n = len(robot.joint_names())
     state = plant.get_state_output_port(model)

@@ -16,15 +16,13 @@ Two routes to the Jacobian about the equilibrium (21) with H^d = 0:
 import copy
 
 import numpy as np
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
 from drake_flight.core.linearization import numeric_jacobian
 from drake_flight.humanoid.centroidal import bias_and_gravity
 from drake_flight.balancing.balancer import PSEUDO_INVERSES
-from drake_flight.balancing.diagram import build_balancing_diagram
-from drake_flight.humanoid.plant import add_robot
-from drake_flight.humanoid.robot import load_robot
+from drake_flight.balancing.diagram import make_balancer
+from drake_flight.humanoid.plant import robot_plant
 
 
 class FixedFootClosedLoop:
@@ -36,11 +34,8 @@ class FixedFootClosedLoop:
 
     def __init__(self, controller, robot, model_path, feet):
         self.controller, self.model = controller, controller.model
-        plant = MultibodyPlant(0.0)
-        instance = add_robot(plant, robot, model_path)
         frames = {f.name: f.frame for f in robot.feet}
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(frames[feet[0]], instance))
-        plant.Finalize()
+        plant, instance = robot_plant(robot, model_path, welded_frame=frames[feet[0]])
         self.plant, self.context = plant, plant.CreateDefaultContext()
         self.forces = MultibodyForces(plant)
         self.closures = [plant.GetFrameByName(frames[name], instance) for name in feet[1:]]
@@ -147,20 +142,19 @@ def joint_amplitudes(A, B, frequency_hz, amplitude_m, axis=1, basis=None):
 
 
 def balancing_loop(scenario, variant=None, pseudo_inverse=None, one_foot=False):
-    """(loop, q_j^d, CoM(0), joint names, the built diagram) of a balancing ``Scenario``
+    """(loop, q_j^d, CoM(0), joint names, the ``Balancer``) of a balancing ``Scenario``
     on its feet (``one_foot``: its first foot only), with the law ``variant`` and
-    ``pseudo_inverse`` (default: the scenario's)."""
-    s_copy = copy.deepcopy(scenario)
-    s = s_copy.section
+    ``pseudo_inverse`` (default: the scenario's); no diagram is built."""
+    s = copy.deepcopy(scenario.section)
     s.feet = s.feet[:1] if one_foot else s.feet
     s.variant = variant or s.variant
     s.pseudo_inverse = pseudo_inverse or s.pseudo_inverse
-    built = build_balancing_diagram(s_copy)
-    robot, path = load_robot(s.robot, s.robot_model_file or None)
-    loop = FixedFootClosedLoop(built.controller, robot, path, s.feet)
-    x0 = built.initial_state
-    return (loop, x0[built.model.joint_q], built.model.compute(x0, []).com,
-            robot.joint_names(), built)
+    balancer = make_balancer(s)
+    loop = FixedFootClosedLoop(balancer.controller, balancer.robot, balancer.model_path,
+                               s.feet)
+    x0 = balancer.standing_state
+    return (loop, x0[balancer.model.joint_q], balancer.com, balancer.robot.joint_names(),
+            balancer)
 
 
 def steady_state_lower_bound(loop, amplitude_m, axis=1):
@@ -249,9 +243,9 @@ def stability_report(scenario):
     scenario, on the closed chain of both feet (``two_feet``), with its robot and gains."""
     report = {}
     for variant in ("classical", "stable"):
-        loop, q_d, com, _, built = balancing_loop(scenario, variant, one_foot=True)
+        loop, q_d, com, _, balancer = balancing_loop(scenario, variant, one_foot=True)
         A = closed_loop_jacobian(loop, q_d, com)
-        A_paper = paper_jacobian(built.controller, built.initial_state)
+        A_paper = paper_jacobian(balancer.controller, balancer.standing_state)
         report[variant] = _eigenvalue_summary(A)
         report[variant]["jacobian_vs_paper_A1_A2"] = float(
             np.abs(A - A_paper).max() / np.abs(A).max())

@@ -11,7 +11,7 @@ the simulated robot is exact.
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, Propeller, PropellerInfo
+from pydrake.multibody.plant import AddMultibodyPlant, Propeller, PropellerInfo
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 from scipy.optimize import lsq_linear
@@ -21,7 +21,7 @@ from drake_flight.core.errors import ConfigError
 from drake_flight.core.constants import GRAVITY
 from drake_flight.humanoid.plant import (
     add_base_force, add_robot, connect_joint_torques, humanoid_signals, joint_limits,
-    posed_context, thruster_frame_pose)
+    posed_context, robot_plant, thruster_frame_pose)
 from drake_flight.humanoid.robot import load_robot
 from drake_flight.humanoid.sensors import measured_state
 from drake_flight.core.simulation import add_logs_and_visualization, simulate_scenario
@@ -81,9 +81,7 @@ def build_flying_humanoid_diagram(scenario, *, meshcat=None, operator=None):
 
     # The controller's own (exact, continuous) copy of the robot; each system evaluates it
     # on its own scratch context.
-    control_plant = MultibodyPlant(0.0)
-    control_instance = add_robot(control_plant, robot, model_path)
-    control_plant.Finalize()
+    control_plant, control_instance = robot_plant(robot, model_path)
 
     def controller_model():
         return FlyingHumanoidModel(control_plant, control_instance, robot)

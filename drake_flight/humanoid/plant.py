@@ -65,12 +65,35 @@ def model_actuators(plant, model):
     return [a for a in actuators if a.joint().model_instance() == model]
 
 
+#: Finalised continuous plants of ``robot_plant``, by (robot, model file, weld).
+_ROBOT_PLANTS = {}
+
+
+def robot_plant(robot, model_path, prefix="robot", welded_frame=None):
+    """(plant, model instance): a finalised continuous ``MultibodyPlant`` holding only the
+    robot (``add_robot``), with ``welded_frame`` (a frame name of the robot) welded to the
+    world if given. For controller models and analyses, which only read the plant
+    (each on its own contexts): one is parsed per robot config, model file (its path,
+    size and modification time) and weld, and shared; parsing the iCub costs ~35 ms."""
+    model_path = Path(model_path)
+    stat = model_path.stat() if model_path.is_file() else None
+    key = (repr(robot), str(model_path), stat and (stat.st_size, stat.st_mtime_ns),
+           welded_frame)
+    if key not in _ROBOT_PLANTS:
+        plant = MultibodyPlant(0.0)
+        model = add_robot(plant, robot, model_path, prefix)
+        if welded_frame is not None:
+            plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(welded_frame, model))
+        plant.Finalize()
+        _ROBOT_PLANTS[key] = (plant, model)
+    return _ROBOT_PLANTS[key]
+
+
 def check_robot_model(robot, model_path, prefix="robot"):
-    """Parse the robot into a scratch plant: the model file, its frames, joints and base
-    link are checked (``ConfigError``) before any diagram is built; returns the plant."""
-    plant = MultibodyPlant(0.0)
-    add_robot(plant, robot, model_path, prefix)
-    return plant
+    """Parse the robot into a plant (``robot_plant``): the model file, its frames, joints
+    and base link are checked (``ConfigError``) before any diagram is built; returns the
+    plant."""
+    return robot_plant(robot, model_path, prefix)[0]
 
 
 def check_within_limits(plant, joint_positions_rad, field):
