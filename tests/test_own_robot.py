@@ -2,7 +2,9 @@
 with joints outside the named groups (locked, as a URDF's), robot-specific defaults from
 the robot YAML."""
 
+import os
 import textwrap
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,7 +15,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from drake_flight.core.config import load_scenario
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.resources import MODELS_DIR
-from drake_flight.humanoid.plant import add_robot
+from drake_flight.humanoid.plant import add_robot, robot_plant
 from drake_flight.humanoid.robot import load_robot
 from drake_flight.multirotor.diagram import simulate_multirotor
 from drake_flight.multirotor.vehicle import (
@@ -117,6 +119,24 @@ def test_sdf_joints_outside_the_groups_are_locked(tmp_path):
     assert [plant.get_joint_actuator(i).joint().name()
             for i in plant.GetJointActuatorIndices(model)] == robot.joint_names()
     assert plant.GetJointByName("l_elbow", model).num_velocities() == 0  # locked
+
+
+def test_shared_robot_plants_follow_the_robot_and_its_model_file(tmp_path):
+    """``robot_plant`` parses once per robot config, model file and weld: the same inputs
+    share a plant; an edited model file, another joint set or a weld gives a new one."""
+    sdf = tmp_path / "robot.sdf"
+    sdf.write_text((MODELS_DIR / "icub_balancer.sdf").read_text())
+    robot, _ = load_robot("icub_balancer")
+    plant, model = robot_plant(robot, sdf)
+    assert robot_plant(robot, sdf)[0] is plant
+    assert plant.num_velocities() == 6 + 23
+    legs_only = replace(robot, joint_groups=[g for g in robot.joint_groups
+                                             if "arm" not in g.name])
+    assert robot_plant(legs_only, sdf)[0].num_velocities() == 6 + 15
+    welded, _ = robot_plant(robot, sdf, welded_frame=robot.feet[0].frame)
+    assert welded is not plant and welded.num_velocities() == 23
+    os.utime(sdf, ns=(0, sdf.stat().st_mtime_ns + 10 ** 9))  # the user edits the file
+    assert robot_plant(robot, sdf)[0] is not plant
 
 
 def test_robot_yaml_defaults(tmp_path):
