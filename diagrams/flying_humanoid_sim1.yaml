@@ -8,7 +8,7 @@ flying_humanoid:
   robot: icub_flyer
   initial_joint_positions_rad: {l_shoulder_roll: 0.4363323129985824, r_shoulder_roll: -0.4363323129985824}
   controller:
-    period_s: 0.001
+    period_s: 0.01
     integral_form: "18"
   reference:
     kind: velocity_steps

@@ -32,13 +32,15 @@ class ComReferenceConfig:
 
 @dataclass
 class FlightControllerConfig:
-    period_s: float = 0.001
+    # 10 ms: the authors' Config.tStep (ami-iit/ironcub-mk1-software,
+    # initMomentumBasedFlight.m); the paper gives none. The torque loop stays at 1 ms.
+    period_s: float = 0.01
     integral_form: str = "18"  # "18", "20" or "21"
     model_error_factor: float = 1.0  # 1.1: Sec. IV-C's over-estimated model
     solver: str = "qp"  # "qp": (23) with OSQP; "exact": (15) exactly, no bounds
     # a failed QP keeps the last (u1, u2), at most this many ticks in a row; one more
-    # stops the run (qp_failed); 0.1 s at 1 kHz
-    max_qp_failure_ticks: int = 100
+    # stops the run (qp_failed); 0.1 s at 100 Hz
+    max_qp_failure_ticks: int = 10
     gains: FlightGains = field(default_factory=FlightGains)
 
 

@@ -1,6 +1,6 @@
 """Diagram of a flying-humanoid scenario (Pucci et al. 2017, Sec. IV).
 
-ComReference -> MomentumFlightController (1 kHz, QP (23)) -> u1 -> ThrustRateIntegrator
+ComReference -> MomentumFlightController (100 Hz, QP (23)) -> u1 -> ThrustRateIntegrator
   -> T -> Propeller (one per jet, thrust along the jet axis) -> MultibodyPlant (discrete)
            u2* -> JointVelocityTorqueLoop (1 kHz) -> tau -> applied generalized forces
 The controller and the torque loop read one evaluation per tick of the controller's own
