@@ -3,9 +3,9 @@
 ComReference -> MomentumFlightController (100 Hz, QP (23)) -> u1 -> ThrustRateIntegrator
   -> T -> Propeller (one per jet, thrust along the jet axis) -> MultibodyPlant (discrete)
            u2* -> JointVelocityTorqueLoop (1 kHz) -> tau -> applied generalized forces
-The controller and the torque loop read one evaluation per tick of the controller's own
-copy of the robot model (``ModelQuantities``; each scales it by ``model_error_factor``);
-the simulated robot is exact.
+The controller and the torque loop read the evaluations of the controller's own copy of
+the robot model from ``ModelQuantities`` (one per state, shared whenever both tick; each
+scales it by ``model_error_factor``); the simulated robot is exact.
 """
 
 from dataclasses import dataclass, field, replace

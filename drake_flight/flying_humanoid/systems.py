@@ -393,7 +393,8 @@ class MomentumFlightController(LeafSystem):
 class ModelQuantities(LeafSystem):
     """The controller model's ``HumanoidQuantities`` (``FlyingHumanoidModel.compute``,
     b included) at the measured state and thrust, for the momentum controller and the
-    torque loop: Drake caches the output, so both read one evaluation per tick.
+    torque loop: Drake caches the output, so when both tick at one time they read one
+    evaluation.
 
     Ports: inputs ``state`` (nq + nv), ``thrust`` (k, N); output ``quantities``
     (abstract ``HumanoidQuantities``; recomputed only when an input changes)."""
