@@ -4,8 +4,10 @@
 
 Prints, in one run: the controller tick (the shared model evaluation
 ``ModelQuantities`` + terms and QP (23): one MomentumFlightController update through
-Drake, with the evaluation's cache invalidated first) and the torque-loop tick (reading
-the evaluation the controller's tick made, as in a simulation), median and p99 in us; OSQP iterations and solve time; the real-time factor of simulation 1 at 1 kHz;
+Drake, with the evaluation's cache invalidated first), the torque-loop tick when it
+reads the evaluation the controller's tick made (the ticks both run) and when it makes
+its own (the other 9 of 10 at the default 100 Hz / 1 kHz), median and p99 in us; OSQP
+iterations and solve time; the real-time factor of simulation 1 at the scenario's rates;
 and the floor: the same plant, jets and logging driven by constant C++ thrusts and zero
 torques (no Python in the loop).
 """
@@ -27,15 +29,18 @@ def ticks(built, scenario, samples=100, repeats=5):
     built.plant.SetPositionsAndVelocities(
         built.plant.GetMyMutableContextFromRoot(context), built.model_instance,
         built.initial_state)
-    out = {"controller": [], "torque loop": []}
+    steps = (("controller", built.controller, True),  # (name, system, evaluation stale)
+             ("torque loop, shared evaluation", built.torque_loop, False),
+             ("torque loop, own evaluation", built.torque_loop, True))
+    out = {name: [] for name, _, _ in steps}
     thrust_state = built.integrator.GetMyMutableContextFromRoot(context)
     for t in np.linspace(0.05, scenario.run.duration_s, samples):
         simulator.AdvanceTo(t)
         for i in range(repeats):
             context.SetTime(t + 1e-9 * (i + 1))
-            thrust_state.get_mutable_discrete_state_vector()  # the evaluation is out of date
-            for name, system in (("controller", built.controller),
-                                 ("torque loop", built.torque_loop)):
+            for name, system, stale in steps:
+                if stale:  # the shared evaluation is out of date
+                    thrust_state.get_mutable_discrete_state_vector()
                 sub = system.GetMyContextFromRoot(context)
                 start = time.perf_counter()
                 system.EvalUniquePeriodicDiscreteUpdate(sub)

@@ -219,7 +219,7 @@ def build_balancing_diagram(scenario, *, meshcat=None, zero_torque=False, operat
     balancer = make_balancer(scenario)
     controller, robot, model_path, x0 = (balancer.controller, balancer.robot,
                                          balancer.model_path, balancer.standing_state)
-    control_plant, control_instance = robot_plant(robot, model_path)
+    control_plant, control_instance = balancer.model.plant, balancer.model.model
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(run.plant, builder)
     model = add_robot(plant, robot, model_path, "balancing.robot")

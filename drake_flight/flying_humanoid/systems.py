@@ -493,26 +493,25 @@ class ComReference(LeafSystem):
         self.velocities = np.asarray(velocities, float).reshape(-1, 3)
         self.switch_times = np.asarray(switch_times, float)
         self.radius, self.ramp_s, self.omega, self.climb = radius, ramp_s, omega, climb
-        self._steps = None
+        # velocity steps, as plain floats: the segments' start times, velocities and the
+        # positions at their starts
+        self._starts = [0.0] + self.switch_times.tolist()
+        self._velocities = self.velocities.tolist()
+        self._positions, r = [], self.start.tolist()
+        for i, v in enumerate(self._velocities):
+            self._positions.append(r)
+            if i + 1 < len(self._starts):
+                r = [a + b * (self._starts[i + 1] - self._starts[i]) for a, b in zip(r, v)]
         self.DeclareVectorOutputPort("com_reference", 12, self._calc)
 
     def at(self, t):
         """(r, r_dot, r_ddot, r_dddot) at time ``t`` (s), 12 values (on plain floats:
         it runs once per tick)."""
         if self.kind == "velocity_steps":
-            if self._steps is None:  # segment starts and the positions there
-                starts = [0.0] + self.switch_times.tolist()
-                positions, r = [], self.start.tolist()
-                for i, v in enumerate(self.velocities.tolist()):
-                    positions.append(r)
-                    if i + 1 < len(starts):
-                        r = [a + b * (starts[i + 1] - starts[i]) for a, b in zip(r, v)]
-                self._steps = (starts, positions, self.velocities.tolist())
-            starts, positions, velocities = self._steps
-            i = bisect_right(starts, t) - 1 if t >= 0 else 0
-            dt = t - starts[i]
-            v = velocities[i]
-            p = positions[i]
+            i = bisect_right(self._starts, t) - 1 if t >= 0 else 0
+            dt = t - self._starts[i]
+            v = self._velocities[i]
+            p = self._positions[i]
             return np.array([p[0] + v[0] * dt, p[1] + v[1] * dt, p[2] + v[2] * dt,
                              *v, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
         w = self.omega
