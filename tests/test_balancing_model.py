@@ -78,6 +78,7 @@ def test_com_and_qdot_without_the_plant(name, model_file, rng):
     """What the ticks read off M and the state instead of asking the plant: the CoM from
     M's base block and q_dot = N(q) v of the floating base, against Drake's
     CalcCenterOfMassPositionInWorld and MapVelocityToQDot at random states."""
+    from drake_flight.balancing.compiled_balancer import positions_ahead
     from drake_flight.humanoid.centroidal import com_from_mass_matrix, floating_base_qdot
 
     plant, instance, robot, model = make(name, model_file)
@@ -88,9 +89,15 @@ def test_com_and_qdot_without_the_plant(name, model_file, rng):
         com = com_from_mass_matrix(plant.CalcMassMatrix(ctx), x[4:7], model.mass)
         assert_allclose(com, plant.CalcCenterOfMassPositionInWorld(ctx, [instance]),
                         rtol=0, atol=1e-12)
-        qdot = floating_base_qdot(x, plant.num_positions(), model.joint_q, model.joint_v)
-        assert_allclose(qdot, plant.MapVelocityToQDot(ctx, x[plant.num_positions():]),
-                        rtol=0, atol=1e-12)
+        nq = plant.num_positions()
+        qdot = floating_base_qdot(x, nq, model.joint_q, model.joint_v)
+        assert_allclose(qdot, plant.MapVelocityToQDot(ctx, x[nq:]), rtol=0, atol=1e-12)
+        # the compiled step ahead (renormalised quaternion) the balancer's M_ahead uses
+        eps = 1e-3
+        expected = x[:nq] + eps * qdot
+        expected[0:4] /= np.linalg.norm(expected[0:4])
+        assert_allclose(positions_ahead(x, nq, model.joint_q, model.joint_v, eps), expected,
+                        rtol=0, atol=1e-14)
 
 
 @pytest.mark.parametrize("name,model_file", MODELS)
@@ -487,7 +494,7 @@ def test_compiled_tick_matches_the_readable_control(feet, inverse, posture, rng)
                                   rng.normal(size=3) * 0.01])
             integral = rng.normal(size=3) * 0.1
             tau, f, H_tilde, _, _, status = c.control(x, ref, integral, variant=variant)
-            tau_c, f_c, H_tilde_c, status_c, q_j = c.tick(x, ref, integral, variant=variant)
+            tau_c, f_c, H_tilde_c, status_c = c.tick(x, ref, integral, variant=variant)
             if len(c.feet) == 2:
                 C, d = c.wrench_constraints(m.compute(x, c.feet).sole_rotations)
                 if not np.all(C @ f <= d - 1e-6):
@@ -497,7 +504,6 @@ def test_compiled_tick_matches_the_readable_control(feet, inverse, posture, rng)
             assert_allclose(f_c, f, rtol=0, atol=1e-10 * max(1.0, np.abs(f).max()))
             assert_allclose(H_tilde_c, H_tilde, rtol=0, atol=1e-10 * max(1, np.abs(H_tilde).max()))
             assert status_c == status == 1.0
-            assert_allclose(q_j, x[m.joint_q])
             checked += 1
     assert checked >= 6
 
@@ -516,10 +522,10 @@ def test_two_feet_qp_active_set_short_cut_equals_osqp(rng):
     com = m.compute(built.initial_state, []).com
     ref = np.concatenate([com + [0, 0.01, 0], [0, 0.02, 0], np.zeros(3)])
     ws = c.new_workspace()
-    _, f_osqp, _, status, _ = c.tick(x, ref, np.zeros(3), workspace=ws)
+    _, f_osqp, _, status = c.tick(x, ref, np.zeros(3), workspace=ws)
     assert status == 1.0 and ws.active is not None and ws.active.any()
     active = ws.active.copy()
-    _, f_exact, _, status, _ = c.tick(x, ref, np.zeros(3), workspace=ws)
+    _, f_exact, _, status = c.tick(x, ref, np.zeros(3), workspace=ws)
     assert status == 1.0 and np.array_equal(ws.active, active)
     assert_allclose(f_exact, f_osqp, atol=1e-3 * np.abs(f_osqp).max())
     # KKT conditions of the accepted solution, from the problem's own matrices

@@ -150,11 +150,6 @@ class MomentumBalancer(LeafSystem):
         k_i = np.asarray(gains.k_i, float)
         self.K_i_of = {"stable": np.diag(k_i),
                        "classical": np.diag(np.concatenate([k_i[:3], np.zeros(3)]))}  # (12)
-        # the same gains as the compiled kernel takes them (diagonals, codes)
-        self._k_p = np.asarray(gains.k_p, float)
-        self._k_i_of = {name: np.diag(K).copy() for name, K in self.K_i_of.items()}
-        self._posture_code = compiled_balancer.POSTURES.index(gains.classical_posture)
-        self._inverse_code = compiled_balancer.INVERSES.index(pseudo_inverse)
         self.K_i = self.K_i_of[variant]
         x0 = np.asarray(initial_state, float)
         self.q_d = x0[model.joint_q]
@@ -163,6 +158,13 @@ class MomentumBalancer(LeafSystem):
         J_G = -q0.lemma1.M_b @ np.linalg.solve(J_bar[0:6, 0:6], J_bar[0:6, 6:])  # (20)
         self.J_G_omega_d = np.ascontiguousarray(J_G[3:6])
         self.M_j_d = np.ascontiguousarray(q0.lemma1.M_j)
+        # the gains as the compiled kernels take them (diagonals, codes), per law
+        codes = (compiled_balancer.POSTURES.index(gains.classical_posture),
+                 compiled_balancer.INVERSES.index(pseudo_inverse), self.pseudo_inverse_damping)
+        self._gain_terms = {law: (
+            model.mass, GRAVITY, np.asarray(gains.k_p, float), np.diag(K_i).copy(),
+            self.posture_kp, self.posture_kd, self.q_d, self.M_j_d, self.J_G_omega_d,
+            int(law == "stable"), *codes) for law, K_i in self.K_i_of.items()}
         self._state = self.DeclareVectorInputPort("state", model.nq + model.nv)
         self._ref = self.DeclareVectorInputPort("com_reference", 9)
         # optional: the law per tick (0 classical, 1 stable; unconnected: ``variant``)
@@ -186,9 +188,7 @@ class MomentumBalancer(LeafSystem):
             # 1e-6: the wrenches to ~1e-4 N; the active CoP limits make ADMM slow to
             # settle, re-tuning rho every 5 iterations halves the iterations (~450 -> ~125)
             self.osqp, self.options = osqp(eps=1e-6, adaptive_rho_interval=5)
-        else:  # the kernel's (16b) arguments, empty
-            self.sole_bounds, self._sole_rows_stacked = np.zeros(0), np.zeros((0, 6))
-        self._no_active = np.zeros(len(self.sole_bounds), bool)
+            self._no_active = np.zeros(len(self.sole_bounds), bool)  # the first hint
         self._scratch = declare_scratch(self, self.new_workspace)
         self._offline = self.new_workspace()  # for calls outside a simulation
         # compile (first use on this machine) or load the kernel now, not in the run, for
@@ -357,45 +357,44 @@ class MomentumBalancer(LeafSystem):
 
     def tick(self, x, ref, integral_omega, t=0.0, warm_start=None, workspace=None,
              variant=None):
-        """(tau, f, H~, status, q_j): ``control`` through the compiled kernel
-        (``compiled_balancer.balancer_tick``); on two feet the kernel's exact optimum of
-        (16) (previous tick's active set, or none active) stands when it is one, else
-        OSQP answers (``_solve_with_osqp``)."""
+        """(tau, f, H~, status): ``control`` through the compiled kernels
+        (``compiled_balancer``); on two feet the kernel's exact optimum of (16) (previous
+        tick's active set, or none active) stands when it is one, else OSQP answers
+        (``_solve_with_osqp``)."""
         ws = workspace or self._offline
         p = self.model.plant_terms(x, self.feet, scratch=ws.plant)
-        a, f, H_tilde, Hqp, gqp, A_eq, b_eq, T_f, C, active, exact = self._kernel(
-            p, ref, integral_omega, variant or self.variant, ws.active)
+        terms = self._terms(p, ref, integral_omega, variant or self.variant)
         if len(self.feet) == 1:
-            return a, f, H_tilde, 1.0, p.q_j
-        status = 1.0
+            tau, f, H_tilde = compiled_balancer.one_foot_tick(p.sole_poses, *terms)
+            return tau, f, H_tilde, 1.0
+        hint = self._no_active if ws.active is None else ws.active
+        tau, f, H_tilde, active, exact = compiled_balancer.two_feet_tick(
+            self.contact.regularisation, self._sole_rows_stacked, self.sole_bounds, hint,
+            p.sole_poses, *terms)
         if exact:
             ws.active = active
-        else:  # OSQP, its active rows the next tick's hint
-            warm = np.zeros(12) if warm_start is None else warm_start
-            f, status = self._solve_with_osqp(Hqp, gqp, A_eq, b_eq, C, self.sole_bounds,
-                                              warm, ws)
-            ws.active = active_rows(C, self.sole_bounds, f) if status else None
-        return a + T_f @ f, f, H_tilde, status, p.q_j
+            return tau, f, H_tilde, 1.0
+        a, T_f, _, H, g, A_eq, b_eq, C = compiled_balancer.two_feet_qp(
+            self.contact.regularisation, self._sole_rows_stacked, p.sole_poses, *terms)
+        warm = np.zeros(12) if warm_start is None else warm_start
+        f, status = self._solve_with_osqp(H, g, A_eq, b_eq, C, self.sole_bounds, warm, ws)
+        ws.active = active_rows(C, self.sole_bounds, f) if status else None
+        return a + T_f @ f, f, H_tilde, status
 
-    def _kernel(self, p, ref, integral_omega, variant, hint):
-        """``compiled_balancer.balancer_tick`` on ``PlantTerms`` p with this balancer's
-        gains; ``hint``: QP (16)'s active set of the previous tick (None: none)."""
-        return compiled_balancer.balancer_tick(
-            p.M, p.com, p.p_B, p.M_ahead, p.com_ahead, p.p_B_ahead, p.eps, p.h, p.v, p.J,
-            p.J_dot_v, self.model.order, p.q_j, p.q_j_dot, p.sole_poses, ref,
-            integral_omega, self.model.mass, GRAVITY, self._k_p, self._k_i_of[variant],
-            self.posture_kp, self.posture_kd, self.q_d, self.M_j_d, self.J_G_omega_d,
-            1 if variant == "stable" else 0, self._posture_code, self._inverse_code,
-            self.pseudo_inverse_damping, self.contact.regularisation,
-            self._sole_rows_stacked, self.sole_bounds,
-            self._no_active if hint is None else hint)
+    def _terms(self, p, ref, integral_omega, variant):
+        """The arguments of ``compiled_balancer.tick_terms``: the ``PlantTerms`` p, the
+        reference, the integral and this balancer's model and gains for ``variant``."""
+        m = self.model
+        return (p.M, p.M_ahead, p.x, p.q_ahead, p.eps, p.h, p.J, p.J_dot_v, m.nq, m.joint_q,
+                m.joint_v, m.order, ref, integral_omega, *self._gain_terms[variant])
 
     def qp_problem(self, x, ref, integral_omega, variant=None):
         """QP (16) as a two-feet tick poses it at state ``x``: (H, g, A_eq, b_eq, C, d)
         of min 1/2 f^T H f + g^T f s.t. A_eq f = b_eq, C f <= d (the compiled path)."""
         p = self.model.plant_terms(x, self.feet, scratch=self._offline.plant)
-        _, _, _, H, g, A_eq, b_eq, _, C, _, _ = self._kernel(
-            p, ref, integral_omega, variant or self.variant, None)
+        _, _, _, H, g, A_eq, b_eq, C = compiled_balancer.two_feet_qp(
+            self.contact.regularisation, self._sole_rows_stacked, p.sole_poses,
+            *self._terms(p, ref, integral_omega, variant or self.variant))
         return H, g, A_eq, b_eq, C, self.sole_bounds
 
     def _update(self, context, state):
@@ -406,15 +405,16 @@ class MomentumBalancer(LeafSystem):
         if self._law.HasValue(context):
             variant = "stable" if self._law.Eval(context)[0] >= 0.5 else "classical"
         ws = self._scratch(context)
-        tau, f, H_tilde, status, q_j = self.tick(
-            self._state.Eval(context), self._ref.Eval(context), integral, context.get_time(),
+        x = self._state.Eval(context)
+        tau, f, H_tilde, status = self.tick(
+            x, self._ref.Eval(context), integral, context.get_time(),
             group[slices["contact_wrench"]], ws, variant)
         group[slices["qp_failures"]] = qp_failure_policy(
             context.get_time(), status > 0.5, group[slices["qp_failures"]],
             max_ticks=self.contact.max_qp_failure_ticks, what="the contact QP (16)",
             cause=ws.failure_cause)
         group[slices["momentum_error"]] = H_tilde
-        e = q_j - self.q_d
+        e = x[self.model.joint_q] - self.q_d
         group[slices["joint_error_norm"]] = math.sqrt(e @ e)
         group[slices["qp_status"]] = status
         group[slices["integral"]] = integral + self.period_s * H_tilde[3:6]

@@ -1,13 +1,15 @@
-"""The balancer's algebra of ``MomentumBalancer.control`` as one compiled kernel.
+"""The balancer's algebra of ``MomentumBalancer.control`` as compiled kernels.
 
-``balancer_tick`` takes what the plant gives (``BalancingModel.plant_terms``) and does
-the rest of a tick in compiled code: Lemma 1 (T, T^-1, M_bar), T_dot nu by the forward
-difference, h_bar, the centroidal momentum, (11a), J_bar, Lambda and its pseudo-inverse,
-N_Lambda, the postural torque (15c)/(23), tau*(f) = a + T_f f and, on one foot, (13) and
-tau; on two feet the QP (16)'s matrices, its equality-constrained minimiser and whether
-every inequality holds there (then it is the optimum). The same maths as the readable
-``control`` (tests check the two agree to 1e-10 on random states); the linear solves are
-LU instead of Cholesky, which changes results at rounding level only.
+``tick_terms`` takes what the plant gives (``BalancingModel.plant_terms``) and does the
+rest of a tick in compiled code: the CoM and base origin from M and x, Lemma 1 (T, T^-1,
+M_bar), T_dot nu by the forward difference, h_bar, the centroidal momentum, (11a), J_bar,
+Lambda and its pseudo-inverse, N_Lambda, the postural torque (15c)/(23) and tau*(f) = a +
+T_f f. Its callers, one per use (each returns only what it needs: handing arrays back to
+Python is what a kernel call costs most): ``one_foot_tick`` adds (13) and tau;
+``two_feet_tick`` QP (16)'s equality-constrained minimiser from an active-set hint and
+whether it is the optimum; ``two_feet_qp`` the QP's matrices (for OSQP when it is not).
+The same maths as the readable ``control`` (tests check the two agree to 1e-10 on random
+states).
 
 Codes: ``law`` 0 classical, 1 stable; ``posture`` and ``inverse``: indices into
 ``POSTURES`` (classical only) and ``INVERSES``.
@@ -44,20 +46,54 @@ def _in_paper_order(M, order):
 
 
 @kernel
-def balancer_tick(M_drake, com, p_B, M_ahead_drake, com_ahead, p_B_ahead, eps, h_drake,
-                  v, J_drake, J_dot_v, order, q_j, q_j_dot, sole_poses, ref, integral_omega,
-                  mass, gravity, K_p, K_i, posture_kp, posture_kd, q_d, M_j_d, J_G_omega_d,
-                  law, posture, inverse, damping, regularisation, sole_rows, sole_bounds,
-                  hint):
-    """(tau (n; on two feet: a, tau*(0)), f, H_tilde, QP Hessian, QP gradient, A_eq,
-    b_eq, T_f, C, active, exact); see the module docstring. The plant's terms come in
-    Drake's order (``BalancingModel.plant_terms``) and are put in the paper's with
-    ``order`` first. One foot: f is (13)'s wrench and tau a + T_f f. Two feet: C f <=
-    ``sole_bounds`` is (16b) in world axes (``sole_rows``: each foot's rows in its sole
-    frame, stacked); f is QP (16)'s optimum by ``core.osqp.compiled_exact_qp_solution``
-    (from the active set ``hint``) when ``exact``, else the caller's OSQP must answer
-    (``active``: the short-cut's active set, the next tick's hint)."""
-    nv = len(v)
+def positions_ahead(x, nq, joint_q, joint_v, eps):
+    """q + eps q_dot of Drake state x (q_dot = N(q) v: ``humanoid.centroidal.
+    floating_base_qdot``), the base quaternion renormalised: the positions where
+    ``plant_terms`` evaluates M ahead."""
+    q = x[0:nq].copy()
+    w0, w1, w2 = x[nq], x[nq + 1], x[nq + 2]
+    qw, qx, qy, qz = x[0], x[1], x[2], x[3]
+    q[0] += eps * 0.5 * (-w0 * qx - w1 * qy - w2 * qz)
+    q[1] += eps * 0.5 * (w0 * qw + w1 * qz - w2 * qy)
+    q[2] += eps * 0.5 * (w1 * qw + w2 * qx - w0 * qz)
+    q[3] += eps * 0.5 * (w2 * qw + w0 * qy - w1 * qx)
+    norm = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    q[0:4] /= norm
+    for i in range(3):
+        q[4 + i] += eps * x[nq + 3 + i]
+    for i in range(len(joint_q)):
+        q[joint_q[i]] += eps * x[nq + joint_v[i]]
+    return q
+
+
+@kernel
+def _com(M, p_B, mass):
+    """``humanoid.centroidal.com_from_mass_matrix``: p_B + vee(M[0:3, 3:6]) / mass."""
+    c = p_B.copy()
+    c[0] += M[2, 4] / mass
+    c[1] += M[0, 5] / mass
+    c[2] += M[1, 3] / mass
+    return c
+
+
+@kernel
+def tick_terms(M_drake, M_ahead_drake, x, q_ahead, eps, h_drake, J_drake, J_dot_v, nq,
+               joint_q, joint_v, order, ref, integral_omega, mass, gravity, K_p, K_i,
+               posture_kp, posture_kd, q_d, M_j_d, J_G_omega_d, law, posture, inverse,
+               damping):
+    """(a, T_f, H_tilde, b_eq, A_eq, com) of a tick: tau*(f) = a + T_f f, the momentum
+    error, (16c)'s A_eq f = b_eq (on one foot (13) solves it) and the CoM. The plant's
+    terms come in Drake's order (``BalancingModel.plant_terms``: M at the state x and at
+    the positions ``q_ahead`` eps seconds ahead, h, the contact feet's stacked Jacobians
+    and bias accelerations) and are put in the paper's with ``order`` first; ``nq``,
+    ``joint_q``, ``joint_v`` locate the joints in x."""
+    nv = len(x) - nq
+    v = x[nq:]
+    q_j, q_j_dot = np.empty(len(joint_q)), np.empty(len(joint_q))
+    for i in range(len(joint_q)):
+        q_j[i], q_j_dot[i] = x[joint_q[i]], v[joint_v[i]]
+    p_B, p_B_ahead = x[4:7].copy(), q_ahead[4:7].copy()
+    com, com_ahead = _com(M_drake, p_B, mass), _com(M_ahead_drake, p_B_ahead, mass)
     n = nv - 6
     M, M_ahead = _in_paper_order(M_drake, order), _in_paper_order(M_ahead_drake, order)
     nu, h = np.empty(nv), np.empty(nv)
@@ -150,12 +186,27 @@ def balancer_tick(M_drake, com, p_B, M_ahead_drake, com_ahead, p_B_ahead, eps, h
         J_bar_j_t - Lam_pinv @ (Lam @ J_bar_j_t))
     b_eq = H_star.copy()
     b_eq[2] += mass * gravity
-    A_eq = np.ascontiguousarray(J_bar_b.T)
-    if k == 6:  # (13)
-        f = b_eq.copy()
-        f[3:6] -= _skew(sole_poses[0, :, 3] - com) @ b_eq[0:3]
-        return (a + T_f @ f, f, H_tilde, np.zeros((0, 0)), np.zeros(0), A_eq, b_eq, T_f,
-                np.zeros((0, k)), np.zeros(0, np.bool_), True)
+    return a, T_f, H_tilde, b_eq, np.ascontiguousarray(J_bar_b.T), com
+
+
+@kernel
+def one_foot_tick(sole_poses, *terms):
+    """(tau, f, H_tilde) on one foot: f = (13)'s wrench (``sole_poses``: (1, 3, 4), the
+    sole's [R | p]) and tau = a + T_f f; ``terms``: the arguments of ``tick_terms``."""
+    a, T_f, H_tilde, b_eq, _, com = tick_terms(*terms)
+    f = b_eq.copy()
+    f[3:6] -= _skew(sole_poses[0, :, 3] - com) @ b_eq[0:3]
+    return a + T_f @ f, f, H_tilde
+
+
+@kernel
+def two_feet_qp(regularisation, sole_rows, sole_poses, *terms):
+    """QP (16) of a two-feet tick, min 1/2 f^T H f + g^T f s.t. A_eq f = b_eq, C f <= d:
+    (a, T_f, H_tilde, H, g, A_eq, b_eq, C) with tau*(f) = a + T_f f; C f <= d is (16b) in
+    world axes (``sole_rows``: each foot's rows in its sole frame, stacked; d is their
+    bounds); ``terms``: the arguments of ``tick_terms``."""
+    a, T_f, H_tilde, b_eq, A_eq, _ = tick_terms(*terms)
+    k = T_f.shape[1]
     Hqp = 2.0 * (T_f.T @ T_f + regularisation * np.eye(k))
     gqp = 2.0 * (T_f.T @ a)
     # (16b) in world axes: each foot's sole-frame rows, force and torque rotated
@@ -169,5 +220,16 @@ def balancer_tick(M_drake, com, p_B, M_ahead_drake, com_ahead, p_B_ahead, eps, h
             np.ascontiguousarray(rows[:, 0:3]) @ R_t)
         C[foot * per_foot:(foot + 1) * per_foot, 6 * foot + 3:6 * foot + 6] = (
             np.ascontiguousarray(rows[:, 3:6]) @ R_t)
+    return a, T_f, H_tilde, Hqp, gqp, A_eq, b_eq, C
+
+
+@kernel
+def two_feet_tick(regularisation, sole_rows, sole_bounds, hint, sole_poses, *terms):
+    """(tau, f, H_tilde, active, exact) on two feet: f is QP (16)'s optimum (tau = a +
+    T_f f) by ``core.osqp.compiled_exact_qp_solution`` from the active set ``hint`` when
+    ``exact``, else the caller's OSQP must answer (``two_feet_qp``); ``active``: the
+    short-cut's active set, the next tick's hint. Arguments as ``two_feet_qp``."""
+    a, T_f, H_tilde, Hqp, gqp, A_eq, b_eq, C = two_feet_qp(regularisation, sole_rows,
+                                                           sole_poses, *terms)
     f, active, exact = compiled_exact_qp_solution(Hqp, gqp, A_eq, b_eq, C, sole_bounds, hint)
-    return a, f, H_tilde, Hqp, gqp, A_eq, b_eq, T_f, C, active, exact
+    return a + T_f @ f, f, H_tilde, active, exact

@@ -7,17 +7,16 @@ difference of T(q) nu along q_dot), and per contact foot its Jacobian J (rows: s
 velocity, angular velocity), J_dot nu and sole pose.
 """
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
+from drake_flight.balancing.compiled_balancer import positions_ahead
 from drake_flight.core.linalg import solve_spd
 from drake_flight.core.quaternion import skew
 from drake_flight.humanoid.centroidal import (
-    bias_and_gravity, block_diagonalize, check_com_from_mass_matrix, com_from_mass_matrix,
-    floating_base_qdot)
+    bias_and_gravity, block_diagonalize, check_com_from_mass_matrix, com_from_mass_matrix)
 from drake_flight.core.state import paper_order, spatial_jacobian_to_paper
 from drake_flight.humanoid.plant import PlantScratch
 
@@ -42,24 +41,20 @@ class BalancingQuantities:
 
 @dataclass
 class PlantTerms:
-    """What ``BalancingModel.plant_terms`` reads off the plant, in Drake's order (v =
-    [w_B, v_B, joints], spatial vectors [angular; linear]); ``order`` gives the paper's
-    (``core.state.paper_order``): ``compute`` and the compiled kernel permute."""
+    """What ``BalancingModel.plant_terms`` reads off the plant at Drake state ``x``, in
+    Drake's order (v = [w_B, v_B, joints], spatial vectors [angular; linear]); ``compute``
+    and the compiled kernels put them in the paper's (``core.state.paper_order``) and
+    take the CoM from M (``com_from_mass_matrix``) and the base origin from x."""
 
-    M: np.ndarray  # Drake order
-    com: np.ndarray
-    p_B: np.ndarray  # base origin
-    M_ahead: np.ndarray  # the same three at x advanced by eps along q_dot
-    com_ahead: np.ndarray
-    p_B_ahead: np.ndarray
+    x: np.ndarray
+    M: np.ndarray
+    q_ahead: np.ndarray  # the positions eps seconds ahead along q_dot ...
+    M_ahead: np.ndarray  # ... and M there (for T_dot nu)
     eps: float  # s
-    h: np.ndarray  # C v + G, Drake order
-    v: np.ndarray
-    J: np.ndarray  # per foot its spatial Jacobian, stacked (6 per foot: [w; v]), Drake v
-    J_dot_v: np.ndarray  # per foot its bias spatial acceleration [angular; linear]
+    h: np.ndarray  # C v + G
+    J: np.ndarray  # the contact feet's spatial Jacobians, stacked (6 per foot: [w; v])
+    J_dot_v: np.ndarray  # their bias spatial accelerations [angular; linear], stacked
     sole_poses: np.ndarray  # (feet, 3, 4): [R | p] of each sole in world
-    q_j: np.ndarray
-    q_j_dot: np.ndarray
 
     @property
     def sole_positions(self):
@@ -110,48 +105,42 @@ class BalancingModel:
 
     def plant_terms(self, x, feet, eps=1e-7, scratch=None):
         """The Drake evaluations a tick needs at state ``x`` (``PlantTerms``, Drake
-        order), nothing else: the mass matrix, CoM and base origin at x and at x
-        advanced by ``eps`` seconds along q_dot = N(q) v (for T_dot nu), h, and per foot
-        in ``feet`` its Jacobian, bias acceleration and sole pose (``scratch``: a
-        ``new_scratch()``)."""
+        order), nothing else: the mass matrix at x and at the positions ``eps`` seconds
+        ahead along q_dot = N(q) v (for T_dot nu), h, and per foot in ``feet`` its
+        Jacobian, bias acceleration and sole pose (``scratch``: a ``new_scratch()``)."""
         ctx, forces = (self.context, self.forces) if scratch is None \
             else (scratch.context, scratch.forces)
-        plant, W, nq, mass = self.plant, self.world, self.nq, self.mass
-        v = x[nq:]
-        xs = x.copy()
-        xs[:nq] += eps * floating_base_qdot(x, nq, self.joint_q, self.joint_v)
-        w, qx, qy, qz = xs[0:4].tolist()
-        xs[0:4] /= math.sqrt(w * w + qx * qx + qy * qy + qz * qz)
-        # the base origin is in the state, the CoM follows from M (no plant calls)
-        plant.SetPositionsAndVelocities(ctx, xs)  # ahead first: the context ends at x
+        plant, W, origin = self.plant, self.world, self._origin
+        q_ahead = positions_ahead(x, self.nq, self.joint_q, self.joint_v, eps)
+        plant.SetPositions(ctx, q_ahead)  # ahead first: the context ends at x
         M_ahead = plant.CalcMassMatrix(ctx)
-        p_B_ahead = xs[4:7]
-        com_ahead = com_from_mass_matrix(M_ahead, p_B_ahead, mass)
         plant.SetPositionsAndVelocities(ctx, x)
         M = plant.CalcMassMatrix(ctx)
-        p_B = x[4:7].copy()
-        com = com_from_mass_matrix(M, p_B, mass)
         h = bias_and_gravity(plant, ctx, forces)
         frames = [self.feet[name] for name in feet]
-        J = np.array([plant.CalcJacobianSpatialVelocity(
-            ctx, JacobianWrtVariable.kV, frame, self._origin, W, W) for frame in frames])
-        J_dot_v = np.array([plant.CalcBiasSpatialAcceleration(
-            ctx, JacobianWrtVariable.kV, frame, self._origin, W, W).get_coeffs()
-            for frame in frames])
-        poses = np.array([frame.CalcPoseInWorld(ctx).GetAsMatrix34() for frame in frames])
-        n_f = len(frames)
-        return PlantTerms(M=M, com=com, p_B=p_B, M_ahead=M_ahead, com_ahead=com_ahead,
-                          p_B_ahead=p_B_ahead, eps=eps, h=h, v=v,
-                          J=J.reshape(6 * n_f, self.nv), J_dot_v=J_dot_v.reshape(6 * n_f),
-                          sole_poses=poses.reshape(n_f, 3, 4), q_j=x[self.joint_q],
-                          q_j_dot=v[self.joint_v])
+        J = [plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame, origin,
+                                               W, W) for frame in frames]
+        J_dot_v = [plant.CalcBiasSpatialAcceleration(
+            ctx, JacobianWrtVariable.kV, frame, origin, W, W).get_coeffs() for frame in frames]
+        poses = [frame.CalcPoseInWorld(ctx).GetAsMatrix34() for frame in frames]
+        if len(frames) == 1:  # no copies
+            J, J_dot_v, poses = J[0], J_dot_v[0], poses[0][None]
+        elif frames:
+            J, J_dot_v, poses = np.vstack(J), np.concatenate(J_dot_v), np.array(poses)
+        else:
+            J, J_dot_v, poses = np.zeros((0, self.nv)), np.zeros(0), np.zeros((0, 3, 4))
+        return PlantTerms(x=x, M=M, q_ahead=q_ahead, M_ahead=M_ahead, eps=eps, h=h, J=J,
+                          J_dot_v=J_dot_v, sole_poses=poses)
 
     def compute(self, x, feet, eps=1e-7, scratch=None):
         """Quantities at Drake state ``x`` for the contact feet named in ``feet``
         (``scratch``: a ``new_scratch()`` to evaluate on; default the model's own)."""
         t = self.plant_terms(x, feet, eps, scratch)
         order, paper = self.order, self._paper_rows_cols
-        M, com, p_B, nu, h = t.M[paper], t.com, t.p_B, t.v[order], t.h[order]
+        p_B, p_B_ahead = x[4:7], t.q_ahead[4:7]
+        com = com_from_mass_matrix(t.M, p_B, self.mass)
+        com_ahead = com_from_mass_matrix(t.M_ahead, p_B_ahead, self.mass)
+        M, nu, h = t.M[paper], x[self.nq:][order], t.h[order]
         J = np.vstack([spatial_jacobian_to_paper(t.J[6 * k:6 * k + 6], order)
                        for k in range(len(feet))]) if feet else np.zeros((0, self.nv))
         J_dot_nu = np.concatenate([np.concatenate([t.J_dot_v[6 * k + 3:6 * k + 6],
@@ -159,7 +148,7 @@ class BalancingModel:
                                    for k in range(len(feet))]) if feet else np.zeros(0)
         # T_dot nu by a forward difference of T(q) nu along q_dot (only T's first six
         # rows depend on q); ``eps`` is the step in seconds.
-        ahead = self._centroidal_velocity(t.M_ahead[paper], t.com_ahead, t.p_B_ahead, nu)
+        ahead = self._centroidal_velocity(t.M_ahead[paper], com_ahead, p_B_ahead, nu)
         T_dot_nu = np.zeros(self.nv)
         lemma1 = block_diagonalize(M, p_B, com)
         T_dot_nu[0:6] = (ahead - lemma1.T[0:6] @ nu) / eps
@@ -169,4 +158,5 @@ class BalancingModel:
         return BalancingQuantities(
             mass=self.mass, com=com, nu=nu, M=M, h=h, lemma1=lemma1, h_bar=h_bar, H=H,
             J=J, J_dot_nu=J_dot_nu, sole_positions=t.sole_positions.copy(),
-            sole_rotations=t.sole_rotations.copy(), q_j=t.q_j, q_j_dot=t.q_j_dot)
+            sole_rotations=t.sole_rotations.copy(), q_j=x[self.joint_q],
+            q_j_dot=x[self.nq:][self.joint_v])
