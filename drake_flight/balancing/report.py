@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_flight.balancing.stability import forced_response_report, stability_report
+from drake_flight.core.figures import save_figure
 from drake_flight.core.state import tilt_deg
 from drake_flight.humanoid.plant import com_tracking_error, limit_counts
 
@@ -65,9 +66,7 @@ def plot_balancing(logs, report, out_dir, title, joint_names=None, most=5):
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(out_dir / "balancing.png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, out_dir / "balancing.png", left=1.3)
     fig, ax = plt.subplots(figsize=(7, 4))
     for variant, marker in (("classical", "x"), ("stable", "o")):
         eig = np.array(report[variant]["eigenvalues"])
@@ -77,9 +76,7 @@ def plot_balancing(logs, report, out_dir, title, joint_names=None, most=5):
     ax.set(xlabel="Re", ylabel="Im", title="Linearised one-foot closed loop (30) about (21)")
     ax.legend()
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out_dir / "stability.png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, out_dir / "stability.png", left=0.8, top=0.4)
 
 
 def plot_forced_response(forced, path):
@@ -108,9 +105,8 @@ def plot_forced_response(forced, path):
     curve.legend(fontsize=7)
     for ax in (bars, curve):
         ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    # room for the longest joint name, rotated, under the bars (7 pt: ~0.05 in a letter)
+    save_figure(fig, path, left=1.0, top=0.4, row_gap=0.25 + 0.05 * max(map(len, names)))
 
 
 def report(result, scenario, out_dir):

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_flight.core.figures import save_figure
 from drake_flight.core.metrics import settling_time, window_mean
 from drake_flight.core.quaternion import rotation
 from drake_flight.core.constants import GRAVITY
@@ -81,9 +82,7 @@ def plot_flying_humanoid(logs, robot, mass_kg, R_d_quaternion, out_dir, orientat
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle("Fig. 5 of Pucci et al. 2017" if orientation else "Fig. 2 of Pucci et al. 2017")
-    fig.tight_layout()
-    fig.savefig(out_dir / ("fig5.png" if orientation else "fig2.png"), dpi=100)
-    plt.close(fig)
+    save_figure(fig, out_dir / ("fig5.png" if orientation else "fig2.png"), row_gap=0.4)
     groups = robot.joint_groups
     fig, axes = plt.subplots(len(groups), 1, figsize=(8, 2.2 * len(groups)), sharex=True,
                              squeeze=False)
@@ -97,9 +96,7 @@ def plot_flying_humanoid(logs, robot, mass_kg, R_d_quaternion, out_dir, orientat
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle("Fig. 3 of Pucci et al. 2017: joint torques")
-    fig.tight_layout()
-    fig.savefig(out_dir / "fig3.png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, out_dir / "fig3.png", top=0.65, row_gap=0.4)
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     for i, name in enumerate("xyz"):
         axes[0].plot(t, logs["com_reference"][:, i], label=f"$r_{name}$")
@@ -115,9 +112,7 @@ def plot_flying_humanoid(logs, robot, mass_kg, R_d_quaternion, out_dir, orientat
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle("Fig. 4 of Pucci et al. 2017")
-    fig.tight_layout()
-    fig.savefig(out_dir / "fig4.png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, out_dir / "fig4.png")
 
 
 def report(result, scenario, out_dir):

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_flight.core.errors import ConfigError
+from drake_flight.core.figures import save_figure
 from drake_flight.core.logs import save_log, save_summary
 from drake_flight.core.run import run_status, write_single_run
 from drake_flight.core.metrics import attitude_error_angle, settling_time, window_mean
@@ -120,17 +121,15 @@ def plot_fig4(logs, scenario, vehicle, path=None, title="zero-moment-direction c
         _phase_lines(ax, scenario)
         ax.grid(alpha=0.3)
     fig.suptitle(f"{title} (as Fig. 4 of Michieletto et al. 2020)")
-    fig.tight_layout()
     return _save_or_return(fig, path, dpi=110)
 
 
-def _save_or_return(fig, path, dpi):
+def _save_or_return(fig, path, dpi, **margins):
+    """``core.figures.save_figure`` to ``path``; None: lay it out and return it."""
     if path is None:
+        fig.tight_layout()
         return fig
-    import matplotlib.pyplot as plt
-
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    save_figure(fig, path, dpi=dpi, **margins)
     return None
 
 
@@ -175,8 +174,7 @@ def plot_fig5(runs, scenario, vehicle, path=None):
     axes[3, 0].legend(*axes[0, 0].get_legend_handles_labels(), fontsize=7, title=r"($\phi_0$, $\theta_0$) [deg]", title_fontsize=7,
                       loc="upper right")
     fig.suptitle("Fig. 5 of Michieletto et al. 2020: phase 2 from nine initial attitudes")
-    fig.tight_layout()
-    return _save_or_return(fig, path, dpi=100)
+    return _save_or_return(fig, path, dpi=100, left=0.7, top=0.7, row_gap=0.45)
 
 
 def report(result, scenario, out_dir):
