@@ -84,7 +84,7 @@ class FixedFootClosedLoop:
     def vector_field(self, z, reference):
         n = len(self.jq)
         x = self.floating_state(z[:n], z[n:])
-        tau = self.controller.control(x, reference, np.zeros(3))[0]
+        tau = self.controller.tick(x, reference, np.zeros(3))[0]  # as simulated (compiled)
         plant, ctx = self.plant, self.context
         u = np.zeros(plant.num_velocities())
         u[self.jv] = tau
