@@ -397,7 +397,9 @@ def test_flight_qp_short_cut_equals_osqp(rng, monkeypatch):
 
 def test_compiled_torque_loop_matches_its_numpy_reference(rng):
     """(24)-(25) through the compiled kernel against the readable numpy version, to
-    1e-10 of the torques' scale, at random states, with a model-error factor."""
+    1e-10 of the torques' scale, at random states, with a model-error factor. The two
+    take the jets' generalized force f two ways: Drake's ``CalcGeneralizedForces`` of the
+    applied thrusts (``torque_loop_terms``) and J_v^T a T of ``compute``."""
     from drake_flight.flying_humanoid.systems import JointVelocityTorqueLoop
 
     plant, _, robot, model = make_model()
@@ -410,6 +412,11 @@ def test_compiled_torque_loop_matches_its_numpy_reference(rng):
         tau, error = loop.torque(x, T, u2, integral)
         tau_ref, error_ref = loop.torque_reference(x, T, u2, integral)
         assert_allclose(tau, tau_ref, rtol=0, atol=1e-10 * max(1.0, np.abs(tau_ref).max()))
+        M, b, f = model.torque_loop_terms(x, T)
+        q = model.compute(x, T)
+        assert_allclose(f, q.f, rtol=0, atol=1e-10 * np.abs(q.f).max())
+        assert_allclose(M, q.M, rtol=0, atol=0)
+        assert_allclose(b, q.b, rtol=0, atol=0)
         assert_allclose(error, error_ref, rtol=0, atol=1e-12)
 
 

@@ -19,6 +19,7 @@ about the centre of mass, world frame.
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
 from drake_flight.core.compiled import kernel, skew as compiled_skew
@@ -69,6 +70,10 @@ class FlyingHumanoidModel:
         self.jet_frames = [plant.GetFrameByName(t.frame, model) for t in robot.thrusters]
         self.axes_in_frame = [np.asarray(t.axis, float) for t in robot.thrusters]
         self.axes_array = np.array(self.axes_in_frame).reshape(-1, 3)
+        # per jet: its body, the jet origin and the thrust axis in that body (Propeller's
+        # X_BP, +z along the thrust), for ``torque_loop_terms``
+        self._jet_forces = [(body, body.body_frame(), X_BP.translation().copy(),
+                             X_BP.rotation().col(2).copy()) for body, X_BP in self.jets]
         self.mass = plant.CalcTotalMass(self.context, [model])
         self.world = plant.world_frame()
         self.forces = MultibodyForces(plant)
@@ -78,6 +83,24 @@ class FlyingHumanoidModel:
     def new_scratch(self):
         """A ``PlantScratch`` of its own for ``compute``."""
         return PlantScratch(self.plant.CreateDefaultContext(), MultibodyForces(self.plant))
+
+    def torque_loop_terms(self, x, T, scratch=None):
+        """(M, b, f) at plant state ``x`` with jet thrusts ``T`` (k, N), Drake order: the
+        mass matrix, b = C v + G and the jets' generalized force f, all that the torque
+        loop (24)-(25) needs. f by Drake: each thrust applied at its jet's origin along
+        its axis (``RigidBody.AddInForce``) mapped by ``CalcGeneralizedForces`` (no jet
+        poses or Jacobians; ``compute``'s f is the same, tested)."""
+        ctx, forces = (self.context, self.forces) if scratch is None \
+            else (scratch.context, scratch.forces)
+        plant = self.plant
+        plant.SetPositionsAndVelocities(ctx, x)
+        M = plant.CalcMassMatrix(ctx)
+        b = bias_and_gravity(plant, ctx, forces)
+        forces.SetZero()  # now the jets' forces alone
+        zero = np.zeros(3)
+        for (body, frame, p_BP, axis), T_i in zip(self._jet_forces, T):
+            body.AddInForce(ctx, p_BP, SpatialForce(zero, T_i * axis), frame, forces)
+        return M, b, plant.CalcGeneralizedForces(ctx, forces)
 
     def compute(self, x, T, *, dynamics=True, scratch=None):
         """Quantities at plant state ``x`` (nq + nv) with jet thrusts ``T`` (k, N).

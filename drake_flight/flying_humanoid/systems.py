@@ -450,10 +450,12 @@ class JointVelocityTorqueLoop(LeafSystem):
     def torque(self, x, T, u2, integral, scratch=None, quantities=None):
         """(tau, u2 - s_dot) of (24)-(25) at plant state ``x``, through the compiled
         ``torque_loop_kernel`` (``torque_reference``: the same in numpy);
-        ``quantities``: the model's at (x, T) if already evaluated."""
-        mq = quantities or self.model.compute(x, T, scratch=scratch)
-        return torque_loop_kernel(mq.M, mq.b, mq.f, self.model.joint_v, self.factor,
-                                  self.k_p, self.k_i, x[self.model.nq:], u2, integral)
+        ``quantities``: the model's at (x, T) if already evaluated, else M, b, f come
+        from ``FlyingHumanoidModel.torque_loop_terms``."""
+        M, b, f = (quantities.M, quantities.b, quantities.f) if quantities is not None \
+            else self.model.torque_loop_terms(x, T, scratch=scratch)
+        return torque_loop_kernel(M, b, f, self.model.joint_v, self.factor, self.k_p,
+                                  self.k_i, x[self.model.nq:], u2, integral)
 
     def torque_reference(self, x, T, u2, integral, scratch=None):
         """``torque`` in readable numpy."""
