@@ -1,10 +1,10 @@
-"""Writing a run's figures: margins given in inches instead of ``tight_layout``.
+"""Writing figures: margins given in inches instead of ``tight_layout``.
 
 ``tight_layout`` measures the text of every label and tick of a figure before it is
 drawn, a pass that costs 0.1-0.4 s per figure (a third of a run's figure time). The
 papers' figures have known labels, so ``save_figure`` lays them out with fixed margins
-(inches, the same whatever the figure's size); figures whose labels come from the user
-(joint names, swept keys) keep ``tight_layout``.
+(inches, the same whatever the figure's size); figures whose y labels come from the user
+(a sweep's metric names, a live panel's signals) ask for ``tight_layout``.
 """
 
 

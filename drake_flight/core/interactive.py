@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from drake_flight.core.figures import save_figure
+
 #: How often the operator's controls are read (s).
 CONTROL_PERIOD_S = 0.02
 #: The "last click" time of a button never pressed (s).
@@ -180,6 +182,4 @@ class LivePanel:
             ax.set_ylabel(label, fontsize=8)
             ax.grid(alpha=0.3)
         axes[-1, 0].set_xlabel("time [s]")
-        fig.tight_layout()
-        fig.savefig(self.path, dpi=80)
-        plt.close(fig)
+        save_figure(fig, self.path, dpi=80, tight=True)

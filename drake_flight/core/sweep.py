@@ -27,6 +27,7 @@ import yaml
 
 from drake_flight.core.config import load_scenario, read_yaml, scenario_tree
 from drake_flight.core.errors import ConfigError
+from drake_flight.core.figures import save_figure
 from drake_flight.core.run import run
 
 #: The override a sweep sets per seed.
@@ -253,9 +254,7 @@ def plot_sweep(rows, keys, out, metrics=None):
             ax.grid(alpha=0.3)
         axes[-1, 0].set_xticks(range(len(labels)), labels, rotation=30, fontsize=7)
         axes[-1, 0].set_xlabel(key)
-        fig.tight_layout()
-        fig.savefig(out / f"sweep_{_slug(key)}.png", dpi=90)
-        plt.close(fig)
+        save_figure(fig, out / f"sweep_{_slug(key)}.png", dpi=90, tight=True)
 
 
 _SORT_SCRIPT = """
