@@ -43,3 +43,44 @@ def save_figure(
         )
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
+
+
+#: Name endings of logged metrics and their units, for labels ("..._rad" -> "[rad]").
+UNIT_SUFFIXES = (
+    ("_N_m", "N m"),
+    ("_m_s", "m/s"),
+    ("_rad_s", "rad/s"),
+    ("_rad", "rad"),
+    ("_deg", "deg"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_N", "N"),
+)
+
+
+def readable(name: str) -> str:
+    """A metric or parameter name as a label: dots and underscores to spaces, a unit
+    suffix to brackets ("final_position_error_m" -> "final position error [m]")."""
+    for suffix, unit in UNIT_SUFFIXES:
+        if name.endswith(suffix) and len(name) > len(suffix):
+            return f"{readable(name[: -len(suffix)])} [{unit}]"
+    return name.replace(".", " ").replace("_", " ")
+
+
+def show_zero_to_rounding(ax, values, resolution: float) -> None:
+    """A signal that is zero to rounding (every ``|values|`` below ``resolution``, in
+    the axis' unit) drawn as what it is: the y range fixed at ±``resolution`` and a
+    note with its largest magnitude, instead of autoscaled noise."""
+    import numpy as np
+
+    peak = float(np.nanmax(np.abs(values))) if np.size(values) else 0.0
+    if peak < resolution:
+        ax.set_ylim(-resolution, resolution)
+        ax.text(
+            0.01,
+            0.92,
+            f"zero to rounding (largest {peak:.1e})",
+            transform=ax.transAxes,
+            fontsize=8,
+            va="top",
+        )

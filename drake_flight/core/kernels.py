@@ -6,9 +6,10 @@ it once per tick; tests check the two agree to 1e-10 on random states. ``kernel`
 numba's ``njit`` with an on-disk cache: kernels compile on their first call (a few seconds
 per paper, once per machine) and the machine code is cached under ``$NUMBA_CACHE_DIR`` if
 the user set it, else under the user's cache directory (``$XDG_CACHE_HOME`` or
-``~/.cache``)``/drake_flight/numba``, so a read-only install (site-packages) still keeps
-its cache and later runs start at once. No C/C++ compiler is needed: numba and llvmlite
-come as wheels.
+``~/.cache``)``/drake_flight/numba/<digest of the kernel sources>``, so a read-only
+install (site-packages) still keeps its cache, later runs start at once, and a changed
+kernel file never meets machine code compiled from its old version. No C/C++ compiler is
+needed: numba and llvmlite come as wheels.
 
 A kernel's arguments and results are grouped and named by a ``KernelLayout``: a table of
 (name, shape, dtype) declared once beside the kernel, packed into a numpy structured
@@ -31,12 +32,35 @@ from typing import Any, TypeAlias
 import numpy as np
 
 
+def kernel_sources_tag() -> str:
+    """A digest of every source file of the package that defines kernels. numba checks a
+    cached kernel against its own file only, not against the kernels it calls (and
+    compiles into itself) from other files, so the cache is kept per tag: a change to any
+    kernel file starts a fresh one instead of loading stale machine code."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for path in kernel_source_files():
+        digest.update(path.name.encode() + path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def kernel_source_files() -> list[Path]:
+    """The package's source files that define kernels (``@kernel`` or ``kernel(...)``)."""
+    package = Path(__file__).resolve().parents[1]
+    return [
+        path
+        for path in sorted(package.rglob("*.py"))
+        if b"@kernel" in (text := path.read_bytes()) or b"kernel(" in text
+    ]
+
+
 def cache_dir() -> Path:
     """Where compiled kernels are cached (see the module docstring)."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         return Path(os.environ["NUMBA_CACHE_DIR"])
     base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "drake_flight" / "numba"
+    return Path(base) / "drake_flight" / "numba" / kernel_sources_tag()
 
 
 os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))

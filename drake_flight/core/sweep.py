@@ -28,7 +28,7 @@ import yaml
 
 from drake_flight.core.config import load_scenario, read_yaml, scenario_tree
 from drake_flight.core.errors import ConfigError
-from drake_flight.core.figures import save_figure
+from drake_flight.core.figures import readable, save_figure
 from drake_flight.core.run import check_outputs, run
 
 #: The override a sweep sets per seed.
@@ -324,10 +324,10 @@ def plot_sweep(
                 ax.plot([i] * len(values), values, "o", color="tab:blue", alpha=0.4)
                 if values:
                     ax.plot(i, np.mean(values), "s", color="k")
-            ax.set_ylabel(metric, fontsize=7)
+            ax.set_ylabel(readable(metric), fontsize=9)
             ax.grid(alpha=0.3)
-        axes[-1, 0].set_xticks(range(len(labels)), labels, rotation=30, fontsize=7)
-        axes[-1, 0].set_xlabel(key)
+        axes[-1, 0].set_xticks(range(len(labels)), labels, rotation=30, fontsize=9)
+        axes[-1, 0].set_xlabel(key)  # as the user wrote it in --grid
         save_figure(fig, out / f"sweep_{_slug(key)}.png", dpi=90, tight=True)
 
 

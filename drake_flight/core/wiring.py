@@ -12,8 +12,17 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant
-from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, OutputPort
+from pydrake.systems.framework import (
+    Diagram,
+    DiagramBuilder,
+    EventStatus,
+    InputPort,
+    LeafSystem,
+    OutputPort,
+)
 
 from drake_flight.core.faults import FaultActivity, with_dropout
 from drake_flight.core.interactive import OperatorInputs
@@ -41,6 +50,35 @@ def add_logs_and_visualization(
         no_lcm = ApplyLcmBusConfig({"default": None}, builder)  # a bus that sends nothing
         ApplyVisualizationConfig(run.visualization, builder, lcm_buses=no_lcm, meshcat=meshcat)
     return loggers
+
+
+class MeshcatFollow(LeafSystem):
+    """A follow camera for a robot that travels: at every visualisation frame (live and
+    in the recording) Meshcat's scene (``/drake``, the grid and the axes) is shifted back
+    by the body's displacement since t = 0, so the camera framed at the start keeps the
+    robot in view. Input ``body_poses`` (the plant's). Published every ``period_s``, at
+    initialisation and on a forced publish (a replay rebuilt from a log)."""
+
+    PATHS = ("/drake", "/Grid", "/Axes")
+
+    def __init__(self, meshcat: Any, body_index: int, period_s: float) -> None:
+        super().__init__()
+        self._meshcat, self._body, self._start = meshcat, int(body_index), None
+        self._poses = self.DeclareAbstractInputPort(
+            "body_poses", AbstractValue.Make([RigidTransform()])
+        )
+        self.DeclarePeriodicPublishEvent(period_s, 0.0, self._shift)
+        self.DeclareInitializationPublishEvent(self._shift)
+        self.DeclareForcedPublishEvent(self._shift)
+
+    def _shift(self, context: Any) -> EventStatus:
+        p = self._poses.Eval(context)[self._body].translation()
+        if self._start is None or context.get_time() <= 0.0:
+            self._start = p.copy()
+        shift = RigidTransform(self._start - p)
+        for path in self.PATHS:
+            self._meshcat.SetTransform(path, shift, context.get_time())
+        return EventStatus.Succeeded()
 
 
 class Wiring:
@@ -83,16 +121,30 @@ class Wiring:
         scenario has dropout faults (sampled every ``period_s``)."""
         return with_dropout(self.builder, port, self.faults, period_s)
 
-    def frame(self, target_m: Any, size_m: float) -> None:
+    def frame(
+        self,
+        target_m: Any,
+        size_m: float,
+        follow: Any = None,
+        view_from: Sequence[float] = (1.3, -1.1, 0.55),
+    ) -> None:
         """Point Meshcat's camera (live and the replay's start) at ``target_m`` (world,
-        m), from a distance that shows a robot of ``size_m`` large in the view: ahead and
-        to the side, a little above."""
-        if self.meshcat is not None:
-            import numpy as np
+        m), from ``size_m`` × ``view_from`` away (by default ahead and to the side, a
+        little above), so a robot of ``size_m`` fills much of the view. ``follow``: a
+        plant body whose travel the view follows (``MeshcatFollow``), for a robot that
+        flies away from its start."""
+        if self.meshcat is None:
+            return
+        import numpy as np
 
-            target = np.asarray(target_m, float)
-            offset = size_m * np.array([1.3, -1.1, 0.55])
-            self.meshcat.SetCameraPose(target + offset, target)
+        target = np.asarray(target_m, float)
+        offset = size_m * np.asarray(view_from, float)
+        self.meshcat.SetCameraPose(target + offset, target)
+        if follow is not None:
+            period_s = self.run.visualization.publish_period
+            follower = MeshcatFollow(self.meshcat, follow.index(), period_s)
+            camera = self.add("follow_camera", follower)
+            self.connect(self.plant.get_body_poses_output_port(), camera.get_input_port())
 
     def build(self, name: str) -> tuple[Diagram, dict]:
         """(diagram, loggers): the logged ports' sinks and Meshcat added, the diagram

@@ -297,7 +297,8 @@ def build_flying_humanoid_diagram(
             )
         },
     )
-    wiring.frame(x0[4:7], 1.3)  # the robot's base, arms open
+    base = wiring.plant.GetBodyByName(robot.base_link, model)
+    wiring.frame(x0[4:7], 0.8, follow=base)  # the robot (~1 m) about 45 % of the view, followed
     diagram, loggers = wiring.build("flying_humanoid")
     return FlyingHumanoidDiagram(
         diagram=diagram,

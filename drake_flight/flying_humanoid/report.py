@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_flight.core.constants import GRAVITY
-from drake_flight.core.figures import save_figure
+from drake_flight.core.figures import save_figure, show_zero_to_rounding
 from drake_flight.core.metrics import settling_time, window_mean
 from drake_flight.core.quaternion import rotation
 from drake_flight.humanoid.signals import com_tracking_error, limit_counts
@@ -88,6 +88,8 @@ def plot_flying_humanoid(logs, robot, mass_kg, R_d_quaternion, out_dir, orientat
     axes[0].legend(fontsize=8)
     axes[1].plot(t, second[0])
     axes[1].set_ylabel(second[1])
+    if not orientation:  # |h^w| is held at zero to rounding when nothing disturbs it
+        show_zero_to_rounding(axes[1], second[0], 1e-9)
     axes[2].plot(t, e_s)
     axes[2].set_ylabel(r"$|u_2^* - \dot s|$ [rad/s]")
     axes[2].set_xlabel("time [s]")
@@ -105,6 +107,7 @@ def plot_flying_humanoid(logs, robot, mass_kg, R_d_quaternion, out_dir, orientat
             ax.plot(t, logs["joint_torque"][:, start + j], lw=1, label=name)
         start += len(group.joints)
         ax.set_ylabel(f"{group.name}\n[N m]")
+        show_zero_to_rounding(ax, logs["joint_torque"][:, start - len(group.joints) : start], 1e-6)
         ax.legend(fontsize=6, ncol=3)
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time [s]")

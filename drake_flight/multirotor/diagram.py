@@ -325,12 +325,9 @@ def build_multirotor_diagram(
     command, esc, motor = add_rotor_drive(wiring, command, vehicle, nonideal, c.period_s)
     told = None if constant_command else controller
     wiring.connect(add_rotor_faults(wiring, command, len(vehicle.rotors), mask, told), propellers)
-    # the vehicle's start and every phase's reference in view
-    points = np.array(
-        [section.initial_position_m] + [p.reference_position_m for p in section.phases]
-    )
+    # the vehicle at its start, seen from above (its rotors' plane), followed along its path
     span = 2 * max(np.linalg.norm(r.position_m) for r in vehicle.rotors)
-    wiring.frame(points.mean(axis=0), max(span, 0.6 * np.ptp(points, axis=0).max()))
+    wiring.frame(section.initial_position_m, 0.75 * span, follow=body, view_from=(1.0, -0.8, 1.0))
     diagram, loggers = wiring.build(f"multirotor_{vehicle.name}")
     x0, q_d0 = initial_states(section, initial_rpy_rad)
     return MultirotorDiagram(

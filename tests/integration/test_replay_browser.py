@@ -5,7 +5,9 @@ an interactive run with its sliders (the README's screenshot).
 Needs Debian's ``chromium`` (``.ci/run`` installs it; these tests install nothing and
 skip with a reason where it is missing). A replay check: a screenshot after the page's
 scripts ran shows the rotor discs' blue (CCW) and red (CW) in hundreds of pixels -- the
-hexarotor is in the rendered scene, not a blank canvas.
+hexarotor is in the rendered scene, not a blank canvas. The framing check renders each
+paper's replay at its start, middle and end with the scene's surroundings hidden and
+measures the robot's extent.
 """
 
 import os
@@ -97,6 +99,67 @@ def test_replay_renders_the_hexarotor(tmp_path):
         == 0
     )
     assert_hexarotor_rendered(screenshot((out / "replay.html").as_uri(), tmp_path / "s.png"))
+
+
+def replay_frame(replay, time_s, path):
+    """A screenshot of ``replay`` (replay.html) paused at ``time_s``, the background,
+    grid, axes, ground and contact arrows hidden (re-applied after each of the page's
+    commands, whatever order they arrive in); returns the robot's pixels (a mask)."""
+    hide = "".join(
+        f'viewer.set_property({p}, "visible", false);'
+        for p in (
+            '["Background"]',
+            '["Grid"]',
+            '["Axes"]',
+            '["drake", "illustration", "ground"]',
+            '["drake", "contact_forces"]',
+        )
+    )
+    script = f"""<script>
+var handle = viewer.handle_command_bytearray.bind(viewer);
+viewer.handle_command_bytearray = function(bytes) {{
+  handle(bytes);
+  var a = viewer.animator;
+  if (a.actions.length > 0) {{ a.pause(); a.seek({time_s}); }}
+  {hide}
+  viewer.set_dirty();
+}};
+</script></body>"""
+    text = replay.read_text()
+    end = text.rindex("</body>")
+    page = path.with_suffix(".html")
+    page.write_text(text[:end] + script + text[end + len("</body>") :])
+    rgb = screenshot(page.as_uri(), path)
+    rgb[:30, -260:] = 255  # Meshcat's "Open Controls" bar
+    return np.any(np.abs(rgb - 255) > 40, axis=2)
+
+
+@pytest.mark.parametrize(
+    "scenario, duration_s",
+    [
+        ("hexarotor_three_phase", 6.0),
+        ("flying_humanoid_sim1", 3.0),
+        ("balancing_one_foot_stable", 3.0),
+    ],
+)
+def test_replay_frames_the_robot_from_start_to_end(tmp_path, scenario, duration_s):
+    """The robot fills at least 40 % of the view's height and stays in its middle at the
+    start, middle and end of the replay (the flying robots followed as they travel);
+    the frames differ (the replay moved)."""
+    out = tmp_path / "run"
+    args = ["run", scenario, "--out", str(out), "--duration", str(duration_s)]
+    assert main([*args, "--outputs", "replay,log", "--quiet"]) == 0
+    masks = []
+    for k, t in enumerate((0.0, duration_s / 2, duration_s - 0.05)):
+        robot = replay_frame(out / "replay.html", t, tmp_path / f"frame{k}.png")
+        rows, cols = np.flatnonzero(robot.any(axis=1)), np.flatnonzero(robot.any(axis=0))
+        assert rows.size, f"nothing drawn at {t} s"
+        height = (rows[-1] - rows[0] + 1) / robot.shape[0]
+        centre = np.array([rows.mean(), cols.mean()]) / robot.shape
+        assert height >= 0.40, (t, height)
+        assert np.all(np.abs(centre - 0.5) < 0.25), (t, centre)
+        masks.append(robot)
+    assert np.sum(masks[0] != masks[-1]) > 200  # the replay was seeked: the robot moved
 
 
 def test_sweep_index_sorts_and_opens_a_replay(tmp_path):

@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -97,3 +99,30 @@ def test_kernel_layouts_pack_by_name_and_check_shapes():
         layout.pack({"n": 3}, mass=3, q_d=[1, 2], index=[4, 5, 6], J=np.eye(3))
     with pytest.raises(ValueError, match="missing"):
         layout.pack({"n": 2}, mass=3)
+
+
+def test_kernel_cache_is_keyed_by_every_file_that_defines_kernels(monkeypatch):
+    """Every compiled kernel of the package lives in a file the cache's digest covers
+    (a kernel compiled into another from an uncovered file could be loaded stale)."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import numba.core.registry
+
+    import drake_flight
+    from drake_flight.core.kernels import cache_dir, kernel_source_files, kernel_sources_tag
+
+    covered = set(kernel_source_files())
+    defining = set()
+    for info in pkgutil.walk_packages(drake_flight.__path__, "drake_flight."):
+        if info.name.endswith(".cli") or ".__main__" in info.name:
+            continue
+        module = importlib.import_module(info.name)
+        for value in vars(module).values():
+            if isinstance(value, numba.core.registry.CPUDispatcher):
+                defining.add(Path(inspect.getsourcefile(value.py_func)).resolve())
+    assert len(defining) >= 5
+    assert defining <= covered, defining - covered
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    assert cache_dir().name == kernel_sources_tag()
