@@ -223,6 +223,11 @@ class MomentumFlightController(LeafSystem):
         self._u1 = self.DeclareDiscreteState(k)
         self._u2 = self.DeclareDiscreteState(self.n)
         self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
+        # at initialisation the outputs (and so the t = 0 log) hold what the controller
+        # computes at the initial state; the integral and failure count wait for the tick
+        self.DeclareInitializationDiscreteUpdateEvent(
+            lambda context, state: self._update(context, state, advance=False)
+        )
         self.DeclareStateOutputPort("thrust_rate", self._u1)
         self.DeclareStateOutputPort("joint_velocity_reference", self._u2)
         # the diagnostics and the integral of h_tilde in one state group (one read and
@@ -380,7 +385,7 @@ class MomentumFlightController(LeafSystem):
         f["hint"][:] = box_active(f["lo"], f["hi"], u)
         return u[:k], u[k:], iterations, "", diagnostics
 
-    def _update(self, context, state):
+    def _update(self, context, state, advance=True):
         x, T = self._state.Eval(context), self._thrust.Eval(context)
         ws = self._scratch(context)
         slices = self._slices
@@ -417,19 +422,20 @@ class MomentumFlightController(LeafSystem):
                 xi=terms["xi"],
                 integral_term=terms["I"],
             )
-        diagnostics[slices["qp_failures"]] = qp_failure_policy(
-            context.get_time(),
-            not cause,
-            diagnostics[slices["qp_failures"]],
-            max_ticks=self.max_qp_failure_ticks,
-            what="the momentum QP (23)",
-            cause=cause,
-        )
+        if advance:
+            diagnostics[slices["qp_failures"]] = qp_failure_policy(
+                context.get_time(),
+                not cause,
+                diagnostics[slices["qp_failures"]],
+                max_ticks=self.max_qp_failure_ticks,
+                what="the momentum QP (23)",
+                cause=cause,
+            )
+            diagnostics[slices["integral"]] = integral + self.period_s * out["momentum_error"]
         for name in kernels.DIAGNOSTICS.names:
             diagnostics[slices[name]] = out[name]
         diagnostics[slices["qp_status"]] = 0.0 if cause else 1.0
         diagnostics[slices["qp_iterations"]] = iterations
-        diagnostics[slices["integral"]] = integral + self.period_s * out["momentum_error"]
         state.set_value(self._u1, u1)
         state.set_value(self._u2, u2)
         state.set_value(self._diagnostics, diagnostics)
