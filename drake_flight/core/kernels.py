@@ -46,13 +46,9 @@ def kernel_sources_tag() -> str:
 
 
 def kernel_source_files() -> list[Path]:
-    """The package's source files that define kernels (``@kernel`` or ``kernel(...)``)."""
+    """The package's source files that define kernels (with ``@kernel``)."""
     package = Path(__file__).resolve().parents[1]
-    return [
-        path
-        for path in sorted(package.rglob("*.py"))
-        if b"@kernel" in (text := path.read_bytes()) or b"kernel(" in text
-    ]
+    return [path for path in sorted(package.rglob("*.py")) if b"@kernel" in path.read_bytes()]
 
 
 def cache_dir() -> Path:

@@ -55,15 +55,19 @@ def add_logs_and_visualization(
 class MeshcatFollow(LeafSystem):
     """A follow camera for a robot that travels: at every visualisation frame (live and
     in the recording) Meshcat's scene (``/drake``, the grid and the axes) is shifted back
-    by the body's displacement since t = 0, so the camera framed at the start keeps the
-    robot in view. Input ``body_poses`` (the plant's). Published every ``period_s``, at
-    initialisation and on a forced publish (a replay rebuilt from a log)."""
+    by the body's displacement from ``start_m`` (its position at the start, world, m), so
+    the camera framed at the start keeps the robot in view. Input ``body_poses`` (the
+    plant's). Published every ``period_s``, at initialisation and on a forced publish (a
+    replay rebuilt from a log)."""
 
     PATHS = ("/drake", "/Grid", "/Axes")
 
-    def __init__(self, meshcat: Any, body_index: int, period_s: float) -> None:
+    def __init__(self, meshcat: Any, body_index: int, start_m: Any, period_s: float) -> None:
         super().__init__()
-        self._meshcat, self._body, self._start = meshcat, int(body_index), None
+        import numpy as np
+
+        self._meshcat, self._body = meshcat, int(body_index)
+        self._start = np.array(start_m, float)
         self._poses = self.DeclareAbstractInputPort(
             "body_poses", AbstractValue.Make([RigidTransform()])
         )
@@ -73,8 +77,6 @@ class MeshcatFollow(LeafSystem):
 
     def _shift(self, context: Any) -> EventStatus:
         p = self._poses.Eval(context)[self._body].translation()
-        if self._start is None or context.get_time() <= 0.0:
-            self._start = p.copy()
         shift = RigidTransform(self._start - p)
         for path in self.PATHS:
             self._meshcat.SetTransform(path, shift, context.get_time())
@@ -131,8 +133,8 @@ class Wiring:
         """Point Meshcat's camera (live and the replay's start) at ``target_m`` (world,
         m), from ``size_m`` × ``view_from`` away (by default ahead and to the side, a
         little above), so a robot of ``size_m`` fills much of the view. ``follow``: a
-        plant body whose travel the view follows (``MeshcatFollow``), for a robot that
-        flies away from its start."""
+        plant body, starting at ``target_m``, whose travel the view follows
+        (``MeshcatFollow``), for a robot that flies away from its start."""
         if self.meshcat is None:
             return
         import numpy as np
@@ -142,7 +144,7 @@ class Wiring:
         self.meshcat.SetCameraPose(target + offset, target)
         if follow is not None:
             period_s = self.run.visualization.publish_period
-            follower = MeshcatFollow(self.meshcat, follow.index(), period_s)
+            follower = MeshcatFollow(self.meshcat, follow.index(), target, period_s)
             camera = self.add("follow_camera", follower)
             self.connect(self.plant.get_body_poses_output_port(), camera.get_input_port())
 

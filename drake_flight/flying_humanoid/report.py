@@ -103,11 +103,12 @@ def plot_flying_humanoid(logs, robot, mass_kg, R_d_quaternion, out_dir, orientat
     )
     start = 0
     for ax, group in zip(axes[:, 0], groups):
-        for j, name in enumerate(group.joints):
-            ax.plot(t, logs["joint_torque"][:, start + j], lw=1, label=name)
+        torques = logs["joint_torque"][:, start : start + len(group.joints)]
         start += len(group.joints)
+        for j, name in enumerate(group.joints):
+            ax.plot(t, torques[:, j], lw=1, label=name)
         ax.set_ylabel(f"{group.name}\n[N m]")
-        show_zero_to_rounding(ax, logs["joint_torque"][:, start - len(group.joints) : start], 1e-6)
+        show_zero_to_rounding(ax, torques, 1e-6)
         ax.legend(fontsize=6, ncol=3)
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time [s]")

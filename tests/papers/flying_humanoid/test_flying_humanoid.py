@@ -33,6 +33,23 @@ def make_model(name="icub_flyer", model_file=None):
     return plant, instance, robot, FlyingHumanoidModel(plant, instance, robot)
 
 
+def make_controller(model, robot, **options):
+    """The flight controller on ``model`` with the tests' settings (1 ms, integral form
+    (18), zero posture reference, thrusts in [0, 100] N); ``options`` override them."""
+    from drake_flight.flying_humanoid.law import FlightGains
+    from drake_flight.flying_humanoid.systems import MomentumFlightController
+
+    settings = dict(
+        gains=FlightGains(posture=robot.posture_gains),
+        period_s=1e-3,
+        integral_form="18",
+        posture_reference=np.zeros(25),
+        min_thrust_N=[0] * 4,
+        max_thrust_N=[100] * 4,
+    )
+    return MomentumFlightController(model=model, **{**settings, **options})
+
+
 def random_state(plant, rng, scale=0.4):
     return floating_states.random_state(plant, rng, scale)
 
@@ -131,21 +148,10 @@ def test_theorem_1_lyapunov_derivative(rng):
     rate A T - m g e3 from the Newton-Euler equations).
     """
     from drake_flight.core.constants import GRAVITY
-    from drake_flight.flying_humanoid.law import FlightGains
-    from drake_flight.flying_humanoid.systems import MomentumFlightController
 
     plant, instance, robot, model = make_model()
     nq, jv = plant.num_positions(), model.joint_v
-    ctrl = MomentumFlightController(
-        model=model,
-        gains=FlightGains(posture=robot.posture_gains),
-        period_s=1e-3,
-        integral_form="18",
-        posture_reference=np.zeros(25),
-        min_thrust_N=[0] * 4,
-        max_thrust_N=[100] * 4,
-        solver="exact",
-    )
+    ctrl = make_controller(model, robot, solver="exact")
     K_P, K_D, K_O = ctrl.law.K_P, ctrl.law.K_D, ctrl.law.K_O
     ref = lambda t: np.concatenate([[0.1 * t, 0, 0.2 + 0.5 * t], [0.1, 0, 0.5], np.zeros(6)])
     for _ in range(4):
@@ -384,19 +390,9 @@ def test_flight_qp_short_cut_equals_osqp(rng, monkeypatch):
     answer itself leaves the bounds by up to ~4e-5 on this problem, whose Hessian's
     condition number is ~1e6)."""
     import drake_flight.flying_humanoid.systems as systems
-    from drake_flight.flying_humanoid.law import FlightGains
-    from drake_flight.flying_humanoid.systems import MomentumFlightController
 
     plant, instance, robot, model = make_model()
-    ctrl = MomentumFlightController(
-        model=model,
-        gains=FlightGains(posture=robot.posture_gains),
-        period_s=1e-3,
-        integral_form="18",
-        posture_reference=np.zeros(25),
-        min_thrust_N=[0] * 4,
-        max_thrust_N=[100] * 4,
-    )
+    ctrl = make_controller(model, robot)
     g, k = ctrl.gains, ctrl.k
     W = np.eye(4) + 0.34 * (np.eye(4) - np.ones((4, 4)) / 4)  # the paper's W
     ref = np.concatenate([[0.1, 0, 0.7], [0.1, 0, 0.5], np.zeros(6)])
@@ -485,19 +481,13 @@ def test_compiled_flight_tick_matches_terms_and_solve(form, rng):
     scale, at random states with a model-error factor, a random integral and R_d; the
     short-cut answers on both paths in most draws (the draws where either falls back to
     OSQP compare only the diagnostics)."""
-    from drake_flight.flying_humanoid.law import FlightGains
-    from drake_flight.flying_humanoid.systems import MomentumFlightController
 
     plant, _, robot, model = make_model()
-    ctrl = MomentumFlightController(
-        model=model,
-        gains=FlightGains(posture=robot.posture_gains),
-        period_s=1e-3,
+    ctrl = make_controller(
+        model,
+        robot,
         integral_form=form,
         model_error_factor=1.1,
-        posture_reference=np.zeros(25),
-        min_thrust_N=[0] * 4,
-        max_thrust_N=[100] * 4,
         joint_limits=(np.full(25, -1.0), np.full(25, 1.0)),
     )
     compared = 0
