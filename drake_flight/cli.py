@@ -129,6 +129,26 @@ def _parser():
         help="a comma-separated subset of figures, replay (default both)",
     )
     rp.add_argument("--quiet", action="store_true", help="no messages")
+    sh = sub.add_parser(
+        "show",
+        help="open a finished run's replay and figures (or print their paths)",
+        description="Open RUN_DIR's replay.html and figures in the web browser; "
+        "without a display (e.g. over ssh), or with --print, print their paths.",
+    )
+    sh.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a run's folder")
+    sh.add_argument("--print", dest="print_only", action="store_true", help="only print the paths")
+    ex = sub.add_parser(
+        "export",
+        help="write a finished run's log as CSV files with units in the headers",
+        description="Write RUN_DIR/log.npz as one CSV file per signal: a 'time [s]' "
+        "column, then 'signal.component [unit]' columns.",
+    )
+    ex.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a run's folder")
+    ex.add_argument(
+        "--csv", action="store_true", required=True, help="CSV files (the format exported)"
+    )
+    ex.add_argument("--out", type=Path, default=None, help="output folder (default RUN_DIR/csv)")
+    ex.add_argument("--quiet", action="store_true", help="no messages")
     w = sub.add_parser(
         "sweep",
         help="run a grid of scenario variants in parallel (Dask)",
@@ -214,6 +234,8 @@ def main(argv=None):
         except BrokenPipeError:  # e.g. piped into head
             sys.stderr.close()
         return 0
+    if args.command == "show":
+        return _show(args)
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     if args.quiet:  # Drake's info lines (Meshcat's URL of a private recorder) and Dask's
         import logging
@@ -224,6 +246,8 @@ def main(argv=None):
         return _sweep(args, say)
     if args.command == "report":
         return _report(args, say)
+    if args.command == "export":
+        return _export(args, say)
     try:
         overrides = args.overrides + duration_override(args.duration)
         outputs = parse_outputs(args.outputs)
@@ -345,6 +369,50 @@ def _report(args, say):
         print(f"drake-flight: invalid report: {e}", file=sys.stderr)
         return 2
     say(f"wrote {', '.join(written)} in {args.run_dir}")
+    return 0
+
+
+def has_display():
+    """Whether a browser window can open here (macOS, Windows, or an X/Wayland display)."""
+    import os
+
+    return sys.platform in ("darwin", "win32") or bool(
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    )
+
+
+def _show(args):
+    from drake_flight.core.export import viewable_files
+
+    try:
+        files = viewable_files(args.run_dir)
+    except ConfigError as e:
+        print(f"drake-flight: invalid run folder: {e}", file=sys.stderr)
+        return 2
+    if args.print_only or not has_display():
+        if not args.print_only:
+            print("no display here: open these in a browser", file=sys.stderr)
+        for path in files:
+            print(path.resolve())
+        return 0
+    import webbrowser
+
+    for path in files:
+        print(f"opening {path}", file=sys.stderr)
+        webbrowser.open(path.resolve().as_uri())
+    return 0
+
+
+def _export(args, say):
+    from drake_flight.core.export import export_csv
+
+    try:
+        written = export_csv(args.run_dir, args.out)
+    except ConfigError as e:
+        print(f"drake-flight: invalid export: {e}", file=sys.stderr)
+        return 2
+    folder = written[0].parent if written else args.out
+    say(f"wrote {len(written)} CSV files (one per signal, units in the headers) in {folder}")
     return 0
 
 

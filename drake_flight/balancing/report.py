@@ -8,7 +8,12 @@ from drake_flight.balancing.stability import forced_response_report, stability_r
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.figures import save_figure
 from drake_flight.core.state import tilt_deg
-from drake_flight.humanoid.signals import com_tracking_error, limit_counts
+from drake_flight.humanoid.signals import (
+    WRENCH_UNITS,
+    com_tracking_error,
+    humanoid_columns,
+    limit_counts,
+)
 
 
 def balancing_metrics(logs):
@@ -41,10 +46,9 @@ def loop_name(feet: int) -> str:
     return "on one foot" if feet == 1 else "on two feet (closed chain)"
 
 
-def plot_balancing(logs, report, out_dir, title, joint_names=None, most=5, mass_kg=None):
-    """``balancing.png`` (momentum error, joint-error norm, the ``most`` joints that move
-    most, CoM, normal forces commanded and simulated) and ``stability.png`` (eigenvalues
-    of both laws' linearised loop on the scenario's feet)."""
+def plot_balancing(logs, out_dir, title, joint_names=None, most=5, mass_kg=None):
+    """``balancing.png``: momentum error, joint-error norm, the ``most`` joints that move
+    most, CoM, normal forces commanded and simulated."""
     import matplotlib.pyplot as plt
 
     t = logs["time"]
@@ -83,6 +87,13 @@ def plot_balancing(logs, report, out_dir, title, joint_names=None, most=5, mass_
         ax.grid(alpha=0.3)
     fig.suptitle(title)
     save_figure(fig, out_dir / "balancing.png", left=1.3)
+
+
+def plot_stability(report, path):
+    """``stability.png``: the eigenvalues of both laws' linearised loop on the scenario's
+    feet (``report``: ``stability_report``'s)."""
+    import matplotlib.pyplot as plt
+
     fig, ax = plt.subplots(figsize=(7, 4))
     for variant, marker in (("classical", "x"), ("stable", "o")):
         summary = report[variant].get("two_feet", report[variant])
@@ -104,7 +115,7 @@ def plot_balancing(logs, report, out_dir, title, joint_names=None, most=5, mass_
     ax.set_xscale("symlog", linthresh=1.0)
     ax.legend()
     ax.grid(alpha=0.3)
-    save_figure(fig, out_dir / "stability.png", left=0.8, top=0.4)
+    save_figure(fig, path, left=0.8, top=0.4)
 
 
 def plot_normal_forces(ax, logs, mass_kg=None):
@@ -179,24 +190,35 @@ def plot_forced_response(forced, path, feet=1):
     save_figure(fig, path, left=1.0, top=0.4, row_gap=0.25 + 0.05 * max(map(len, names)))
 
 
-def report(result, scenario, out_dir, figures=True):
-    """Registry hook: ``balancing.png``, ``stability.png`` and ``forced_response.png``
-    (``figures``); returns the metrics and, as ``stability``, the eigenvalues of both laws
-    and the predicted forced response of the joints to the CoM sinusoid."""
-    section = scenario.section
+def analyses(scenario, out_dir, figures=True):
+    """Registry hook, what depends on the model and gains alone (a run starts it beside
+    the simulation): the eigenvalues of both laws and the predicted forced response of
+    the joints to the CoM sinusoid, and (``figures``) ``stability.png`` and
+    ``forced_response.png``."""
     stability = stability_report(scenario)
     stability["forced_response"] = forced_response_report(scenario)
     if figures:
+        plot_stability(stability, Path(out_dir) / "stability.png")
+        plot_forced_response(
+            stability["forced_response"],
+            Path(out_dir) / "forced_response.png",
+            len(scenario.section.feet),
+        )
+    return stability
+
+
+def report(result, scenario, out_dir, figures=True, analysed=None):
+    """Registry hook: ``balancing.png`` (``figures``) and, unless ``analysed`` holds them
+    already, ``analyses``; returns the metrics and, as ``stability``, the analyses."""
+    section = scenario.section
+    stability = analyses(scenario, out_dir, figures) if analysed is None else analysed
+    if figures:
         plot_balancing(
             result.logs,
-            stability,
             Path(out_dir),
             f"{scenario.name} ({section.variant} law)",
             result.built.robot.joint_names(),
             mass_kg=result.built.model.mass,
-        )
-        plot_forced_response(
-            stability["forced_response"], Path(out_dir) / "forced_response.png", len(section.feet)
         )
     counts, _, _ = limit_counts(
         result.logs, result.built.plant, result.built.model_instance, result.built.robot
@@ -207,7 +229,7 @@ def report(result, scenario, out_dir, figures=True):
 #: The interactive run's live.png: joint-error norm, momentum error, CoM error.
 LIVE_PANELS = (
     ("|q_j - q_j^d| [rad]", lambda logs: logs["joint_error_norm"][:, 0]),
-    ("|H~|", lambda logs: np.linalg.norm(logs["momentum_error"], axis=1)),
+    ("|H~| [kg m/s, kg m^2/s]", lambda logs: np.linalg.norm(logs["momentum_error"], axis=1)),
     ("|CoM error| [m]", com_tracking_error),
 )
 
@@ -222,4 +244,27 @@ def tracking(result, scenario):
         "tilt_deg": tilt_deg(logs["base_quaternion"]),
         "saturated": saturated,
         "at_joint_limit": at_limit,
+    }
+
+
+def signal_columns(built) -> dict:
+    """CSV headers (``core.export``) of the signals a balancing run logs."""
+    from drake_flight.core.export import XYZ, columns, per_foot
+
+    feet, joints = list(built.controller.feet), built.robot.joint_names()
+    return {
+        **humanoid_columns(built),
+        "contact_wrench": columns(
+            "contact_wrench",
+            per_foot(feet, ("fx", "fy", "fz", "tx", "ty", "tz")),
+            WRENCH_UNITS * len(feet),
+        ),
+        "sole_normal_force": columns("sole_normal_force", feet, "N"),
+        "sole_motion": columns(
+            "sole_motion", per_foot(feet, ("displacement", "rotation")), ("m", "rad") * len(feet)
+        ),
+        "joint_error_norm": columns("joint_error_norm", ["norm"], "rad"),
+        "joint_position_reference": columns("joint_position_reference", joints, "rad"),
+        "push_force": columns("push_force", XYZ, "N"),
+        "law": columns("law", ["stable"], "1"),
     }

@@ -33,6 +33,10 @@ class Paper:
       realtime_rate=0.0)``: a ``SimulationResult`` (logs, failure, timing, ``.built``).
     - ``report(result, scenario, out_dir, figures=True)``: writes the figures (if
       ``figures``), returns the scalar results.
+    - ``analyses(scenario, out_dir, figures=True)``: optional, what depends on the model
+      and gains alone (e.g. a stability report) and its figures; a run starts it before
+      the simulation, beside it on a second core, and hands its result to ``report`` as
+      ``analysed=`` (``report`` computes it itself without one).
     - ``default_run()``: the paper's defaults for the shared run block.
     - ``check_run(run, section)``: the run block's checks that depend on the paper (e.g.
       which setups run on a continuous plant, ``run.plant.time_step`` = 0); raises
@@ -50,6 +54,9 @@ class Paper:
       {"jet": k}, how many targets there are (from ``resolve``'s result).
     - ``key_results``: names of the scalar results the command line prints when a run
       ends (e.g. ``final_position_error_m``).
+    - ``signal_columns(built)``: {logged signal: its CSV headers, ``name.component
+      [unit]``} for ``drake-flight export`` (``core.export``; the signals every paper
+      logs, such as ``plant_state``, are the core's).
     - ``live_panels``: the key signals of an interactive run's ``live.png``, a list of
       (y label, fn(logs) -> array); empty if the paper has no Meshcat controls (its
       ``build``/``simulate`` then take no ``operator``).
@@ -65,10 +72,12 @@ class Paper:
     default_run: Callable = RunConfig
     check_run: Callable = lambda run, section: None
     write_run: Callable | None = None
+    analyses: Callable | None = None
     random_sources: Callable = lambda scenario: True
     tracking: Callable | None = None
     key_results: tuple = ()
     live_panels: tuple = ()
+    signal_columns: Callable = lambda built: {}
     fault_kinds: dict = field(default_factory=dict)
     fault_targets: Callable = lambda resolved: {}
 

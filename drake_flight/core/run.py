@@ -15,6 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from drake_flight.core.background import in_background, second_core
 from drake_flight.core.config import scenario_tree
 from drake_flight.core.errors import ConfigError, SimulationFailure
 from drake_flight.core.interactive import (
@@ -103,13 +104,23 @@ def write_single_run(
     realtime_rate: float = 0.0,
     tracking: Callable | None = None,
     outputs: tuple[str, ...] = OUTPUTS,
+    analyses: Callable | None = None,
+    background: bool = True,
     **interactive: Any,
 ) -> dict:
     """The generic run: ``simulate`` (a ``Paper.simulate``), save ``log.npz``, ``report``
     (a ``Paper.report``: figures and scalar results) and the status (``tracking``: a
     ``Paper.tracking``, checked against ``scenario.run.limits``); ``outputs`` as ``run``'s.
-    ``interactive``: ``operator``, ``session_buttons``, ``live_panel`` of an interactive
-    run."""
+    ``analyses`` (a ``Paper.analyses``) runs beside the simulation in a forked process
+    when ``background`` and a second core allow (``core.background``), else ``report``
+    runs it. ``interactive``: ``operator``, ``session_buttons``, ``live_panel`` of an
+    interactive run."""
+    figures = "figures" in outputs
+    pending = (
+        in_background(analyses, scenario, out, figures)
+        if analyses is not None and background and second_core()
+        else None
+    )
     result = simulate(
         scenario=scenario,
         duration_s=duration_s,
@@ -120,7 +131,8 @@ def write_single_run(
     )
     if "log" in outputs:
         save_log(Path(out) / "log.npz", result.logs)
-    results = report(result, scenario, out, figures="figures" in outputs)
+    extra = {} if pending is None else {"analysed": pending()}
+    results = report(result, scenario, out, figures=figures, **extra)
     return {"results": results, **run_status(result, tracking, scenario)}
 
 
@@ -211,6 +223,7 @@ def run(
     realtime_rate: float = 1.0,
     recorded_controls: Path | str | None = None,
     outputs: Any = OUTPUTS,
+    background: bool = True,
 ) -> dict:
     """Simulate a ``Scenario`` and write its run folder; returns the summary dict.
 
@@ -223,7 +236,9 @@ def run(
     an interactive run whose controls are replayed (no Meshcat needed). A previous run
     in ``out_dir`` is replaced (``prepare_folder``). ``outputs``: which of ``OUTPUTS``
     to write (all by default; a sweep's lean points write none); ``report_run`` writes
-    the figures and replay of a run that kept its log.
+    the figures and replay of a run that kept its log. ``background``: the paper's
+    model-only analyses (``Paper.analyses``) may run beside the simulation on a second
+    core (a sweep, whose runs already share the cores, turns it off).
     """
     out = Path(out_dir)
     outputs = check_outputs(outputs, "outputs")
@@ -275,6 +290,8 @@ def run(
             realtime_rate=rate,
             tracking=paper.tracking,
             outputs=outputs,
+            analyses=paper.analyses,
+            background=background,
             **extra,
         )
     summary.update(entries)
@@ -307,26 +324,11 @@ def report_run(run_dir: Path | str, outputs: Any = ("figures", "replay")) -> lis
     ``ConfigError``."""
     from types import SimpleNamespace
 
-    from drake_flight.core.config import load_scenario
-
     out = Path(run_dir)
     outputs = check_outputs(outputs, "outputs")
     if "log" in outputs:
         raise ConfigError("outputs", "figures and/or replay (the log is the run's)", "log")
-    summary_path, log_path = out / "summary.json", out / "log.npz"
-    scenario_path = out / "scenario.yaml"
-    if not all(p.is_file() for p in (summary_path, log_path, scenario_path)):
-        raise ConfigError(
-            "RUN_DIR",
-            "a run folder with its scenario.yaml, summary.json and log.npz",
-            str(run_dir),
-        )
-    summary = json.loads(summary_path.read_text())
-    scenario = load_scenario(scenario_path)
-    paper = get_paper(scenario.paper)
-    if paper.write_run is not None and "runs" in (summary.get("results") or {}):
-        raise ConfigError("RUN_DIR", "a single run's folder (this one holds a grid)", str(out))
-    logs = load_log(log_path)
+    scenario, summary, logs, paper = load_run(out)
     before = {p.name for p in out.iterdir()}
     meshcat = new_meshcat() if "replay" in outputs else None
     built = paper.build(scenario, meshcat=meshcat)
@@ -340,8 +342,33 @@ def report_run(run_dir: Path | str, outputs: Any = ("figures", "replay")) -> lis
     ]
     summary["files"] = sorted(set(summary.get("files", [])) | set(written))
     summary["outputs"] = sorted(set(summary.get("outputs", [])) | set(outputs))
-    save_summary(summary_path, summary)
+    save_summary(out / "summary.json", summary)
     return written
+
+
+def load_run(run_dir: Path | str) -> tuple[Scenario, dict, dict, Paper]:
+    """(scenario, summary, logs, paper) of a finished single run's folder, from its
+    ``scenario.yaml`` (the resolved configuration), ``summary.json`` and ``log.npz``;
+    ``ConfigError`` for a folder without them or holding a grid of runs."""
+    from drake_flight.core.config import load_scenario
+
+    out = Path(run_dir)
+    if not all((out / name).is_file() for name in ("scenario.yaml", "summary.json", "log.npz")):
+        raise ConfigError(
+            "RUN_DIR",
+            "a run folder with its scenario.yaml, summary.json and log.npz",
+            str(run_dir),
+        )
+    summary = json.loads((out / "summary.json").read_text())
+    scenario = load_scenario(out / "scenario.yaml")
+    paper = get_paper(scenario.paper)
+    if paper.write_run is not None and "runs" in (summary.get("results") or {}):
+        raise ConfigError(
+            "RUN_DIR",
+            f"a single run's folder (this one holds a grid: use {out / 'runs'}/<run>)",
+            str(out),
+        )
+    return scenario, summary, load_log(out / "log.npz"), paper
 
 
 def record_logged_states(built: Any, logs: dict, meshcat: Any, frame_period_s: float) -> None:

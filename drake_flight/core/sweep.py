@@ -147,7 +147,9 @@ def run_point(
             row.update(status="invalid", field=point["field"], message=point["invalid"])
         else:
             loaded = load_scenario(scenario, point_overrides(overrides, point))
-            summary = run(scenario=loaded, out_dir=run_dir, progress=False, outputs=outputs)
+            summary = run(
+                scenario=loaded, out_dir=run_dir, progress=False, outputs=outputs, background=False
+            )
             failure = summary.get("failure")
             row.update(
                 status=summary["status"],

@@ -28,6 +28,7 @@ PAPER = Paper(
     check_run=config.check_run,
     random_sources=config.draws_random_numbers,
     live_panels=report.LIVE_PANELS,
+    signal_columns=report.signal_columns,
     tracking=report.tracking,
     key_results=("final_com_error_m", "max_com_error_after_5s_m"),
     fault_kinds={**systems.JET_FAULTS, "push": PUSH},

@@ -11,7 +11,13 @@ from drake_flight.core.constants import GRAVITY
 from drake_flight.core.figures import save_figure, show_zero_to_rounding
 from drake_flight.core.metrics import settling_time, window_mean
 from drake_flight.core.quaternion import rotation
-from drake_flight.humanoid.signals import com_tracking_error, limit_counts
+from drake_flight.humanoid.signals import (
+    MOMENTUM_UNITS,
+    WRENCH_UNITS,
+    com_tracking_error,
+    humanoid_columns,
+    limit_counts,
+)
 
 COM_TOLERANCE_M = 0.05
 
@@ -172,4 +178,30 @@ def tracking(result, scenario):
         "tracking_error_m": com_tracking_error(logs),
         "saturated": np.any((T <= lo + 1e-6) | (T >= hi - 1e-6), axis=1),
         "at_joint_limit": at_limit,
+    }
+
+
+def signal_columns(built) -> dict:
+    """CSV headers (``core.export``) of the signals a flying-humanoid run logs."""
+    from drake_flight.core.export import LINEAR_ANGULAR, WXYZ, columns
+
+    jets = [t.frame for t in built.robot.thrusters]
+    joints = built.robot.joint_names()
+    # I of (18), (20), (21): the momentum error's integral (kg m, kg m^2)
+    integral = ("kg m",) * 3 + ("kg m^2",) * 3
+    return {
+        **humanoid_columns(built),
+        **{name: columns(name, jets, "N") for name in ("thrust", "applied_thrust", "max_thrust")},
+        "thrust_rate": columns("thrust_rate", jets, "N/s"),
+        "jet_mask": columns("jet_mask", jets, "1"),
+        "joint_velocity": columns("joint_velocity", joints, "rad/s"),
+        "joint_velocity_reference": columns("joint_velocity_reference", joints, "rad/s"),
+        **{
+            name: columns(name, LINEAR_ANGULAR, MOMENTUM_UNITS)
+            for name in ("momentum", "momentum_reference")
+        },
+        "xi": columns("xi", LINEAR_ANGULAR, WRENCH_UNITS),
+        "integral_term": columns("integral_term", LINEAR_ANGULAR, integral),
+        "qp_iterations": columns("qp_iterations", ["osqp"], "count"),
+        "orientation_reference": columns("orientation_reference", WXYZ, "1"),
     }

@@ -224,9 +224,13 @@ class MomentumFlightController(LeafSystem):
         self._u2 = self.DeclareDiscreteState(self.n)
         self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
         # at initialisation the outputs (and so the t = 0 log) hold what the controller
-        # computes at the initial state; the integral and failure count wait for the tick
-        self.DeclareInitializationDiscreteUpdateEvent(
-            lambda context, state: self._update(context, state, advance=False)
+        # computes at the initial state; the integral and failure count wait for the tick.
+        # An unrestricted update: the Simulator runs those before the discrete ones, so
+        # the torque loop's initialisation reads these u2
+        self.DeclareInitializationUnrestrictedUpdateEvent(
+            lambda context, state: self._update(
+                context, state.get_mutable_discrete_state(), advance=False
+            )
         )
         self.DeclareStateOutputPort("thrust_rate", self._u1)
         self.DeclareStateOutputPort("joint_velocity_reference", self._u2)
@@ -513,6 +517,11 @@ class JointVelocityTorqueLoop(LeafSystem):
         self._integral = self.DeclareDiscreteState(n)
         self._tau = self.DeclareDiscreteState(n)
         self.DeclarePeriodicDiscreteUpdateEvent(self.period_s, 0.0, self._update)
+        # at initialisation: the torque the t = 0 tick computes (from the controller's
+        # initial u2), the integral left for the tick
+        self.DeclareInitializationDiscreteUpdateEvent(
+            lambda context, state: self._update(context, state, advance=False)
+        )
         self.DeclareStateOutputPort("joint_torque", self._tau)
         self._scratch = declare_scratch(self, model.new_scratch)
         # compile or load the kernel now, with a simulation's argument types (the
@@ -563,7 +572,7 @@ class JointVelocityTorqueLoop(LeafSystem):
             integral,
         )
 
-    def _update(self, context, state):
+    def _update(self, context, state, advance=True):
         integral = context.get_discrete_state(self._integral).get_value()
         shared = self._quantities.Eval(context) if self._quantities.HasValue(context) else None
         tau, error = self.torque(
@@ -574,7 +583,8 @@ class JointVelocityTorqueLoop(LeafSystem):
             self._scratch(context),
             shared,
         )
-        state.set_value(self._integral, integral + self.period_s * error)
+        if advance:
+            state.set_value(self._integral, integral + self.period_s * error)
         state.set_value(self._tau, tau)
 
 

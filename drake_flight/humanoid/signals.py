@@ -55,3 +55,26 @@ def limit_counts(logs, plant, model, robot, margin_rad=1e-3):
         "saturated_torque_samples": int(saturated.sum()),
     }
     return counts, saturated, at_limit
+
+
+#: Units of a centroidal momentum (linear, angular about the CoM) and of its rate.
+MOMENTUM_UNITS = ("kg m/s",) * 3 + ("kg m^2/s",) * 3
+WRENCH_UNITS = ("N",) * 3 + ("N m",) * 3
+
+
+def humanoid_columns(built) -> dict:
+    """CSV headers (``core.export``) of the signals both humanoid papers log."""
+    from drake_flight.core.export import LINEAR_ANGULAR, WXYZ, XYZ, columns
+
+    joints = built.robot.joint_names()
+    return {
+        "com_position": columns("com_position", XYZ, "m"),
+        "com_reference": columns("com_reference", XYZ, "m"),
+        "base_position": columns("base_position", XYZ, "m"),
+        "base_quaternion": columns("base_quaternion", WXYZ, "1"),
+        "joint_position": columns("joint_position", joints, "rad"),
+        "joint_torque": columns("joint_torque", joints, "N m"),
+        "momentum_error": columns("momentum_error", LINEAR_ANGULAR, MOMENTUM_UNITS),
+        "qp_status": columns("qp_status", ["solved"], "1"),
+        "qp_failures": columns("qp_failures", ["in_a_row", "total"], "count"),
+    }

@@ -28,6 +28,7 @@ PAPER = Paper(
     check_run=config.check_run,
     write_run=grid.write_run,
     live_panels=report.LIVE_PANELS,
+    signal_columns=report.signal_columns,
     tracking=report.tracking,
     key_results=("final_position_error_m",),
     random_sources=config.draws_random_numbers,

@@ -230,3 +230,37 @@ def tracking(result, scenario):
         "tilt_deg": tilt_deg(logs["quaternion"]),
         "saturated": saturated,
     }
+
+
+def signal_columns(built) -> dict:
+    """CSV headers (``core.export``) of the signals a multirotor run logs."""
+    from drake_flight.core.export import WXYZ, XYZ, columns, numbered
+
+    rotors = numbered(len(built.vehicle.rotors), "rotor")
+    vectors = {
+        "reference_position": "m",
+        "zero_moment_direction": "1",
+        "force_error": "N",
+        "angular_velocity_error": "rad/s",
+        "desired_angular_velocity": "rad/s",
+        "nu": "N/s",
+        "desired_angular_acceleration": "rad/s^2",
+        "position": "m",
+        "velocity": "m/s",
+        "angular_velocity": "rad/s",
+    }
+    per_rotor = {
+        "rotor_command": "(rad/s)^2",
+        "applied_rotor_command": "(rad/s)^2",
+        "rotor_speed": "rad/s",
+        "rotor_mask": "1",
+        "rotor_health": "1",
+    }
+    quaternions = ("reference_orientation", "attitude_error", "quaternion", "desired_quaternion")
+    return {
+        **{name: columns(name, XYZ, unit) for name, unit in vectors.items()},
+        **{name: columns(name, rotors, unit) for name, unit in per_rotor.items()},
+        **{name: columns(name, WXYZ, "1") for name in quaternions},
+        "orientation_gain": columns("orientation_gain", ["k_q"], "1/s"),
+        "f": columns("f", ["f"], "N"),
+    }

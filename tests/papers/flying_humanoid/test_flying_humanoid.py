@@ -607,3 +607,35 @@ def test_thrust_integrator_in_cpp_matches_its_formula(cap_input):
     # after 197 ticks: jet 1 at its maximum, jet 2 at its minimum, jet 3 at its cap or
     # still ramping (60 + 197 x 0.1 N), jet 4 at its maximum
     assert_allclose(got, [100.0, 5.0, 70.0 if cap_input else 79.7, 100.0], atol=1e-9)
+
+
+def test_t0_outputs_are_what_the_controller_and_torque_loop_compute_at_the_initial_state():
+    """After initialisation (what the t = 0 log holds) u2 and the diagnostics are the
+    controller's at the initial state, and the joint torque is the loop's (24)-(25) at
+    that state with those u2 and a zero integral; nothing is a zero placeholder and no
+    integral has advanced yet."""
+    from pydrake.systems.analysis import Simulator
+
+    from drake_flight.flying_humanoid.diagram import build_flying_humanoid_diagram
+
+    built = build_flying_humanoid_diagram(load_scenario("flying_humanoid_sim1"))
+    simulator = Simulator(built.diagram)
+    root = simulator.get_mutable_context()
+    floating_states.set_initial_conditions(built, root)
+    loop, controller = built.torque_loop, built.controller
+    loop_context = loop.GetMyContextFromRoot(root)
+    x0 = loop.GetInputPort("state").Eval(loop_context).copy()
+    T0 = loop.GetInputPort("thrust").Eval(loop_context).copy()
+    simulator.Initialize()
+    c_context = controller.GetMyContextFromRoot(root)
+    u2 = controller.GetOutputPort("joint_velocity_reference").Eval(c_context)
+    n = len(u2)
+    tau, _ = loop.torque_reference(x0, T0, u2, np.zeros(n))  # readable (24)-(25)
+    held = loop.GetOutputPort("joint_torque").Eval(loop_context)
+    assert np.abs(held).max() > 1.0  # N m: the loop's torque, not a zero placeholder
+    assert_allclose(held, tau, rtol=0, atol=1e-9)
+    assert np.abs(u2).max() > 0.1  # rad/s
+    momentum_error = controller.GetOutputPort("momentum_error").Eval(c_context)
+    assert_allclose(np.abs(momentum_error).max(), 33.2, rtol=1e-3)  # m |r_dot(0)|, at rest
+    assert not loop_context.get_discrete_state(0).get_value().any()  # integral of (25)
+    assert not controller.GetOutputPort("integral_term").Eval(c_context).any()
