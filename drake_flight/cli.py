@@ -115,13 +115,13 @@ def _parser():
         "from the log)",
     )
     r.add_argument("--quiet", action="store_true", help="no progress bar or messages")
-    rp = sub.add_parser(
+    rp = run_dir_command(
+        sub,
         "report",
-        help="write a finished run's figures and replay from its folder",
-        description="Write a finished run's figures and replay.html from the "
-        "summary.json and log.npz in RUN_DIR (the same files the run writes).",
+        "write a finished run's figures and replay from its folder",
+        "Write a finished run's figures and replay.html from the summary.json and "
+        "log.npz in RUN_DIR (the same files the run writes).",
     )
-    rp.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a run's folder")
     rp.add_argument(
         "--outputs",
         default="figures,replay",
@@ -129,25 +129,27 @@ def _parser():
         help="a comma-separated subset of figures, replay (default both)",
     )
     rp.add_argument("--quiet", action="store_true", help="no messages")
-    sh = sub.add_parser(
+    sh = run_dir_command(
+        sub,
         "show",
-        help="open a finished run's replay and figures (or print their paths)",
-        description="Open RUN_DIR's replay.html and figures in the web browser; "
-        "without a display (e.g. over ssh), or with --print, print their paths.",
+        "open a finished run's replay and figures (or print their paths)",
+        "Open RUN_DIR's replay.html and figures in the web browser; without a display "
+        "(e.g. over ssh), or with --print, print their paths.",
     )
-    sh.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a run's folder")
     sh.add_argument("--print", dest="print_only", action="store_true", help="only print the paths")
-    ex = sub.add_parser(
+    ex = run_dir_command(
+        sub,
         "export",
-        help="write a finished run's log as CSV files with units in the headers",
-        description="Write RUN_DIR/log.npz as one CSV file per signal: a 'time [s]' "
-        "column, then 'signal.component [unit]' columns.",
+        "write a finished run's log as CSV files with units in the headers",
+        "Write RUN_DIR/log.npz as one CSV file per signal: a 'time [s]' column, then "
+        "'signal.component [unit]' columns.",
     )
-    ex.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a run's folder")
     ex.add_argument(
         "--csv", action="store_true", required=True, help="CSV files (the format exported)"
     )
-    ex.add_argument("--out", type=Path, default=None, help="output folder (default RUN_DIR/csv)")
+    ex.add_argument(
+        "--out", type=Path, default=None, metavar="DIR", help="output folder (default RUN_DIR/csv)"
+    )
     ex.add_argument("--quiet", action="store_true", help="no messages")
     w = sub.add_parser(
         "sweep",
@@ -217,6 +219,13 @@ def _parser():
     w.add_argument("--out", type=Path, required=True, help="output folder")
     w.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     return p
+
+
+def run_dir_command(sub, name, help, description):
+    """A subcommand on a finished run's folder (its RUN_DIR argument declared)."""
+    parser = sub.add_parser(name, help=help, description=description)
+    parser.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a run's folder")
+    return parser
 
 
 def main(argv=None):

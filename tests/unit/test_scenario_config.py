@@ -171,3 +171,14 @@ def test_user_vehicle_with_tilted_axes_as_unit_vectors(tmp_path):
     path = write(tmp_path, vehicle_to_yaml(v), "octo.yaml")
     s = load_scenario("hexarotor_three_phase", [f"multirotor.vehicle={path}"])
     assert len(s.resolve().vehicle.rotors) == 8
+
+
+def test_did_you_mean_suggests_a_close_name_or_the_names_a_shortened_one_begins():
+    from drake_flight.core.config import did_you_mean
+
+    names = ["hexarotor_three_phase", "hexarotor_rotor_loss", "balancing_one_foot_stable"]
+    assert did_you_mean("hexarotor_three_phas", names) == " (did you mean hexarotor_three_phase?)"
+    assert did_you_mean("hexarotr", names) == (
+        " (did you mean hexarotor_three_phase or hexarotor_rotor_loss?)"
+    )
+    assert did_you_mean("zzz", names) == ""
