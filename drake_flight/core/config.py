@@ -85,12 +85,15 @@ def did_you_mean(word: str, choices: Any) -> str:
     """' (did you mean X?)' for the closest of ``choices`` to ``word`` (difflib), else
     for up to three that begin like it (a shortened name: 'hexarotr'), or ''."""
     names = [str(c) for c in choices]
-    close = difflib.get_close_matches(word, names, n=1, cutoff=0.6) or [
-        name
-        for name in names
-        if len(name) > len(word)
-        and difflib.SequenceMatcher(None, word, name[: len(word)]).ratio() >= 0.8
-    ][:3]
+    close = (
+        difflib.get_close_matches(word, names, n=1, cutoff=0.6)
+        or [
+            name
+            for name in names
+            if len(name) > len(word)
+            and difflib.SequenceMatcher(None, word, name[: len(word)]).ratio() >= 0.8
+        ][:3]
+    )
     return f" (did you mean {' or '.join(close)}?)" if close else ""
 
 
