@@ -153,14 +153,11 @@ def export_csv(run_dir: Path | str, out_dir: Path | str | None = None) -> list[P
     into ``out_dir`` (default ``RUN_DIR/csv``); returns the files written. The run's
     diagram is built again from its ``scenario.yaml`` for the signals' components and
     units. ``ConfigError`` for a folder without a single run's log."""
-    from drake_flight.core.interactive import RecordedControls
+    from drake_flight.core.interactive import recorded_operator
     from drake_flight.core.run import load_run
 
     scenario, _, logs, paper = load_run(run_dir)
-    extra = {}
-    if "operator_controls" in logs:
-        recorded = RecordedControls(logs["time"], logs["operator_controls"])
-        extra["operator"] = lambda controls: recorded
+    extra = {"operator": recorded_operator(logs)} if "operator_controls" in logs else {}
     built = paper.build(scenario, **extra)
     headers = signal_columns(paper, built, scenario)
     out = Path(run_dir) / "csv" if out_dir is None else Path(out_dir)

@@ -85,6 +85,14 @@ class RecordedControls:
         return self.values[min(i, len(self.values) - 1)].copy()
 
 
+def recorded_operator(log):
+    """The ``operator`` (``make_source(controls)``) of a build or simulate that replays
+    the controls an interactive run logged (``log``: its ``log.npz`` dict; ``KeyError``
+    without ``operator_controls``)."""
+    recorded = RecordedControls(log["time"], log["operator_controls"])
+    return lambda controls: recorded
+
+
 class OperatorInputs(LeafSystem):
     """Operator controls as discrete state, sampled every ``period_s`` from ``source``.
 

@@ -8,6 +8,7 @@ self-contained recording); ``outputs`` selects the log, the figures and the repl
 The paper's entry in the registry supplies the simulation and the report.
 """
 
+import contextlib
 import json
 import shutil
 import time
@@ -21,8 +22,8 @@ from drake_flight.core.errors import ConfigError, SimulationFailure
 from drake_flight.core.interactive import (
     LivePanel,
     MeshcatControls,
-    RecordedControls,
     SessionButtons,
+    recorded_operator,
 )
 from drake_flight.core.logs import load_log, save_log, save_replay, save_summary
 from drake_flight.core.registry import Paper, get_paper
@@ -121,14 +122,20 @@ def write_single_run(
         if analyses is not None and background and second_core()
         else None
     )
-    result = simulate(
-        scenario=scenario,
-        duration_s=duration_s,
-        meshcat=meshcat,
-        progress=progress,
-        realtime_rate=realtime_rate,
-        **interactive,
-    )
+    try:
+        result = simulate(
+            scenario=scenario,
+            duration_s=duration_s,
+            meshcat=meshcat,
+            progress=progress,
+            realtime_rate=realtime_rate,
+            **interactive,
+        )
+    except BaseException:
+        if pending is not None:  # collect the child (no process left behind), then raise
+            with contextlib.suppress(Exception):
+                pending()
+        raise
     if "log" in outputs:
         save_log(Path(out) / "log.npz", result.logs)
     extra = {} if pending is None else {"analysed": pending()}
@@ -155,15 +162,14 @@ def operator_options(
         )
     if recorded_controls is not None:
         try:
-            log = load_log(recorded_controls)
-            recorded = RecordedControls(log["time"], log["operator_controls"])
+            operator = recorded_operator(load_log(recorded_controls))
         except (OSError, KeyError, ValueError) as e:
             raise ConfigError(
                 "--replay-controls",
                 "the log.npz of an interactive run (with operator_controls)",
                 str(recorded_controls),
             ) from e
-        return {"operator": lambda controls: recorded}
+        return {"operator": operator}
     if meshcat is None:
         raise ConfigError(
             "--interactive", "--meshcat (the sliders live in the browser)", "no Meshcat"

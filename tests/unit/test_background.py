@@ -42,3 +42,32 @@ def test_a_result_that_cannot_be_sent_is_computed_here():
 
 def test_second_core_matches_the_affinity():
     assert second_core() == (len(os.sched_getaffinity(0)) >= 2)
+
+
+def writes_its_pid(scenario, out, figures):
+    (out / "analyses.pid").write_text(str(os.getpid()))
+    return {}
+
+
+def test_a_run_whose_simulation_raises_leaves_no_child_behind(tmp_path):
+    from drake_flight.core.run import write_single_run
+
+    def simulate(**_):
+        raise ValueError("bad build")
+
+    with pytest.raises(ValueError, match="bad build"):
+        write_single_run(
+            simulate,
+            None,
+            None,
+            tmp_path,
+            duration_s=None,
+            meshcat=None,
+            progress=False,
+            analyses=writes_its_pid,
+        )
+    if second_core():  # the analyses ran in a child: it was collected
+        pid = int((tmp_path / "analyses.pid").read_text())
+        assert pid != os.getpid()
+        with pytest.raises(ChildProcessError):
+            os.waitpid(pid, os.WNOHANG)
