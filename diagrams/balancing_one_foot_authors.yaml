@@ -7,11 +7,12 @@
 description: "Balancer on one foot (rigid), the authors' configuration (gains.m, 10 ms): CoM sinusoid 5 cm along y at 0.3 Hz, 30 s"
 run:
   duration_s: 30.0
+  plant: {time_step: 0.001}  # 1 ms, the step of the authors' simulator setup (Config.tStepSim)
 balancing:
   variant: stable
   feet: [left]
   setup: rigid
-  controller_period_s: 0.01    # CONFIG.Ts = 0.01 s; the plant 1 ms
+  controller_period_s: 0.01    # CONFIG.Ts = 0.01 s
   drive_inertia: plant
   pseudo_inverse: moore_penrose
   pseudo_inverse_damping: 0.01 # reg.pinvDamp

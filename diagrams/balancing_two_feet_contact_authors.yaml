@@ -6,11 +6,12 @@
 description: "Balancer on two feet on the ground, the authors' configuration (gains.m, 10 ms): CoM sinusoid 5 cm along y at 0.3 Hz, 30 s"
 run:
   duration_s: 30.0
+  plant: {time_step: 0.001}  # 1 ms, the step of the authors' simulator setup (Config.tStepSim)
 balancing:
   variant: stable              # their angular integral is (22): the momentum of q~ at q_j^d
   feet: [left, right]
   setup: contact
-  controller_period_s: 0.01    # CONFIG.Ts = 0.01 s (initTorqueBalancing.m); the plant 1 ms
+  controller_period_s: 0.01    # CONFIG.Ts = 0.01 s (initTorqueBalancing.m)
   drive_inertia: plant         # the robot's drives, not in the controller's model
   pseudo_inverse: moore_penrose
   pseudo_inverse_damping: 0.01 # pinvDamped(Jc M^-1 S, reg.pinvDamp = 0.01)

@@ -4,6 +4,7 @@ resolution: the robot loaded once, the postural gains filled in, the standing st
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from pydrake.multibody.plant import MultibodyPlantConfig
 
 from drake_flight.balancing.law import (
     CLASSICAL_POSTURES,
@@ -129,11 +130,18 @@ def draws_random_numbers(scenario):
 
 
 def default_run():
-    """Run-block defaults: 30 s (Sec. V), a 1 ms discrete plant with SAP contact (the
-    rigid setup's weld constraints need SAP); tracking limits: 10 cm of CoM error, 30 deg
-    of base tilt (fallen), 1 s at a joint effort limit."""
+    """Run-block defaults: 30 s (Sec. V); a 2 ms discrete plant (the controller's period)
+    with SAP contact (the rigid setup's weld constraints need SAP) and SAP's near-rigid
+    regularisation off (``sap_near_rigid_threshold`` 0: the soles' own hydroelastic
+    compliance; Drake's default 1.0 doubles their roll at 2 ms); tracking limits: 10 cm of
+    CoM error, 30 deg of base tilt (fallen), 1 s at a joint effort limit.
+    ``run.plant.time_step: 0.001`` with ``sap_near_rigid_threshold: 1.0`` is the 1 ms
+    plant these runs had before (within 1 % of these: the manual's performance page)."""
     return RunConfig(
         duration_s=30.0,
+        plant=MultibodyPlantConfig(
+            time_step=0.002, discrete_contact_approximation="sap", sap_near_rigid_threshold=0.0
+        ),
         limits=TrackingLimits(max_tracking_error_m=0.1, max_tilt_deg=30.0, max_saturated_s=1.0),
     )
 
@@ -141,7 +149,17 @@ def default_run():
 def check_run(run: RunConfig, section: BalancingScenario) -> None:
     """A continuous plant (``run.plant.time_step`` = 0, the paper's ode15s setup) takes the
     one-foot rigid stance (the sole welded into the kinematic tree); two feet (a loop
-    closure) and ground contact need a discrete plant (Drake's SAP)."""
+    closure) and ground contact need a discrete plant (Drake's SAP). A discrete plant
+    steps at the controller's ticks: ``controller_period_s`` is a whole multiple of its
+    step (a faster controller would read the same plant state again)."""
+    step, period = run.plant.time_step, section.controller_period_s
+    if step > 0 and period > 0 and abs(period / step - round(period / step)) > 1e-9 * period / step:
+        raise ConfigError(
+            "balancing.controller_period_s",
+            f"a whole multiple of run.plant.time_step = {step:g} s (for a faster controller, "
+            "set run.plant.time_step to its period or a divisor of it)",
+            period,
+        )
     if run.plant.time_step == 0 and (len(section.feet) != 1 or section.setup != "rigid"):
         raise ConfigError(
             "run.plant.time_step",

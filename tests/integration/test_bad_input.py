@@ -200,6 +200,9 @@ OVERRIDES = [
     (BAL, ["balancing.contact.max_qp_failure_ticks=-2"], "balancing.contact.max_qp_failure_ticks"),
     (BAL, ["balancing.ground_friction_coefficient=5"], "balancing.ground_friction_coefficient"),
     (BAL, ["balancing.controller_period_s=0"], "balancing.controller_period_s"),
+    # a controller faster than the plant, or off its steps (the plant steps at 2 ms)
+    (BAL, ["balancing.controller_period_s=0.001"], "balancing.controller_period_s"),
+    (BAL, ["balancing.controller_period_s=0.003"], "balancing.controller_period_s"),
     (
         BAL,
         ["balancing.initial_joint_velocities_rad_s.l_knee=.inf"],

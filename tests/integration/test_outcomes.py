@@ -103,7 +103,9 @@ def test_a_joint_held_at_its_limit_loses_tracking_after_the_limit_and_stops(tmp_
     """The right elbow starts at its upper limit (-0.262 rad, within the 1 mrad margin)
     and q_j^d = q_j(0) holds it there: tracking is lost once it has been there for
     run.limits.max_at_joint_limit_s (1 s by default; 0.5 s here), and the run stops at the
-    next check (every 0.5 s) instead of simulating its 10 s."""
+    next check (every 0.5 s) instead of simulating its 10 s. Over a 1 ms plant: over the
+    default 2 ms one the elbow sags up to 5 mrad off its stop between 0.11 and 1.16 s
+    (beyond the detector's 1 mrad margin), so the same stop comes at 1.66 s."""
     out = tmp_path / "run"
     argv = [
         "run",
@@ -115,6 +117,8 @@ def test_a_joint_held_at_its_limit_loses_tracking_after_the_limit_and_stops(tmp_
         "l_hip_pitch: -0.1, l_ankle_pitch: -0.1, r_hip_pitch: -0.3, r_knee: 0.4}",
         "--set",
         "run.limits.max_at_joint_limit_s=0.5",
+        "--set",
+        "run.plant.time_step=0.001",
         "--out",
         str(out),
         "--quiet",

@@ -116,15 +116,16 @@ def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible(setup):
 @pytest.mark.slow
 def test_two_feet_classical_diverges_on_the_links_inertia_without_damping():
     """What the drives' inertia and the postural damping hold back: on the links' inertia
-    alone with K_d^j = 0 and a 1 ms period (at 2 ms the light links are unstable at the
-    period itself: the base tilts past 30 deg at 2.5 s) the classical law swings past
-    2.5 rad within 12 s and the run stops: the base tilts past run.limits (measured: 30.8
-    deg at 7.77 s; the time of a divergence moves with any rounding: 9.82 s before the
-    balancer's t = 0 outputs were computed at initialisation)."""
+    alone with K_d^j = 0 and a 1 ms period over a 1 ms plant (at 2 ms the light links are
+    unstable at the period itself: the base tilts past 30 deg at 2.5 s) the classical law
+    swings past 2.5 rad within 12 s and the run stops: the base tilts past run.limits
+    (measured: 30.8 deg at 7.77 s; the time of a divergence moves with any rounding: 9.82 s
+    before the balancer's t = 0 outputs were computed at initialisation)."""
     overrides = [
         "balancing.drive_inertia=none",
         "balancing.gains.posture_kd=[0.0]",
         "balancing.controller_period_s=0.001",
+        "run.plant.time_step=0.001",
     ]
     result = simulate_balancing(scenario=load_scenario("balancing_two_feet_classical", overrides))
     assert result.failure is not None and result.failure.status == "tracking_lost"
