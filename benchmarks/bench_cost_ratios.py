@@ -101,10 +101,15 @@ def run_summary(scenario, duration_s):
 def floor_wall_per_s(name, duration_s):
     """Wall s per simulated s of the scenario's plant under constant C++ inputs (the
     multirotor's constant command, the balancer's zero torques, the flyer's constant
-    thrusts and zero torques), ``duration_s`` long."""
+    thrusts and zero torques), ``duration_s`` long. The multirotor's floor has no ground:
+    under its noisy constant command the vehicle tips over and rests on the ground, a
+    contact the run has only before take-off (resting there doubles the plant's cost)."""
     from drake_flight.core.config import load_scenario
 
-    scenario = load_scenario(name, [] if duration_s is None else [f"run.duration_s={duration_s}"])
+    overrides = [] if duration_s is None else [f"run.duration_s={duration_s}"]
+    scenario = load_scenario(name, overrides)
+    if scenario.paper == "multirotor":
+        scenario = load_scenario(name, [*overrides, "multirotor.ground=false"])
     sys.path.insert(0, str(Path(__file__).parent))
     if scenario.paper == "multirotor":
         from bench_multirotor import simulate

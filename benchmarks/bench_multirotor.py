@@ -10,7 +10,14 @@ Prints, in one run on this machine:
     non-ideality (no Meshcat);
   - the floor: the same diagram with the controller replaced by a constant-command C++
     source (with its noisy hover command the vehicle tips over and rests on the ground,
-    so contact dominates it), and the same floor without the ground.
+    so contact dominates it), and the same floor without the ground;
+  - the least any Python controller at the paper's 500 Hz can add: the calibration's
+    free body with six Propellers on a 2 ms plant, driven by a constant C++ source, by a
+    Python LeafSystem whose periodic update does nothing, and by one that reads the
+    plant's state and writes six rotor commands (one input evaluation, one state write:
+    our controller reads five inputs and writes three states), each beside the
+    calibration (``bench_cost_ratios``), so that the multirotor's simulation cost has a
+    lower bound: the floor without the ground plus that Python tick.
 """
 
 import argparse
@@ -18,6 +25,17 @@ import time
 
 import numpy as np
 from pydrake.common import RandomGenerator
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    MultibodyPlantConfig,
+    Propeller,
+    PropellerInfo,
+)
+from pydrake.multibody.tree import SpatialInertia, UnitInertia
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_flight.core.config import load_scenario
 from drake_flight.core.simulation import run_simulator
@@ -60,6 +78,90 @@ def controller_ticks(scenario, samples=200, repeats=20):
     return np.array(times) * 1e6
 
 
+class _PythonTick(LeafSystem):
+    """Six rotor commands (discrete state) from a Python periodic update that does
+    nothing (``reads=False``) or reads the state input and writes the hover command."""
+
+    def __init__(self, period_s, hover, reads):
+        super().__init__()
+        self._u = self.DeclareDiscreteState(hover)
+        self._state = self.DeclareVectorInputPort("state", 13)
+        self.DeclareStateOutputPort("command", self._u)
+
+        def update(context, discrete_state):
+            self._state.Eval(context)
+            discrete_state.set_value(self._u, hover)
+
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_s, 0.0, update if reads else (lambda context, discrete_state: None)
+        )
+
+
+def python_tick_bound_ms(kind, *, period_s=0.002, duration_s=10.0, repeats=3):
+    """Wall ms per simulated s of the calibration's free body and six Propellers on a
+    ``period_s`` SAP plant, commanded by ``kind``: "constant" (C++), "python_noop" or
+    "python_read_write" (a ``_PythonTick`` at ``period_s``); best of ``repeats``."""
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=period_s, discrete_contact_approximation="sap"), builder
+    )
+    body = plant.AddRigidBody(
+        "body", SpatialInertia(1.5, np.zeros(3), UnitInertia(0.05, 0.05, 0.1))
+    )
+    plant.Finalize()
+    infos = [
+        PropellerInfo(
+            body.index(),
+            RigidTransform(
+                RotationMatrix.MakeXRotation(0.3 * (-1) ** i),
+                [0.5 * np.cos(np.pi * i / 3), 0.5 * np.sin(np.pi * i / 3), 0],
+            ),
+            1e-5,
+            1e-7 * (-1) ** i,
+        )
+        for i in range(6)
+    ]
+    propellers = builder.AddSystem(Propeller(infos))
+    builder.Connect(propellers.get_output_port(), plant.get_applied_spatial_force_input_port())
+    builder.Connect(plant.get_body_poses_output_port(), propellers.get_body_poses_input_port())
+    hover = np.full(6, 1.5 * 9.81 / 6 / 1e-5)
+    if kind == "constant":
+        command = builder.AddSystem(ConstantVectorSource(hover))
+    else:
+        command = builder.AddSystem(_PythonTick(period_s, hover, kind == "python_read_write"))
+        builder.Connect(plant.get_state_output_port(), command.get_input_port())
+    builder.Connect(command.get_output_port(), propellers.get_command_input_port())
+    diagram = builder.Build()
+    best = np.inf
+    for _ in range(repeats):
+        simulator = Simulator(diagram)
+        simulator.Initialize()
+        start = time.perf_counter()
+        simulator.AdvanceTo(duration_s)
+        best = min(best, time.perf_counter() - start)
+    return 1e3 * best / duration_s
+
+
+def print_python_tick_bound(no_ground_floor_ms, duration_s, repeats):
+    """The lower bound on the multirotor's simulation cost (module docstring)."""
+    from bench_cost_ratios import calibration_wall_s
+
+    unit_ms = 1e3 * calibration_wall_s() / 30  # the calibration's ms per simulated s
+    costs = {
+        kind: python_tick_bound_ms(kind, duration_s=duration_s, repeats=repeats)
+        for kind in ("constant", "python_noop", "python_read_write")
+    }
+    for kind, ms in costs.items():
+        print(f"free body, 2 ms plant, {kind} command: {ms:.1f} ms per simulated s")
+    tick = costs["python_read_write"] - costs["constant"]
+    bound = no_ground_floor_ms + tick
+    print(
+        f"bound: the floor without the ground {no_ground_floor_ms:.1f} + a Python tick "
+        f"{tick:.1f} = {bound:.1f} ms per simulated s = simulation cost {bound / unit_ms:.2f} "
+        f"(calibration {unit_ms:.2f} ms per simulated s)"
+    )
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=3, help="simulations per figure")
@@ -75,6 +177,7 @@ def main():
         f"{np.percentile(ticks, 99):.1f} us ({len(ticks)} ticks)"
     )
     no_ground = load_scenario("hexarotor_three_phase", ["multirotor.ground=false", *short])
+    floors = {}
     for label, s, constant in [
         ("full experiment", scenario, False),
         ("floor (same diagram, constant C++ command)", scenario, True),
@@ -85,10 +188,17 @@ def main():
             result = simulate(s, constant_command=constant)
             walls.append(result.wall_time_s)
         wall = min(walls)
+        floors[label] = 1e3 * wall / s.run.duration_s
         print(
             f"{label}: {scenario.run.duration_s:.0f} s simulated in {wall:.3f} s wall "
             f"(best of {args.repeats}), real-time factor {scenario.run.duration_s / wall:.1f}"
         )
+
+    print_python_tick_bound(
+        floors["floor without the ground (the vehicle never touches it)"],
+        duration_s=0.2 if args.quick else 10.0,
+        repeats=args.repeats,
+    )
 
 
 if __name__ == "__main__":
