@@ -1,5 +1,7 @@
-"""Work done in a forked child process beside the simulation (a run's analyses that
-depend only on the model and gains, and their figures), on a machine with a second core."""
+"""Work done in a forked child process beside the simulation, on a machine with a second
+core: a run's analyses that depend only on the model and gains (``in_background``), and
+its figures, drawn by a child forked once the diagram is built that imports matplotlib
+while the simulation runs and then waits for the logs (``InBackgroundLater``)."""
 
 import os
 import pickle
@@ -53,3 +55,67 @@ def in_background(fn: Callable[..., Any], *args: Any) -> Callable[[], Any]:
         return value
 
     return wait
+
+
+class InBackgroundLater:
+    """``fn(*args)`` in a child forked now, on ``args`` sent later: the child runs
+    ``warm_up()`` at once (e.g. imports), then waits for ``send(*args)``; ``wait()``
+    returns its result (or raises what it raised). Where the child cannot report (it
+    died, or its result or error does not pickle) ``wait`` runs ``fn`` here; ``cancel()``
+    ends a child that will get no arguments. The child ignores Ctrl-C and leaves without
+    running the parent's exit handlers."""
+
+    def __init__(self, fn: Callable[..., Any], warm_up: Callable[[], Any] | None = None) -> None:
+        self.fn, self.args = fn, None
+        args_read, self._args_write = os.pipe()
+        self._result_read, result_write = os.pipe()
+        self.pid = os.fork()
+        if self.pid == 0:  # the child
+            os.close(self._args_write)
+            os.close(self._result_read)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                if warm_up is not None:
+                    warm_up()
+                with os.fdopen(args_read, "rb") as pipe:
+                    data = pipe.read()
+                if data:  # nothing: cancelled
+                    try:
+                        outcome = (True, fn(*pickle.loads(data)))
+                    except BaseException as e:  # reported to the parent, which raises it
+                        outcome = (False, e)
+                    try:
+                        payload = pickle.dumps(outcome)
+                    except Exception:  # nothing sent: the parent does the work itself
+                        payload = b""
+                    with os.fdopen(result_write, "wb") as pipe:
+                        pipe.write(payload)
+            finally:
+                os._exit(0)
+        os.close(args_read)
+        os.close(result_write)
+
+    def send(self, *args: Any) -> None:
+        """Give the child its arguments (once)."""
+        self.args = args
+        with os.fdopen(self._args_write, "wb") as pipe:
+            pipe.write(pickle.dumps(args))
+
+    def wait(self) -> Any:
+        """The result of ``fn`` on the arguments sent."""
+        with os.fdopen(self._result_read, "rb") as pipe:
+            data = pipe.read()
+        os.waitpid(self.pid, 0)
+        try:
+            ok, value = pickle.loads(data)
+        except Exception:  # the child died or could not send it: do the work here
+            return self.fn(*self.args)
+        if not ok:
+            raise value
+        return value
+
+    def cancel(self) -> None:
+        """End the child without arguments (it sends nothing)."""
+        os.close(self._args_write)
+        os.close(self._result_read)
+        os.waitpid(self.pid, 0)

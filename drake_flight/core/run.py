@@ -9,14 +9,16 @@ The paper's entry in the registry supplies the simulation and the report.
 """
 
 import contextlib
+import inspect
 import json
 import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
-from drake_flight.core.background import in_background, second_core
+from drake_flight.core.background import InBackgroundLater, in_background, second_core
 from drake_flight.core.config import scenario_tree
 from drake_flight.core.errors import ConfigError, SimulationFailure
 from drake_flight.core.interactive import (
@@ -107,21 +109,33 @@ def write_single_run(
     outputs: tuple[str, ...] = OUTPUTS,
     analyses: Callable | None = None,
     background: bool = True,
+    finish: Callable[[], None] | None = None,
     **interactive: Any,
 ) -> dict:
     """The generic run: ``simulate`` (a ``Paper.simulate``), save ``log.npz``, ``report``
     (a ``Paper.report``: figures and scalar results) and the status (``tracking``: a
     ``Paper.tracking``, checked against ``scenario.run.limits``); ``outputs`` as ``run``'s.
-    ``analyses`` (a ``Paper.analyses``) runs beside the simulation in a forked process
-    when ``background`` and a second core allow (``core.background``), else ``report``
-    runs it. ``interactive``: ``operator``, ``session_buttons``, ``live_panel`` of an
-    interactive run."""
+    When ``background`` and a second core allow (``core.background``), ``analyses`` (a
+    ``Paper.analyses``) runs beside the simulation in a forked process, and the figures
+    are drawn by a process forked once the diagram is built (it imports matplotlib while
+    the simulation runs), while this one saves the log and calls ``finish`` (the replay);
+    otherwise ``report`` does both here. ``interactive``: ``operator``,
+    ``session_buttons``, ``live_panel`` of an interactive run."""
     figures = "figures" in outputs
-    pending = (
-        in_background(analyses, scenario, out, figures)
-        if analyses is not None and background and second_core()
-        else None
-    )
+    beside = background and second_core()
+    pending = in_background(analyses, scenario, out, figures) if analyses and beside else None
+    drawers: list[InBackgroundLater] = []
+
+    def draw_beside(built: Any) -> None:  # the figures (and results) of the logs sent
+        drawers.append(
+            InBackgroundLater(
+                lambda logs, extra: report(
+                    SimpleNamespace(logs=logs, built=built), scenario, out, figures=True, **extra
+                ),
+                warm_up=lambda: __import__("matplotlib.pyplot"),
+            )
+        )
+
     try:
         result = simulate(
             scenario=scenario,
@@ -129,18 +143,37 @@ def write_single_run(
             meshcat=meshcat,
             progress=progress,
             realtime_rate=realtime_rate,
+            **(
+                {"on_built": draw_beside} if figures and beside and takes_on_built(simulate) else {}
+            ),
             **interactive,
         )
-    except BaseException:
-        if pending is not None:  # collect the child (no process left behind), then raise
+    except BaseException:  # collect the children (no process left behind), then raise
+        for drawer in drawers:
+            drawer.cancel()
+        if pending is not None:
             with contextlib.suppress(Exception):
                 pending()
         raise
+    extra = {} if pending is None else {"analysed": pending()}
+    if drawers:
+        drawers[0].send(result.logs, extra)
     if "log" in outputs:
         save_log(Path(out) / "log.npz", result.logs)
-    extra = {} if pending is None else {"analysed": pending()}
-    results = report(result, scenario, out, figures=figures, **extra)
+    if finish is not None:
+        finish()
+    if drawers:
+        results = drawers[0].wait()
+    else:
+        results = report(result, scenario, out, figures=figures, **extra)
     return {"results": results, **run_status(result, tracking, scenario)}
+
+
+def takes_on_built(simulate: Callable) -> bool:
+    """Whether a ``Paper.simulate`` takes ``on_built`` (by name or as a keyword of its
+    ``**`` options; a paper that does not gets its figures drawn here)."""
+    parameters = inspect.signature(simulate).parameters.values()
+    return any(p.name == "on_built" or p.kind is p.VAR_KEYWORD for p in parameters)
 
 
 def operator_options(
@@ -272,6 +305,10 @@ def run(
     save_scenario(out / "scenario.yaml", summary["configuration"])
     start = time.perf_counter()
     rate = realtime_rate if live else 0.0
+    # the replay is saved by the paper's writer (``finish``), while the figures are drawn
+    save_the_replay = (
+        (lambda: save_replay(out / "replay.html", meshcat)) if "replay" in outputs else None
+    )
     if paper.write_run is not None:
         entries = paper.write_run(
             scenario,
@@ -282,6 +319,8 @@ def run(
             log=log,
             realtime_rate=rate,
             outputs=outputs,
+            background=background,
+            finish=save_the_replay,
             **extra,
         )
     else:
@@ -298,12 +337,11 @@ def run(
             outputs=outputs,
             analyses=paper.analyses,
             background=background,
+            finish=save_the_replay,
             **extra,
         )
     summary.update(entries)
     summary["outputs"] = list(outputs)
-    if "replay" in outputs:
-        save_replay(out / "replay.html", meshcat)
     summary["wall_time_s"] = time.perf_counter() - start
     summary["files"] = sorted({p.name for p in out.iterdir()} - others) + ["summary.json"]
     save_summary(out / "summary.json", summary)
@@ -328,8 +366,6 @@ def report_run(run_dir: Path | str, outputs: Any = ("figures", "replay")) -> lis
     states are drawn, frame by frame, into a fresh Meshcat recording. Returns the files
     written (listed in ``summary.json`` as well). A folder without them raises
     ``ConfigError``."""
-    from types import SimpleNamespace
-
     out = Path(run_dir)
     outputs = check_outputs(outputs, "outputs")
     if "log" in outputs:

@@ -272,6 +272,7 @@ def simulate_scenario(
     duration_s: float | None = None,
     live_panel: Any = None,
     stop_on_tracking_loss: bool = True,
+    on_built: Callable[[Any], None] | None = None,
     **options: Any,
 ) -> SimulationResult:
     """``simulate_built_robot`` for a built ``Scenario``: ``scenario.run``'s duration
@@ -280,7 +281,8 @@ def simulate_scenario(
     ``live_panel(logs)``: called with the signals so far about once a second of wall time
     (``core.interactive.LivePanel``). ``stop_on_tracking_loss``: end the run at the first
     violation of ``run.limits`` (``tracking_monitor``; ``result.failure`` says when and
-    why, status ``tracking_lost``). ``options``: those of ``simulate_built_robot``
+    why, status ``tracking_lost``). ``on_built(built)``: called before the simulator
+    starts (a run forks its figure drawer there). ``options``: those of ``simulate_built_robot``
     (progress, realtime_rate, initial conditions, session buttons, ...)."""
     run = scenario.run
     checks = []
@@ -298,6 +300,8 @@ def simulate_scenario(
             checks.append(tracking_monitor(built, scenario, signals, tracking))
     if checks:
         options["on_progress"] = lambda context: [check(context) for check in checks]
+    if on_built is not None:
+        on_built(built)
     result = simulate_built_robot(
         built,
         duration_s=run.duration_s if duration_s is None else duration_s,

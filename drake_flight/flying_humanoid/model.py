@@ -180,7 +180,7 @@ def hover_posture(
         s, T = z[:n], z[n:]
         return np.concatenate(
             [
-                model.compute(state(s), T).A @ T - weight,
+                model.compute(state(s), T, dynamics=False).A @ T - weight,
                 posture_weight * (s - s0),
                 thrust_weight * (T - 0.6 * T_hi),
             ]

@@ -28,10 +28,13 @@ def write_run(
     log,
     realtime_rate=0.0,
     outputs=("figures", "replay", "log"),
+    background=True,
+    finish=None,
     **interactive,
 ) -> dict:
     """Registry hook: a scenario with ``initial_attitude_grid_rpy_rad`` runs once per
-    initial attitude (the module docstring); any other is one run."""
+    initial attitude (the module docstring); any other is one run
+    (``core.run.write_single_run``: ``background``, ``finish``)."""
     section = scenario.section
     if not section.initial_attitude_grid_rpy_rad:
         return write_single_run(
@@ -45,6 +48,8 @@ def write_run(
             realtime_rate=realtime_rate,
             tracking=tracking,
             outputs=outputs,
+            background=background,
+            finish=finish,
             **interactive,
         )
     if interactive:
@@ -90,6 +95,8 @@ def write_run(
         save_log(out / "log.npz", stacked)
     if "figures" in outputs:
         plot_fig5(runs, section, result.built.vehicle, out / "fig5.png")
+    if finish is not None:
+        finish()
     settle = [r["phases"][0]["position_settling_time_s"] for r in results]
     all_ok = all(r["status"] == "ok" for r in results)
     worst = next((r for r in results if r["status"] != "ok"), None)

@@ -1,11 +1,13 @@
-"""``core.background.in_background``: a forked child's result, its error, and the
-fall-back when it cannot report."""
+"""``core.background``: a forked child's result, its error, and the fall-back when it
+cannot report (``in_background``, and ``InBackgroundLater``, whose child gets its
+arguments after it was forked); a run whose simulation raises leaves no child behind."""
 
+import json
 import os
 
 import pytest
 
-from drake_flight.core.background import in_background, second_core
+from drake_flight.core.background import InBackgroundLater, in_background, second_core
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork"), reason="fork is POSIX-only")
 
@@ -71,3 +73,53 @@ def test_a_run_whose_simulation_raises_leaves_no_child_behind(tmp_path):
         assert pid != os.getpid()
         with pytest.raises(ChildProcessError):
             os.waitpid(pid, os.WNOHANG)
+
+
+def test_a_later_child_warms_up_then_computes_on_what_it_is_sent(tmp_path):
+    marker = tmp_path / "warm"
+    later = InBackgroundLater(child_pid_and_square, warm_up=lambda: marker.write_text("up"))
+    later.send(9)
+    pid, square = later.wait()
+    assert square == 81 and pid != os.getpid() and marker.read_text() == "up"
+
+
+def test_a_later_childs_error_is_raised_and_an_unsendable_result_computed_here():
+    later = InBackgroundLater(fails)
+    later.send("bad log")
+    with pytest.raises(ValueError, match="bad log"):
+        later.wait()
+    calls = []
+    later = InBackgroundLater(unpicklable)
+    later.send(calls)
+    assert callable(later.wait()) and calls == [os.getpid()]
+
+
+def test_a_cancelled_later_child_is_collected():
+    later = InBackgroundLater(child_pid_and_square)
+    later.cancel()
+    with pytest.raises(ChildProcessError):
+        os.waitpid(later.pid, os.WNOHANG)
+
+
+def test_a_run_draws_its_figures_beside_it_with_the_same_bytes_as_in_line(tmp_path):
+    """The figures a run's forked drawer writes are those ``report`` writes in this
+    process (the sweep's path), byte for byte, with the same results."""
+    from drake_flight.core.config import load_scenario
+    from drake_flight.core.run import run
+
+    summaries = {}
+    for background in (True, False):
+        out = tmp_path / str(background)
+        scenario = load_scenario("hexarotor_three_phase", ["run.duration_s=1.0"])
+        summaries[background] = run(
+            scenario=scenario,
+            out_dir=out,
+            progress=False,
+            log=lambda *a, **k: None,
+            outputs=("figures", "log"),
+            background=background,
+        )
+    png = [(tmp_path / str(b) / "fig4.png").read_bytes() for b in (True, False)]
+    assert png[0] == png[1]
+    same = [json.dumps(summaries[b]["results"], sort_keys=True) for b in (True, False)]
+    assert same[0] == same[1]  # (as text: a settling time that never came is NaN)
