@@ -159,7 +159,9 @@ def hover_posture(
 
     Solves min |A(q) T - m g e3|^2 + w_s^2 |s - s0|^2 + w_T^2 |T - 0.6 T_max|^2 over the
     controlled joints s (inside their limits by ``margin_rad``) and T (within the jet
-    limits) with scipy's bounded least squares. Returns (x, T, residual norm).
+    limits) with scipy's bounded least squares, on the exact Jacobian: d(A T)/dT = A and
+    d(A T)/ds = Lambda's joint columns (A T's derivative along a unit joint velocity, the
+    base held). Returns (x, T, residual norm).
     """
     from scipy.optimize import least_squares
 
@@ -186,9 +188,22 @@ def hover_posture(
             ]
         )
 
+    k = len(T_hi)
+    jacobian = np.zeros((6 + n + k, n + k))
+    jacobian[6 : 6 + n, :n] = posture_weight * np.eye(n)
+    jacobian[6 + n :, n:] = thrust_weight * np.eye(k)
+
+    def residual_jacobian(z):
+        q = model.compute(state(z[:n]), z[n:], dynamics=False)
+        jacobian[:6, :n], jacobian[:6, n:] = q.Lambda[:, model.joint_v], q.A
+        return jacobian.copy()
+
     z0 = np.concatenate([s0, np.clip(0.6 * T_hi, T_lo, T_hi)])
     solution = least_squares(
-        residual, z0, bounds=(np.concatenate([lo, T_lo]), np.concatenate([hi, T_hi]))
+        residual,
+        z0,
+        jac=residual_jacobian,
+        bounds=(np.concatenate([lo, T_lo]), np.concatenate([hi, T_hi])),
     )
     s, T = solution.x[:n], solution.x[n:]
     return state(s), T, float(np.linalg.norm(residual(solution.x)[:6]))

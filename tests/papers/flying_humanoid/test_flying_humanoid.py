@@ -639,3 +639,44 @@ def test_t0_outputs_are_what_the_controller_and_torque_loop_compute_at_the_initi
     assert_allclose(np.abs(momentum_error).max(), 33.2, rtol=1e-3)  # m |r_dot(0)|, at rest
     assert not loop_context.get_discrete_state(0).get_value().any()  # integral of (25)
     assert not controller.GetOutputPort("integral_term").Eval(c_context).any()
+
+
+def test_hover_posture_is_a_stationary_point_of_its_bounded_least_squares():
+    """hover_posture (solved on the exact Jacobian, A and Lambda's joint columns) ends at
+    a first-order optimum of its own cost, checked on a central-difference gradient of
+    that cost: zero within 1e-3 where a variable is inside its bounds, pointing out of
+    the box where it is at a bound; and the jets hold the weight (6-row residual < 0.05)."""
+    from drake_flight.core.constants import GRAVITY
+    from drake_flight.flying_humanoid.model import hover_posture
+    from drake_flight.humanoid.plant import joint_limits
+
+    plant, instance, robot, model = make_model()
+    x0 = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
+    x0[0] = 1.0  # a unit base quaternion
+    x, T, residual = hover_posture(model, x0)
+    assert residual < 0.05
+    lo, hi = joint_limits(plant, robot, 0.05)
+    T_hi = np.array([t.max_thrust_N for t in robot.thrusters])
+    T_lo = np.array([t.min_thrust_N for t in robot.thrusters])
+    s0 = np.clip(x0[model.joint_q], lo, hi)
+    weight = np.array([0, 0, model.mass * GRAVITY, 0, 0, 0])
+
+    def cost(z):  # the documented cost, written here from the docstring
+        xs = x0.copy()
+        xs[model.joint_q] = z[: len(s0)]
+        Tz = z[len(s0) :]
+        wrench = model.compute(xs, Tz, dynamics=False).A @ Tz - weight
+        return 0.5 * (
+            wrench @ wrench
+            + 0.3**2 * np.sum((z[: len(s0)] - s0) ** 2)
+            + 0.02**2 * np.sum((Tz - 0.6 * T_hi) ** 2)
+        )
+
+    z = np.concatenate([x[model.joint_q], T])
+    h = 1e-6
+    gradient = np.array([(cost(z + h * e) - cost(z - h * e)) / (2 * h) for e in np.eye(len(z))])
+    lower, upper = np.concatenate([lo, T_lo]), np.concatenate([hi, T_hi])
+    at_lower, at_upper = z <= lower + 1e-6, z >= upper - 1e-6
+    inside = ~(at_lower | at_upper)
+    assert np.abs(gradient[inside]).max() < 1e-3
+    assert np.all(gradient[at_lower] > -1e-3) and np.all(gradient[at_upper] < 1e-3)
