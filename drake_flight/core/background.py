@@ -28,33 +28,41 @@ def in_background(fn: Callable[..., Any], *args: Any) -> Callable[[], Any]:
         os.close(read)
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
-            try:
-                outcome = (True, fn(*args))
-            except BaseException as e:  # reported to the parent, which raises it
-                outcome = (False, e)
-            try:
-                payload = pickle.dumps(outcome)
-            except Exception:  # nothing sent: the parent does the work itself
-                payload = b""
-            with os.fdopen(write, "wb") as pipe:
-                pipe.write(payload)
+            _run_and_send(fn, args, write)
         finally:
             os._exit(0)
     os.close(write)
+    return lambda: _receive(read, pid, fn, args)
 
-    def wait() -> Any:
-        with os.fdopen(read, "rb") as pipe:
-            data = pipe.read()
-        os.waitpid(pid, 0)
-        try:
-            ok, value = pickle.loads(data)
-        except Exception:  # the child died or could not send it: do the work here
-            return fn(*args)
-        if not ok:
-            raise value
-        return value
 
-    return wait
+def _run_and_send(fn: Callable[..., Any], args: tuple, write: int) -> None:
+    """In a child: ``fn(*args)``'s result or error, pickled into the pipe ``write``
+    (nothing when it does not pickle: the parent then does the work itself)."""
+    try:
+        outcome = (True, fn(*args))
+    except BaseException as e:  # reported to the parent, which raises it
+        outcome = (False, e)
+    try:
+        payload = pickle.dumps(outcome)
+    except Exception:
+        payload = b""
+    with os.fdopen(write, "wb") as pipe:
+        pipe.write(payload)
+
+
+def _receive(read: int, pid: int, fn: Callable[..., Any], args: tuple) -> Any:
+    """In the parent: what the child ``pid`` sent through ``read`` (its result, or its
+    error raised here); ``fn(*args)`` here when it sent nothing or died."""
+    with os.fdopen(read, "rb") as pipe:
+        data = pipe.read()
+    os.waitpid(pid, 0)
+    try:
+        ok, value = pickle.loads(data)
+    except Exception:  # the child died or could not send it: do the work here
+        return fn(*args)
+    if not ok:
+        raise value
+    return value
 
 
 class InBackgroundLater:
@@ -80,16 +88,7 @@ class InBackgroundLater:
                 with os.fdopen(args_read, "rb") as pipe:
                     data = pipe.read()
                 if data:  # nothing: cancelled
-                    try:
-                        outcome = (True, fn(*pickle.loads(data)))
-                    except BaseException as e:  # reported to the parent, which raises it
-                        outcome = (False, e)
-                    try:
-                        payload = pickle.dumps(outcome)
-                    except Exception:  # nothing sent: the parent does the work itself
-                        payload = b""
-                    with os.fdopen(result_write, "wb") as pipe:
-                        pipe.write(payload)
+                    _run_and_send(fn, pickle.loads(data), result_write)
             finally:
                 os._exit(0)
         os.close(args_read)
@@ -103,16 +102,7 @@ class InBackgroundLater:
 
     def wait(self) -> Any:
         """The result of ``fn`` on the arguments sent."""
-        with os.fdopen(self._result_read, "rb") as pipe:
-            data = pipe.read()
-        os.waitpid(self.pid, 0)
-        try:
-            ok, value = pickle.loads(data)
-        except Exception:  # the child died or could not send it: do the work here
-            return self.fn(*self.args)
-        if not ok:
-            raise value
-        return value
+        return _receive(self._result_read, self.pid, self.fn, self.args or ())
 
     def cancel(self) -> None:
         """End the child without arguments (it sends nothing)."""
