@@ -155,17 +155,22 @@ def write_single_run(
             with contextlib.suppress(Exception):
                 pending()
         raise
-    extra = {} if pending is None else {"analysed": pending()}
+    try:
+        extra = {} if pending is None else {"analysed": pending()}
+    except BaseException:
+        for drawer in drawers:
+            drawer.cancel()
+        raise
     if drawers:
         drawers[0].send(result.logs, extra)
-    if "log" in outputs:
-        save_log(Path(out) / "log.npz", result.logs)
-    if finish is not None:
-        finish()
-    if drawers:
-        results = drawers[0].wait()
-    else:
-        results = report(result, scenario, out, figures=figures, **extra)
+    try:
+        if "log" in outputs:
+            save_log(Path(out) / "log.npz", result.logs)
+        if finish is not None:
+            finish()
+    finally:  # the drawer is collected, whatever happened here
+        drawn = [drawer.wait() for drawer in drawers]
+    results = drawn[0] if drawn else report(result, scenario, out, figures=figures, **extra)
     return {"results": results, **run_status(result, tracking, scenario)}
 
 
