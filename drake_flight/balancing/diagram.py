@@ -5,6 +5,7 @@ robot, torques through the plant's actuation input, and the CoM reference (the p
 sinusoid, or an operator's).
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -267,10 +268,12 @@ def simulate_balancing(
     progress: bool = False,
     realtime_rate: float = 0.0,
     operator: Any = None,
+    on_built: Callable[[Any], None] | None = None,
     **session: Any,
 ) -> SimulationResult:
     """Build and simulate a balancing ``Scenario``; returns a ``SimulationResult``
-    (``operator`` and ``session``: an interactive run, see ``simulate_scenario``)."""
+    (``operator`` and ``session``: an interactive run; ``on_built``: see
+    ``simulate_scenario``)."""
     built = build_balancing_diagram(scenario, meshcat=meshcat, operator=operator)
     return simulate_scenario(
         built,
@@ -279,5 +282,6 @@ def simulate_balancing(
         duration_s=duration_s,
         progress=progress,
         realtime_rate=realtime_rate,
+        on_built=on_built,
         **session,
     )

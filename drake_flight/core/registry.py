@@ -31,7 +31,7 @@ class Paper:
     - ``build(scenario, *, meshcat=None)``: the built diagram's handles (``.diagram``).
     - ``simulate(*, scenario, duration_s=None, meshcat=None, progress=False,
       realtime_rate=0.0)``: a ``SimulationResult`` (logs, failure, timing, ``.built``).
-      A ``simulate`` that also takes ``on_built`` and hands it to
+      A ``simulate`` that also names ``on_built`` and hands it to
       ``core.simulation.simulate_scenario`` gets its figures drawn beside the simulation.
     - ``report(result, scenario, out_dir, figures=True)``: writes the figures (if
       ``figures``), returns the scalar results.
@@ -43,10 +43,10 @@ class Paper:
     - ``check_run(run, section)``: the run block's checks that depend on the paper (e.g.
       which setups run on a continuous plant, ``run.plant.time_step`` = 0); raises
       ``ConfigError``.
-    - ``write_run(scenario, out_dir, *, duration_s, meshcat, progress, log, outputs,
-      background, finish)``: optional (``outputs``: what to write, ``core.run.OUTPUTS``;
-      ``background``: whether work may run in forked processes; ``finish``: None or a
-      call that saves the replay, made once the Meshcat recording is complete),
+    - ``write_run(scenario, out_dir, *, duration_s, meshcat, progress, log, outputs)``:
+      optional (``outputs``: what to write, ``core.run.OUTPUTS``; if it names them,
+      ``background``: whether work may run in forked processes, and ``finish``: None or
+      a call that saves the replay, to be made once the Meshcat recording is complete),
       replaces the generic simulate + log + report of ``core.run`` (e.g. a grid of runs);
       returns the summary entries (``results``, ``status``, ...).
     - ``random_sources(scenario)``: whether its diagram draws random numbers (then seeds

@@ -144,7 +144,9 @@ def write_single_run(
             progress=progress,
             realtime_rate=realtime_rate,
             **(
-                {"on_built": draw_beside} if figures and beside and takes_on_built(simulate) else {}
+                {"on_built": draw_beside}
+                if figures and beside and takes(simulate, "on_built")
+                else {}
             ),
             **interactive,
         )
@@ -174,11 +176,10 @@ def write_single_run(
     return {"results": results, **run_status(result, tracking, scenario)}
 
 
-def takes_on_built(simulate: Callable) -> bool:
-    """Whether a ``Paper.simulate`` takes ``on_built`` (by name or as a keyword of its
-    ``**`` options; a paper that does not gets its figures drawn here)."""
-    parameters = inspect.signature(simulate).parameters.values()
-    return any(p.name == "on_built" or p.kind is p.VAR_KEYWORD for p in parameters)
+def takes(fn: Callable, name: str) -> bool:
+    """Whether a paper's hook (``simulate``, ``write_run``) names the keyword ``name``
+    (optional keywords of the registry: a fourth paper's hook without them still runs)."""
+    return name in inspect.signature(fn).parameters
 
 
 def operator_options(
@@ -324,10 +325,15 @@ def run(
             log=log,
             realtime_rate=rate,
             outputs=outputs,
-            background=background,
-            finish=save_the_replay,
+            **{
+                name: value
+                for name, value in (("background", background), ("finish", save_the_replay))
+                if takes(paper.write_run, name)
+            },
             **extra,
         )
+        if not takes(paper.write_run, "finish") and save_the_replay is not None:
+            save_the_replay()
     else:
         entries = write_single_run(
             paper.simulate,

@@ -8,6 +8,7 @@ the robot model from ``ModelQuantities`` (one per state, shared whenever both ti
 scales it by ``model_error_factor``); the simulated robot is exact.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -334,10 +335,12 @@ def simulate_flying_humanoid(
     progress: bool = False,
     realtime_rate: float = 0.0,
     operator: Any = None,
+    on_built: Callable[[Any], None] | None = None,
     **session: Any,
 ) -> SimulationResult:
     """Build and simulate a flying-humanoid ``Scenario``; returns a ``SimulationResult``
-    (``operator`` and ``session``: an interactive run, see ``simulate_scenario``)."""
+    (``operator`` and ``session``: an interactive run; ``on_built``: see
+    ``simulate_scenario``)."""
     built = build_flying_humanoid_diagram(scenario, meshcat=meshcat, operator=operator)
     return simulate_scenario(
         built,
@@ -346,5 +349,6 @@ def simulate_flying_humanoid(
         duration_s=duration_s,
         progress=progress,
         realtime_rate=realtime_rate,
+        on_built=on_built,
         **session,
     )

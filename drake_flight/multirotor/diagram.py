@@ -9,7 +9,7 @@ scenario, but the rotor faults.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -405,12 +405,13 @@ def simulate_multirotor(
     progress: bool = False,
     realtime_rate: float = 0.0,
     operator: Any = None,
+    on_built: Callable[[Any], None] | None = None,
     **session: Any,
 ) -> SimulationResult:
     """Build and simulate a multirotor ``Scenario``; returns a ``SimulationResult``.
 
     ``operator``: see ``build_multirotor_diagram``; ``session``: ``session_buttons`` and
-    ``live_panel`` of an interactive run (``core.simulation.simulate_scenario``).
+    ``live_panel`` of an interactive run, ``on_built`` (``core.simulation.simulate_scenario``).
     ``result.logs`` holds ``time`` and the signals of ``multirotor_signals``; on failure
     ``result.failure`` says when and why, and the logs run up to that time."""
     built = build_multirotor_diagram(
@@ -425,5 +426,6 @@ def simulate_multirotor(
         realtime_rate=realtime_rate,
         set_initial_conditions=lambda ctx: set_initial_conditions(built, ctx),
         what="vehicle",
+        on_built=on_built,
         **session,
     )
