@@ -282,8 +282,9 @@ def run(
     in ``out_dir`` is replaced (``prepare_folder``). ``outputs``: which of ``OUTPUTS``
     to write (all by default; a sweep's lean points write none); ``report_run`` writes
     the figures and replay of a run that kept its log. ``background``: the paper's
-    model-only analyses (``Paper.analyses``) may run beside the simulation on a second
-    core (a sweep, whose runs already share the cores, turns it off).
+    model-only analyses (``Paper.analyses``) and the figures may be computed in forked
+    processes beside the simulation on a second core (``write_single_run``; a sweep,
+    whose runs already share the cores, turns it off).
     """
     out = Path(out_dir)
     outputs = check_outputs(outputs, "outputs")
@@ -316,6 +317,7 @@ def run(
         (lambda: save_replay(out / "replay.html", meshcat)) if "replay" in outputs else None
     )
     if paper.write_run is not None:
+        optional = {"background": background, "finish": save_the_replay}
         entries = paper.write_run(
             scenario,
             out,
@@ -325,15 +327,11 @@ def run(
             log=log,
             realtime_rate=rate,
             outputs=outputs,
-            **{
-                name: value
-                for name, value in (("background", background), ("finish", save_the_replay))
-                if takes(paper.write_run, name)
-            },
+            **{name: value for name, value in optional.items() if takes(paper.write_run, name)},
             **extra,
         )
-        if not takes(paper.write_run, "finish") and save_the_replay is not None:
-            save_the_replay()
+        if save_the_replay is not None and not takes(paper.write_run, "finish"):
+            save_the_replay()  # a writer that does not save it
     else:
         entries = write_single_run(
             paper.simulate,

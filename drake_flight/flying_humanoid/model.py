@@ -178,11 +178,21 @@ def hover_posture(
         x[model.joint_q] = s
         return x
 
+    last: dict = {}  # the model's quantities at the last point (the solver asks for the
+    # residual and then the Jacobian at the same point: one evaluation serves both)
+
+    def quantities(z):
+        key = z.tobytes()
+        if key not in last:
+            last.clear()
+            last[key] = model.compute(state(z[:n]), z[n:], dynamics=False)
+        return last[key]
+
     def residual(z):
         s, T = z[:n], z[n:]
         return np.concatenate(
             [
-                model.compute(state(s), T, dynamics=False).A @ T - weight,
+                quantities(z).A @ T - weight,
                 posture_weight * (s - s0),
                 thrust_weight * (T - 0.6 * T_hi),
             ]
@@ -194,7 +204,7 @@ def hover_posture(
     jacobian[6 + n :, n:] = thrust_weight * np.eye(k)
 
     def residual_jacobian(z):
-        q = model.compute(state(z[:n]), z[n:], dynamics=False)
+        q = quantities(z)
         jacobian[:6, :n], jacobian[:6, n:] = q.Lambda[:, model.joint_v], q.A
         return jacobian.copy()
 
