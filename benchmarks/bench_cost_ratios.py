@@ -37,22 +37,17 @@ RUNS = (
 )
 
 
-def calibration_wall_s(duration_s=30.0, repeats=3):
-    """Wall seconds (best of ``repeats``) of the calibration workload."""
+def calibration_body(plant_config):
+    """The calibration's free body (1.5 kg) and six tilted Propellers on a plant of
+    ``plant_config``: (builder, plant, body, the Propellers' command input port, the hover
+    command). ``bench_multirotor`` puts other commands on the same body."""
     from pydrake.math import RigidTransform, RotationMatrix
-    from pydrake.multibody.plant import (
-        AddMultibodyPlant,
-        MultibodyPlantConfig,
-        Propeller,
-        PropellerInfo,
-    )
+    from pydrake.multibody.plant import AddMultibodyPlant, Propeller, PropellerInfo
     from pydrake.multibody.tree import SpatialInertia, UnitInertia
-    from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import ConstantVectorSource
 
     builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    plant, _ = AddMultibodyPlant(plant_config, builder)
     body = plant.AddRigidBody(
         "body", SpatialInertia(1.5, np.zeros(3), UnitInertia(0.05, 0.05, 0.1))
     )
@@ -67,21 +62,51 @@ def calibration_wall_s(duration_s=30.0, repeats=3):
     propellers = builder.AddSystem(Propeller(infos))
     builder.Connect(propellers.get_output_port(), plant.get_applied_spatial_force_input_port())
     builder.Connect(plant.get_body_poses_output_port(), propellers.get_body_poses_input_port())
-    command = builder.AddSystem(ConstantVectorSource(np.full(6, 1.5 * 9.81 / 6 / 1e-5)))
-    builder.Connect(command.get_output_port(), propellers.get_command_input_port())
-    diagram = builder.Build()
+    return (
+        builder,
+        plant,
+        body,
+        propellers.get_command_input_port(),
+        np.full(6, 1.5 * 9.81 / 6 / 1e-5),
+    )
+
+
+def best_wall_s(diagram, duration_s, repeats, prepare=lambda context: None):
+    """Best wall seconds of ``repeats`` fresh simulations of ``diagram`` for ``duration_s``
+    (``prepare(context)`` before each)."""
+    from pydrake.systems.analysis import Simulator
+
     best = np.inf
     for _ in range(repeats):
         simulator = Simulator(diagram)
-        context = simulator.get_mutable_context()
-        plant.SetFreeBodyPose(
-            plant.GetMyMutableContextFromRoot(context), body, RigidTransform([0, 0, 1])
-        )
+        prepare(simulator.get_mutable_context())
         simulator.Initialize()
         start = time.perf_counter()
         simulator.AdvanceTo(duration_s)
         best = min(best, time.perf_counter() - start)
     return best
+
+
+def calibration_wall_s(duration_s=30.0, repeats=3):
+    """Wall seconds (best of ``repeats``) of the calibration workload."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.plant import MultibodyPlantConfig
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    builder, plant, body, command_input, hover = calibration_body(
+        MultibodyPlantConfig(time_step=1e-3)
+    )
+    command = builder.AddSystem(ConstantVectorSource(hover))
+    builder.Connect(command.get_output_port(), command_input)
+    diagram = builder.Build()
+    return best_wall_s(
+        diagram,
+        duration_s,
+        repeats,
+        lambda context: plant.SetFreeBodyPose(
+            plant.GetMyMutableContextFromRoot(context), body, RigidTransform([0, 0, 1])
+        ),
+    )
 
 
 def run_summary(scenario, duration_s):

@@ -25,16 +25,8 @@ import time
 
 import numpy as np
 from pydrake.common import RandomGenerator
-from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.plant import (
-    AddMultibodyPlant,
-    MultibodyPlantConfig,
-    Propeller,
-    PropellerInfo,
-)
-from pydrake.multibody.tree import SpatialInertia, UnitInertia
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_flight.core.config import load_scenario
@@ -98,48 +90,22 @@ class _PythonTick(LeafSystem):
 
 
 def python_tick_bound_ms(kind, *, period_s=0.002, duration_s=10.0, repeats=3):
-    """Wall ms per simulated s of the calibration's free body and six Propellers on a
-    ``period_s`` SAP plant, commanded by ``kind``: "constant" (C++), "python_noop" or
-    "python_read_write" (a ``_PythonTick`` at ``period_s``); best of ``repeats``."""
-    builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=period_s, discrete_contact_approximation="sap"), builder
+    """Wall ms per simulated s of the calibration's free body and six Propellers
+    (``bench_cost_ratios.calibration_body``) on a ``period_s`` SAP plant, commanded by
+    ``kind``: "constant" (C++), "python_noop" or "python_read_write" (a ``_PythonTick`` at
+    ``period_s``); best of ``repeats``."""
+    from bench_cost_ratios import best_wall_s, calibration_body
+
+    builder, plant, _, command_input, hover = calibration_body(
+        MultibodyPlantConfig(time_step=period_s, discrete_contact_approximation="sap")
     )
-    body = plant.AddRigidBody(
-        "body", SpatialInertia(1.5, np.zeros(3), UnitInertia(0.05, 0.05, 0.1))
-    )
-    plant.Finalize()
-    infos = [
-        PropellerInfo(
-            body.index(),
-            RigidTransform(
-                RotationMatrix.MakeXRotation(0.3 * (-1) ** i),
-                [0.5 * np.cos(np.pi * i / 3), 0.5 * np.sin(np.pi * i / 3), 0],
-            ),
-            1e-5,
-            1e-7 * (-1) ** i,
-        )
-        for i in range(6)
-    ]
-    propellers = builder.AddSystem(Propeller(infos))
-    builder.Connect(propellers.get_output_port(), plant.get_applied_spatial_force_input_port())
-    builder.Connect(plant.get_body_poses_output_port(), propellers.get_body_poses_input_port())
-    hover = np.full(6, 1.5 * 9.81 / 6 / 1e-5)
     if kind == "constant":
         command = builder.AddSystem(ConstantVectorSource(hover))
     else:
         command = builder.AddSystem(_PythonTick(period_s, hover, kind == "python_read_write"))
         builder.Connect(plant.get_state_output_port(), command.get_input_port())
-    builder.Connect(command.get_output_port(), propellers.get_command_input_port())
-    diagram = builder.Build()
-    best = np.inf
-    for _ in range(repeats):
-        simulator = Simulator(diagram)
-        simulator.Initialize()
-        start = time.perf_counter()
-        simulator.AdvanceTo(duration_s)
-        best = min(best, time.perf_counter() - start)
-    return 1e3 * best / duration_s
+    builder.Connect(command.get_output_port(), command_input)
+    return 1e3 * best_wall_s(builder.Build(), duration_s, repeats) / duration_s
 
 
 def print_python_tick_bound(no_ground_floor_ms, duration_s, repeats):
