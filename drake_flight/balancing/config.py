@@ -15,7 +15,7 @@ from drake_flight.balancing.law import (
     ContactLimits,
 )
 from drake_flight.core.errors import ConfigError
-from drake_flight.core.scenario import RunConfig, TrackingLimits
+from drake_flight.core.scenario import RunConfig, TrackingLimits, check_period_on_plant_steps
 from drake_flight.core.validation import (
     check_choice,
     check_count,
@@ -152,14 +152,7 @@ def check_run(run: RunConfig, section: BalancingScenario) -> None:
     closure) and ground contact need a discrete plant (Drake's SAP). A discrete plant
     steps at the controller's ticks: ``controller_period_s`` is a whole multiple of its
     step (a faster controller would read the same plant state again)."""
-    step, period = run.plant.time_step, section.controller_period_s
-    if step > 0 and period > 0 and abs(period / step - round(period / step)) > 1e-9 * period / step:
-        raise ConfigError(
-            "balancing.controller_period_s",
-            f"a whole multiple of run.plant.time_step = {step:g} s (for a faster controller, "
-            "set run.plant.time_step to its period or a divisor of it)",
-            period,
-        )
+    check_period_on_plant_steps(run, section.controller_period_s, "balancing.controller_period_s")
     if run.plant.time_step == 0 and (len(section.feet) != 1 or section.setup != "rigid"):
         raise ConfigError(
             "run.plant.time_step",

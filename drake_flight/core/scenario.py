@@ -158,6 +158,24 @@ def refuse_continuous_plant(run: RunConfig, why: str) -> None:
         raise ConfigError("run.plant.time_step", f"a time step > 0 (s): {why}", run.plant.time_step)
 
 
+def check_period_on_plant_steps(run: RunConfig, period_s: float, field: str) -> None:
+    """``ConfigError`` on ``field`` unless ``period_s`` (a discrete controller's or loop's
+    period, s) is a whole multiple of a discrete plant's step (a faster one would read
+    the same plant state again); nothing for a continuous plant."""
+    step = run.plant.time_step
+    if (
+        step > 0
+        and period_s > 0
+        and abs(period_s / step - round(period_s / step)) > 1e-9 * (period_s / step)
+    ):
+        raise ConfigError(
+            field,
+            f"a whole multiple of run.plant.time_step = {step:g} s (for a faster one, set "
+            "run.plant.time_step to its period or a divisor of it)",
+            period_s,
+        )
+
+
 def validate_run(run: RunConfig, prefix: str = "run") -> None:
     """``ConfigError`` for the first bad entry of a ``RunConfig``."""
     check_positive(run.duration_s, f"{prefix}.duration_s", "a positive, finite duration (s)")

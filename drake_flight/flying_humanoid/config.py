@@ -6,7 +6,12 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from drake_flight.core.errors import ConfigError
-from drake_flight.core.scenario import RunConfig, TrackingLimits, refuse_continuous_plant
+from drake_flight.core.scenario import (
+    RunConfig,
+    TrackingLimits,
+    check_period_on_plant_steps,
+    refuse_continuous_plant,
+)
 from drake_flight.core.validation import (
     check_choice,
     check_count,
@@ -40,7 +45,7 @@ class ComReferenceConfig:
 @dataclass
 class FlightControllerConfig:
     # 10 ms: the authors' Config.tStep (ami-iit/ironcub-mk1-software,
-    # initMomentumBasedFlight.m); the paper gives none. The torque loop stays at 1 ms.
+    # initMomentumBasedFlight.m); the paper gives none.
     period_s: float = 0.01
     integral_form: str = "18"  # "18", "20" or "21"
     model_error_factor: float = 1.0  # 1.1: Sec. IV-C's over-estimated model
@@ -53,7 +58,10 @@ class FlightControllerConfig:
 
 @dataclass
 class TorqueLoopConfig:
-    period_s: float = 0.001
+    # 2 ms, with the plant: the paper's loop (25) is continuous (ode15s), the authors'
+    # simulator steps it with everything else every 10 ms (tStep); against 1 ms the
+    # runs move by at most 1.4 mm (the manual's performance page)
+    period_s: float = 0.002
     k_i: float = 1000.0  # K_I^s; K_P^s = 2 sqrt(K_I^s)
 
 
@@ -100,23 +108,30 @@ def draws_random_numbers(scenario):
 
 
 def default_run():
-    """Run-block defaults: 20 s (Sec. IV), a 1 ms discrete plant (no contact); tracking
-    limits: 3 m of CoM error (simulation 2's model error alone leaves ~1 m), 2 s with a
-    jet at a thrust limit."""
+    """Run-block defaults: 20 s (Sec. IV), a 2 ms discrete plant (no contact), stepping
+    with the torque loop; tracking limits: 3 m of CoM error (simulation 2's model error
+    alone leaves ~1 m), 2 s with a jet at a thrust limit."""
     return RunConfig(
         duration_s=20.0,
-        plant=MultibodyPlantConfig(time_step=0.001),
+        plant=MultibodyPlantConfig(time_step=0.002),
         limits=TrackingLimits(max_tracking_error_m=3.0, max_saturated_s=2.0),
     )
 
 
 def check_run(run: RunConfig, section: "FlyingHumanoidScenario") -> None:
     """A discrete plant only: the jets' thrust integrator (a discrete Drake
-    ``SymbolicVectorSystem``) aborts in a continuous diagram (Drake 1.51)."""
+    ``SymbolicVectorSystem``) aborts in a continuous diagram (Drake 1.51). The controller
+    and the torque loop tick on plant steps (their periods whole multiples of it)."""
     refuse_continuous_plant(
         run,
         "the jets' thrust integrator (a discrete Drake SymbolicVectorSystem) cannot run "
         "in a continuous diagram",
+    )
+    check_period_on_plant_steps(
+        run, section.controller.period_s, "flying_humanoid.controller.period_s"
+    )
+    check_period_on_plant_steps(
+        run, section.torque_loop.period_s, "flying_humanoid.torque_loop.period_s"
     )
 
 

@@ -160,6 +160,9 @@ OVERRIDES = [
         "flying_humanoid.controller.max_qp_failure_ticks",
     ),
     (FLY, ["flying_humanoid.torque_loop.k_i=0"], "flying_humanoid.torque_loop.k_i"),
+    # the loops tick on plant steps (2 ms by default)
+    (FLY, ["flying_humanoid.torque_loop.period_s=0.003"], "flying_humanoid.torque_loop.period_s"),
+    (FLY, ["flying_humanoid.controller.period_s=0.005"], "flying_humanoid.controller.period_s"),
     (FLY, ["flying_humanoid.initial_posture=float"], "flying_humanoid.initial_posture"),
     (
         FLY,
