@@ -73,10 +73,11 @@ class BalancingScenario:
     # model's effort limits (the shipped model: the iCub's, 34-55.5 N m). Saturated
     # samples are counted in the summary (saturated_torque_samples).
     joint_torque_limit_N_m: float = 0.0
-    # the balancer's tick (s) over the 1 ms plant: 2 ms changes the paper's runs by < 1 %
-    # (the swing's peak, the normal forces) and halves the controller's cost; the paper's
-    # custom setup is continuous-time, the authors' iCub controller ran at 10 ms
-    controller_period_s: float = 0.002
+    # the balancer's tick (s), the plant stepping with it: against 1 ms, 5 ms changes the
+    # paper's runs by < 2 % (the swing's peak, the CoM error, the normal forces) and costs
+    # a quarter as much; the paper's custom setup is continuous-time, the authors' iCub
+    # controller ran at 10 ms
+    controller_period_s: float = 0.005
     # where the drives' reflected inertia (rotor inertia x gear ratio^2, the robot YAML's
     # drives) is modelled: "both" (simulated robot and controller's model), "plant" (the
     # robot has it, the controller's model does not: the authors' controller computed M
@@ -130,17 +131,18 @@ def draws_random_numbers(scenario):
 
 
 def default_run():
-    """Run-block defaults: 30 s (Sec. V); a 2 ms discrete plant (the controller's period)
+    """Run-block defaults: 30 s (Sec. V); a 5 ms discrete plant (the controller's period)
     with SAP contact (the rigid setup's weld constraints need SAP) and SAP's near-rigid
     regularisation off (``sap_near_rigid_threshold`` 0: the soles' own hydroelastic
     compliance; Drake's default 1.0 doubles their roll at 2 ms); tracking limits: 10 cm of
     CoM error, 30 deg of base tilt (fallen), 1 s at a joint effort limit.
-    ``run.plant.time_step: 0.001`` with ``sap_near_rigid_threshold: 1.0`` is the 1 ms
-    plant these runs had before (within 1 % of these: the manual's performance page)."""
+    ``run.plant.time_step: 0.001``, ``sap_near_rigid_threshold: 1.0`` and
+    ``balancing.controller_period_s: 0.001`` are the 1 kHz setup these runs had before
+    (within 2 % of these: the manual's performance page)."""
     return RunConfig(
         duration_s=30.0,
         plant=MultibodyPlantConfig(
-            time_step=0.002, discrete_contact_approximation="sap", sap_near_rigid_threshold=0.0
+            time_step=0.005, discrete_contact_approximation="sap", sap_near_rigid_threshold=0.0
         ),
         limits=TrackingLimits(max_tracking_error_m=0.1, max_tilt_deg=30.0, max_saturated_s=1.0),
     )

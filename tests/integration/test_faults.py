@@ -214,9 +214,10 @@ def test_bad_faults_name_the_field(fault, field, expected):
 @pytest.mark.parametrize(
     "name,survived_N,failed_N,how",
     [
-        # both laws tip over (the base tilts past 30 deg) at the bisection's next point
-        ("balancing_two_feet_contact_classical", 112.0, 122.0, ("tracking_lost",)),
-        ("balancing_two_feet_contact_stable", 112.0, 122.0, ("tracking_lost",)),
+        # the bisection's points (0-600 N, to 10 N) that the manual rounds to 103 / 112 N:
+        # both laws are lost (base tilt or CoM error) at the next one
+        ("balancing_two_feet_contact_classical", 103.125, 112.5, ("tracking_lost",)),
+        ("balancing_two_feet_contact_stable", 103.125, 112.5, ("tracking_lost",)),
     ],
 )
 def test_largest_surviving_push_as_the_readme_states(name, survived_N, failed_N, how):
