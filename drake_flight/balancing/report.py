@@ -190,13 +190,16 @@ def plot_forced_response(forced, path, feet=1):
     save_figure(fig, path, left=1.0, top=0.4, row_gap=0.25 + 0.05 * max(map(len, names)))
 
 
-def analyses(scenario, out_dir, figures=True):
+def analyses(scenario, out_dir, figures=True, on_result=None):
     """Registry hook, what depends on the model and gains alone (a run starts it beside
     the simulation): the eigenvalues of both laws and the predicted forced response of
     the joints to the CoM sinusoid, and (``figures``) ``stability.png`` and
-    ``forced_response.png``."""
+    ``forced_response.png``. ``on_result``: called with the result before the figures
+    are drawn."""
     stability = stability_report(scenario)
     stability["forced_response"] = forced_response_report(scenario)
+    if on_result is not None:
+        on_result(stability)
     if figures:
         plot_stability(stability, Path(out_dir) / "stability.png")
         plot_forced_response(

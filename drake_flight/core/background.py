@@ -3,6 +3,7 @@ core: a run's analyses that depend only on the model and gains (``in_background`
 its figures, drawn by a child forked once the diagram is built that imports matplotlib
 while the simulation runs and then waits for the logs (``InBackgroundLater``)."""
 
+import contextlib
 import os
 import pickle
 import signal
@@ -16,53 +17,99 @@ def second_core() -> bool:
     return hasattr(os, "fork") and (cores or 1) >= 2
 
 
-def in_background(fn: Callable[..., Any], *args: Any) -> Callable[[], Any]:
-    """Start ``fn(*args)`` in a forked child; returns ``wait()``, which returns its result
-    (or raises what it raised). The child ignores Ctrl-C (the run in the foreground
-    handles it) and leaves without running the parent's exit handlers. Where the child
-    cannot report (it died, or its result or error does not pickle) ``wait`` runs ``fn``
-    here."""
+def in_background(fn: Callable[..., Any], *args: Any, early: str | None = None) -> "InBackground":
+    """Start ``fn(*args)`` in a forked child; returns an ``InBackground``: call it for
+    the result (or what the child raised, raised here), ``join()`` for the child's end.
+    ``early``: the name of a keyword of ``fn`` that takes a callback, which ``fn`` may
+    call with its result before it returns (and go on, e.g. drawing figures): the result
+    is then ready before the child ends. The child ignores Ctrl-C (the run in the
+    foreground handles it) and leaves without running the parent's exit handlers. Where
+    the child cannot report (it died, or its result or error does not pickle) the call
+    runs ``fn`` here."""
     read, write = os.pipe()
     pid = os.fork()
     if pid == 0:  # the child
         os.close(read)
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
-            _run_and_send(fn, args, write)
+            _run_and_send(fn, args, write, early)
         finally:
             os._exit(0)
     os.close(write)
-    return lambda: _receive(read, pid, fn, args)
+    return InBackground(fn, args, early, read, pid)
 
 
-def _run_and_send(fn: Callable[..., Any], args: tuple, write: int) -> None:
+class InBackground:
+    """A child started by ``in_background``: ``()`` is its result, ``join()`` waits for
+    it to end (and raises what it raised after an early result)."""
+
+    def __init__(self, fn: Callable[..., Any], args: tuple, early: str | None, read: int, pid: int):
+        self.fn, self.args, self.early, self.pid = fn, args, early, pid
+        self._pipe = os.fdopen(read, "rb")
+        self._outcome: tuple | None = None
+
+    def __call__(self) -> Any:
+        if self._outcome is None:
+            try:
+                self._outcome = pickle.load(self._pipe)
+            except Exception:  # the child died or could not send it: do the work here
+                self.join()
+                self._outcome = (True, _call(self.fn, self.args, self.early, lambda result: None))
+        ok, value = self._outcome
+        if not ok:
+            raise value
+        return value
+
+    def join(self) -> None:
+        """Wait for the child to end (once); after an early result, raise what the child
+        raised after it."""
+        if self.pid is None:
+            return
+        after = None
+        if self.early and self._outcome is not None and not self._pipe.closed:
+            with contextlib.suppress(Exception):
+                after = pickle.load(self._pipe)  # what the child did after its result
+        self._pipe.close()
+        os.waitpid(self.pid, 0)
+        self.pid = None
+        if after is not None and not after[0]:
+            raise after[1]
+
+
+def _call(fn: Callable[..., Any], args: tuple, early: str | None, send: Callable) -> Any:
+    """``fn(*args)``, with ``send`` as its ``early`` keyword if it has one."""
+    return fn(*args, **({early: send} if early else {}))
+
+
+def _run_and_send(
+    fn: Callable[..., Any], args: tuple, write: int, early: str | None = None
+) -> None:
     """In a child: ``fn(*args)``'s result or error, pickled into the pipe ``write``
-    (nothing when it does not pickle: the parent then does the work itself)."""
+    (nothing when it does not pickle: the parent then does the work itself). With
+    ``early``, the result goes as soon as ``fn`` hands it to that keyword's callback,
+    and how ``fn`` ended (None, or its error) follows."""
+    pipe = os.fdopen(write, "wb")
+    sent = []
+
+    def send(outcome: tuple) -> None:
+        if pipe.closed:
+            return
+        try:
+            pipe.write(pickle.dumps(outcome))
+            pipe.flush()
+            sent.append(outcome)
+        except Exception:  # it does not pickle (or nobody reads): send nothing more
+            with contextlib.suppress(Exception):
+                pipe.close()
+
     try:
-        outcome = (True, fn(*args))
+        result = _call(fn, args, early, lambda result: sent or send((True, result)))
+        send((True, None) if sent else (True, result))
     except BaseException as e:  # reported to the parent, which raises it
-        outcome = (False, e)
-    try:
-        payload = pickle.dumps(outcome)
-    except Exception:
-        payload = b""
-    with os.fdopen(write, "wb") as pipe:
-        pipe.write(payload)
-
-
-def _receive(read: int, pid: int, fn: Callable[..., Any], args: tuple) -> Any:
-    """In the parent: what the child ``pid`` sent through ``read`` (its result, or its
-    error raised here); ``fn(*args)`` here when it sent nothing or died."""
-    with os.fdopen(read, "rb") as pipe:
-        data = pipe.read()
-    os.waitpid(pid, 0)
-    try:
-        ok, value = pickle.loads(data)
-    except Exception:  # the child died or could not send it: do the work here
-        return fn(*args)
-    if not ok:
-        raise value
-    return value
+        send((False, e))
+    finally:
+        with contextlib.suppress(Exception):
+            pipe.close()
 
 
 class InBackgroundLater:
@@ -102,7 +149,11 @@ class InBackgroundLater:
 
     def wait(self) -> Any:
         """The result of ``fn`` on the arguments sent."""
-        return _receive(self._result_read, self.pid, self.fn, self.args or ())
+        waiting = InBackground(self.fn, self.args or (), None, self._result_read, self.pid)
+        try:
+            return waiting()
+        finally:
+            waiting.join()
 
     def cancel(self) -> None:
         """End the child without arguments (it sends nothing)."""

@@ -38,7 +38,9 @@ class Paper:
     - ``analyses(scenario, out_dir, figures=True)``: optional, what depends on the model
       and gains alone (e.g. a stability report) and its figures; a run starts it before
       the simulation, beside it on a second core, and hands its result to ``report`` as
-      ``analysed=`` (``report`` computes it itself without one).
+      ``analysed=`` (``report`` computes it itself without one). One that also names
+      ``on_result`` calls it with the result before drawing its figures, so that the
+      run's own figures need not wait for them.
     - ``default_run()``: the paper's defaults for the shared run block.
     - ``check_run(run, section)``: the run block's checks that depend on the paper (e.g.
       which setups run on a continuous plant, ``run.plant.time_step`` = 0); raises

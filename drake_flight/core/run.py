@@ -116,14 +116,18 @@ def write_single_run(
     (a ``Paper.report``: figures and scalar results) and the status (``tracking``: a
     ``Paper.tracking``, checked against ``scenario.run.limits``); ``outputs`` as ``run``'s.
     When ``background`` and a second core allow (``core.background``), ``analyses`` (a
-    ``Paper.analyses``) runs beside the simulation in a forked process, and the figures
+    ``Paper.analyses``) runs beside the simulation in a forked process (one that names
+    ``on_result`` hands its result over before it draws its own figures), and the figures
     are drawn by a process forked once the diagram is built (it imports matplotlib while
     the simulation runs), while this one saves the log and calls ``finish`` (the replay);
     otherwise ``report`` does both here. ``interactive``: ``operator``,
     ``session_buttons``, ``live_panel`` of an interactive run."""
     figures = "figures" in outputs
     beside = background and second_core()
-    pending = in_background(analyses, scenario, out, figures) if analyses and beside else None
+    pending = None
+    if analyses and beside:
+        early = "on_result" if takes(analyses, "on_result") else None
+        pending = in_background(analyses, scenario, out, figures, early=early)
     drawers: list[InBackgroundLater] = []
 
     def draw_beside(built: Any) -> None:  # the figures (and results) of the logs sent
@@ -155,13 +159,16 @@ def write_single_run(
             drawer.cancel()
         if pending is not None:
             with contextlib.suppress(Exception):
-                pending()
+                pending.join()
         raise
     try:
         extra = {} if pending is None else {"analysed": pending()}
     except BaseException:
         for drawer in drawers:
             drawer.cancel()
+        if pending is not None:
+            with contextlib.suppress(Exception):
+                pending.join()
         raise
     if drawers:
         drawers[0].send(result.logs, extra)
@@ -170,8 +177,12 @@ def write_single_run(
             save_log(Path(out) / "log.npz", result.logs)
         if finish is not None:
             finish()
-    finally:  # the drawer is collected, whatever happened here
-        drawn = [drawer.wait() for drawer in drawers]
+    finally:  # the children are collected, whatever happened here
+        try:
+            drawn = [drawer.wait() for drawer in drawers]
+        finally:
+            if pending is not None:
+                pending.join()  # the analyses' own figures
     results = drawn[0] if drawn else report(result, scenario, out, figures=figures, **extra)
     return {"results": results, **run_status(result, tracking, scenario)}
 

@@ -123,3 +123,62 @@ def test_a_run_draws_its_figures_beside_it_with_the_same_bytes_as_in_line(tmp_pa
     assert png[0] == png[1]
     same = [json.dumps(summaries[b]["results"], sort_keys=True) for b in (True, False)]
     assert same[0] == same[1]  # (as text: a settling time that never came is NaN)
+
+
+def answers_early_then_works(path, on_result):
+    on_result(os.getpid())
+    import time
+
+    time.sleep(0.5)  # the figures it draws after its result
+    path.write_text("drawn")
+    return "ignored: the early result stands"
+
+
+def test_an_early_result_is_ready_before_the_child_ends_and_join_waits_for_it(tmp_path):
+    import time
+
+    marker = tmp_path / "drawn"
+    start = time.perf_counter()
+    child = in_background(answers_early_then_works, marker, early="on_result")
+    pid = child()
+    assert pid != os.getpid() and time.perf_counter() - start < 0.4 and not marker.exists()
+    child.join()
+    assert marker.read_text() == "drawn"
+    with pytest.raises(ChildProcessError):
+        os.waitpid(pid, os.WNOHANG)
+
+
+def fails_after_its_result(on_result):
+    on_result(1)
+    raise ValueError("the figure failed")
+
+
+def test_an_error_after_an_early_result_is_raised_by_join():
+    child = in_background(fails_after_its_result, early="on_result")
+    assert child() == 1
+    with pytest.raises(ValueError, match="the figure failed"):
+        child.join()
+
+
+def test_a_balancing_run_draws_its_analyses_beside_it_with_the_same_bytes_as_in_line(tmp_path):
+    """The analyses' figures (drawn in their child after it handed over their result)
+    and the run's own are those drawn in line, byte for byte, with the same results."""
+    from drake_flight.core.config import load_scenario
+    from drake_flight.core.run import run
+
+    summaries = {}
+    for background in (True, False):
+        scenario = load_scenario("balancing_one_foot_stable", ["run.duration_s=0.5"])
+        summaries[background] = run(
+            scenario=scenario,
+            out_dir=tmp_path / str(background),
+            progress=False,
+            log=lambda *a, **k: None,
+            outputs=("figures", "log"),
+            background=background,
+        )
+    for name in ("stability.png", "forced_response.png", "balancing.png"):
+        png = [(tmp_path / str(b) / name).read_bytes() for b in (True, False)]
+        assert png[0] == png[1], name
+    same = [json.dumps(summaries[b]["results"], sort_keys=True) for b in (True, False)]
+    assert same[0] == same[1]
