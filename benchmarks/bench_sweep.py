@@ -5,12 +5,17 @@
 The sweep is the hexarotor attitude grid of Fig. 5 (nine initial attitudes, 15 s each,
 every non-ideality on) expressed as a ``--grid`` over ``initial_rpy_rad``, once with lean
 points (each writes its log and summary: a sweep's default) and once with full points
-(figure and replay too). ``--quick``: two points of 0.2 s (a smoke test).
+(figure and replay too). One worker runs the points in this process; two start a local
+cluster (its start-up is in the wall time). With lean points it also prints what the
+points' simulations alone take (their summaries' simulation times): no sweep of these
+points can be faster with one worker. ``--quick``: two points of 0.2 s (a smoke test).
 """
 
 import argparse
+import json
 import tempfile
 import time
+from pathlib import Path
 
 from drake_flight.core.config import load_scenario
 from drake_flight.core.sweep import sweep
@@ -41,13 +46,25 @@ def main():
                     outputs=outputs,
                 )
                 wall = time.perf_counter() - start
+                simulations_s = sum(
+                    s["simulated_s"] / s["realtime_factor"]
+                    for r in rows
+                    for s in [
+                        json.loads((Path(out) / "runs" / r["run_id"] / "summary.json").read_text())
+                    ]
+                )
             ok = sum(r["status"] == "ok" for r in rows)
             rates[workers] = len(rows) / wall
+            where = "in this process" if workers == 1 else "cluster start-up included"
             print(
                 f"points writing {','.join(outputs)}, {workers} worker(s): {len(rows)} runs "
-                f"({ok} ok) in {wall:.1f} s wall, {rates[workers]:.2f} runs/s (cluster "
-                f"start-up included)"
+                f"({ok} ok) in {wall:.1f} s wall, {rates[workers]:.2f} runs/s ({where})"
             )
+            if workers == 1 and outputs == ("log",):
+                print(
+                    f"  the points' simulations alone: {simulations_s:.1f} s, at most "
+                    f"{len(rows) / simulations_s:.2f} runs/s with one worker"
+                )
         if 2 in rates:
             print(f"  speed-up with 2 workers: {rates[2] / rates[1]:.2f}x")
 

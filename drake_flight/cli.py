@@ -185,7 +185,8 @@ def _parser():
         type=int,
         default=2,
         metavar="K",
-        help="local worker processes (default 2; ignored with --scheduler)",
+        help="local worker processes (default 2; 1: the points one after the other in "
+        "this process; ignored with --scheduler)",
     )
     w.add_argument(
         "--scheduler",

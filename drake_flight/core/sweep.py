@@ -9,7 +9,8 @@ parameters, seed, the scenario's scalar metrics, status (a run status of
 exists with the same configuration hash is complete and is not run again (re-running
 the same command resumes a sweep; a changed ``--set`` or scenario runs anew).
 Workers are processes (Drake Python systems are not thread-safe): a local cluster by
-default, or an existing Dask scheduler.
+default, or an existing Dask scheduler; one local worker runs the points one after the
+other in this process (no cluster to start).
 """
 
 import csv
@@ -205,7 +206,9 @@ def sweep(
     out.mkdir(parents=True, exist_ok=True)
     rows = {p["run_id"]: r for p in points if (r := _completed(out, p)) is not None}
     todo = [p for p in points if p["run_id"] not in rows]
-    if todo:
+    if todo and workers == 1 and not scheduler:
+        rows.update(_run_here(scenario, list(overrides), todo, out, progress, outputs))
+    elif todo:
         rows.update(
             _run_parallel(
                 scenario, list(overrides), todo, out, workers, scheduler, progress, outputs
@@ -216,6 +219,20 @@ def sweep(
     plot_sweep(ordered, list(grid), out)
     write_index(out, ordered, outputs)
     return ordered
+
+
+def _run_here(scenario, overrides, points, out, progress, outputs):
+    """The points one after the other in this process: {run_id: row}."""
+    scenario = str(Path(scenario).resolve()) if Path(scenario).is_file() else str(scenario)
+    if progress:
+        from tqdm import tqdm
+
+        points = tqdm(points, unit="run")
+    rows = {}
+    for p in points:
+        row = run_point(scenario, overrides, p, str(out.resolve()), tuple(outputs))
+        rows[row["run_id"]] = row
+    return rows
 
 
 def _run_parallel(scenario, overrides, points, out, workers, scheduler, progress, outputs):

@@ -264,3 +264,27 @@ def test_bad_grid_is_rejected(tmp_path, capsys):
         == 2
     )
     assert "--grid" in capsys.readouterr().err
+
+
+def test_one_worker_runs_the_points_here_with_the_rows_of_a_cluster(tmp_path, monkeypatch):
+    """``--workers 1`` runs the points in this process (no Dask cluster is started) and
+    writes the rows two cluster workers write, wall times aside."""
+    import drake_flight.core.sweep as sweep_module
+
+    rows = {}
+    for workers in (2, 1):
+        if workers == 1:  # a cluster started now would fail the test
+
+            def no_cluster(*args, **kwargs):
+                raise AssertionError("a cluster was started for one worker")
+
+            monkeypatch.setattr(sweep_module, "_run_parallel", no_cluster)
+        out = tmp_path / str(workers)
+        args = ["sweep", "hexarotor_three_phase", *BASE, "--grid"]
+        args += ["multirotor.controller.gains.k_ad=2.5,3.0", "--workers", str(workers)]
+        assert main([*args, "--out", str(out), "--quiet"]) == 0
+        rows[workers] = [
+            {k: v for k, v in r.items() if k != "wall_time_s"}
+            for r in read_rows(out / "results.csv")
+        ]
+    assert rows[1] == rows[2] and len(rows[1]) == 2
