@@ -17,7 +17,11 @@ Prints, in one run on this machine:
     plant's state and writes six rotor commands (one input evaluation, one state write:
     our controller reads five inputs and writes three states), each beside the
     calibration (``bench_cost_ratios``), so that the multirotor's simulation cost has a
-    lower bound: the floor without the ground plus that Python tick.
+    lower bound: the floor without the ground plus that Python tick;
+  - the least a run's fixed cost can be, in a fresh process: the diagram's build (numba's
+    first kernel load in it) and the Fig. 4 that ``report`` draws from the 30-s logs
+    (matplotlib imported beforehand, as the run's drawer does during the simulation):
+    neither can overlap the simulation, which needs the one and feeds the other.
 """
 
 import argparse
@@ -128,6 +132,49 @@ def print_python_tick_bound(no_ground_floor_ms, duration_s, repeats):
     )
 
 
+def fixed_cost_floor_s(duration_s=None):
+    """(build s, Fig. 4 s) of the three-phase run in a fresh process (module docstring)."""
+    import subprocess
+    import sys
+
+    code = f"""
+import tempfile, time
+from drake_flight.core.config import load_scenario
+from drake_flight.core.simulation import simulate_scenario
+from drake_flight.multirotor import report
+from drake_flight.multirotor.diagram import (
+    build_multirotor_diagram, multirotor_signals, set_initial_conditions)
+overrides = [] if {duration_s!r} is None else ["run.duration_s={duration_s}"]
+scenario = load_scenario("hexarotor_three_phase", overrides)
+start = time.perf_counter()
+built = build_multirotor_diagram(scenario)
+build = time.perf_counter() - start
+result = simulate_scenario(built, scenario, multirotor_signals,
+    set_initial_conditions=lambda c: set_initial_conditions(built, c), what="vehicle")
+import matplotlib.pyplot
+with tempfile.TemporaryDirectory() as out:
+    start = time.perf_counter()
+    report.report(result, scenario, out)
+    print(build, time.perf_counter() - start)
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    build, draw = map(float, done.stdout.split()[-2:])
+    return build, draw
+
+
+def print_fixed_cost_floor(duration_s, repeats):
+    """The least fixed cost of a run (module docstring), best of ``repeats``."""
+    from bench_cost_ratios import calibration_wall_s
+
+    calibration = calibration_wall_s()
+    build, draw = (min(v) for v in zip(*(fixed_cost_floor_s(duration_s) for _ in range(repeats))))
+    print(
+        f"fixed-cost floor: build {build:.2f} s (numba's first kernel load in it) + Fig. 4 "
+        f"from the logs {draw:.2f} s = {build + draw:.2f} s = fixed cost "
+        f"{(build + draw) / calibration:.2f} (calibration {calibration:.3f} s per 30 s)"
+    )
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=3, help="simulations per figure")
@@ -165,6 +212,7 @@ def main():
         duration_s=0.2 if args.quick else 10.0,
         repeats=args.repeats,
     )
+    print_fixed_cost_floor(0.2 if args.quick else None, args.repeats)
 
 
 if __name__ == "__main__":
