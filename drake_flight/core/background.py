@@ -70,10 +70,16 @@ class InBackground:
             with contextlib.suppress(Exception):
                 after = pickle.load(self._pipe)  # what the child did after its result
         self._pipe.close()
-        os.waitpid(self.pid, 0)
+        pid = self.pid
+        _, status = os.waitpid(pid, 0)
         self.pid = None
         if after is not None and not after[0]:
             raise after[1]
+        if self.early and after is None and self._outcome is not None and status != 0:
+            raise ChildProcessError(
+                f"the child {pid} that sent its result early ended abnormally "
+                f"(wait status {status}) before it finished"
+            )
 
 
 def _call(fn: Callable[..., Any], args: tuple, early: str | None, send: Callable) -> Any:

@@ -182,3 +182,15 @@ def test_a_balancing_run_draws_its_analyses_beside_it_with_the_same_bytes_as_in_
         assert png[0] == png[1], name
     same = [json.dumps(summaries[b]["results"], sort_keys=True) for b in (True, False)]
     assert same[0] == same[1]
+
+
+def killed_after_its_result(on_result):
+    on_result(1)
+    os.kill(os.getpid(), 9)
+
+
+def test_a_child_killed_after_its_early_result_is_reported_by_join():
+    child = in_background(killed_after_its_result, early="on_result")
+    assert child() == 1
+    with pytest.raises(ChildProcessError, match="ended abnormally"):
+        child.join()
