@@ -221,7 +221,7 @@ def test_bad_faults_name_the_field(fault, field, expected):
     ],
 )
 def test_largest_surviving_push_as_the_readme_states(name, survived_N, failed_N, how):
-    """The README's push table: each law survives its push and fails at the bisection's
+    """The manual's push table: each law survives its push and fails at the bisection's
     next point (< 10 N more), the way the table says."""
     from drake_flight.balancing.robustness import survives
 

@@ -95,3 +95,19 @@ def test_user_docs_hold_no_tracker_references_dates_or_outside_paths():
         for m in re.finditer(pattern, page.read_text())
     ]
     assert not found, "\n".join(found)
+
+
+def test_the_readmes_images_and_links_are_in_the_repository():
+    """The front page's figures and links to the manual point at committed files (the
+    manual's own links are checked by its strict build)."""
+    text = (ROOT / "README.md").read_text()
+    targets = [m.group(1) for m in re.finditer(r"\]\(([^)\s]+)\)", text)]
+    local = [t.split("#")[0] for t in targets if not re.match(r"[a-z]+:|#", t)]
+    assert local, "the README links to nothing in the repository"
+    missing = [t for t in local if not (ROOT / t).exists()]
+    assert not missing, missing
+    tracked = subprocess.run(
+        ["git", "ls-files", *local], cwd=ROOT, capture_output=True, text=True
+    ).stdout.split()
+    if tracked or (ROOT / ".git").exists():  # a checkout: the files are committed too
+        assert sorted(set(tracked)) == sorted(set(local)), set(local) - set(tracked)
