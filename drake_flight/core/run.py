@@ -154,16 +154,8 @@ def write_single_run(
             ),
             **interactive,
         )
-    except BaseException:  # collect the children (no process left behind), then raise
-        for drawer in drawers:
-            drawer.cancel()
-        if pending is not None:
-            with contextlib.suppress(Exception):
-                pending.join()
-        raise
-    try:
         extra = {} if pending is None else {"analysed": pending()}
-    except BaseException:
+    except BaseException:  # collect the children (no process left behind), then raise
         for drawer in drawers:
             drawer.cancel()
         if pending is not None:
