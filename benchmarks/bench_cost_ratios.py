@@ -123,6 +123,11 @@ def run_summary(scenario, duration_s):
         return json.loads((Path(out) / "summary.json").read_text())
 
 
+def simulation_s(summary):
+    """The wall seconds a run's simulation took, from its ``summary.json`` dict."""
+    return summary["simulated_s"] / summary["realtime_factor"]
+
+
 def floor_wall_per_s(name, duration_s):
     """Wall s per simulated s of the scenario's plant under constant C++ inputs (the
     multirotor's constant command, the balancer's zero torques, the flyer's constant
@@ -161,11 +166,9 @@ def measure(name, duration_s, repeats):
         rounds.append(
             (calibration, run_summary(name, duration_s), floor_wall_per_s(name, duration_s))
         )
-    sim = [
-        s["simulated_s"] / s["realtime_factor"] / s["simulated_s"] / (c / 30) for c, s, _ in rounds
-    ]
+    sim = [simulation_s(s) / s["simulated_s"] / (c / 30) for c, s, _ in rounds]
     whole = [s["wall_time_s"] / s["simulated_s"] / (c / 30) for c, s, _ in rounds]
-    fixed = [(s["wall_time_s"] - s["simulated_s"] / s["realtime_factor"]) / c for c, s, _ in rounds]
+    fixed = [(s["wall_time_s"] - simulation_s(s)) / c for c, s, _ in rounds]
     floor = [f / (c / 30) for c, _, f in rounds]
     return {
         "status": ",".join(sorted({s["status"] for _, s, _ in rounds})),

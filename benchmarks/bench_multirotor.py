@@ -140,17 +140,14 @@ def fixed_cost_floor_s(duration_s=None):
     code = f"""
 import tempfile, time
 from drake_flight.core.config import load_scenario
-from drake_flight.core.simulation import simulate_scenario
 from drake_flight.multirotor import report
-from drake_flight.multirotor.diagram import (
-    build_multirotor_diagram, multirotor_signals, set_initial_conditions)
+from drake_flight.multirotor.diagram import simulate_multirotor
 overrides = [] if {duration_s!r} is None else ["run.duration_s={duration_s}"]
 scenario = load_scenario("hexarotor_three_phase", overrides)
-start = time.perf_counter()
-built = build_multirotor_diagram(scenario)
-build = time.perf_counter() - start
-result = simulate_scenario(built, scenario, multirotor_signals,
-    set_initial_conditions=lambda c: set_initial_conditions(built, c), what="vehicle")
+built_at, start = [], time.perf_counter()
+result = simulate_multirotor(
+    scenario=scenario, on_built=lambda built: built_at.append(time.perf_counter()))
+build = built_at[0] - start
 import matplotlib.pyplot
 with tempfile.TemporaryDirectory() as out:
     start = time.perf_counter()

@@ -17,6 +17,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench_cost_ratios import simulation_s
+
 from drake_flight.core.config import load_scenario
 from drake_flight.core.sweep import sweep
 
@@ -47,11 +49,10 @@ def main():
                 )
                 wall = time.perf_counter() - start
                 simulations_s = sum(
-                    s["simulated_s"] / s["realtime_factor"]
+                    simulation_s(
+                        json.loads((Path(out, "runs", r["run_id"], "summary.json")).read_text())
+                    )
                     for r in rows
-                    for s in [
-                        json.loads((Path(out) / "runs" / r["run_id"] / "summary.json").read_text())
-                    ]
                 )
             ok = sum(r["status"] == "ok" for r in rows)
             rates[workers] = len(rows) / wall
