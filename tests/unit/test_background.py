@@ -101,26 +101,40 @@ def test_a_cancelled_later_child_is_collected():
         os.waitpid(later.pid, os.WNOHANG)
 
 
-def test_a_run_draws_its_figures_beside_it_with_the_same_bytes_as_in_line(tmp_path):
-    """The figures a run's forked drawer writes are those ``report`` writes in this
+@pytest.mark.parametrize(
+    "name,duration_s,figures",
+    [
+        ("hexarotor_three_phase", 1.0, ("fig4.png",)),
+        # the analyses' figures drawn in their child after it handed over their result
+        (
+            "balancing_one_foot_stable",
+            0.5,
+            ("stability.png", "forced_response.png", "balancing.png"),
+        ),
+    ],
+)
+def test_a_run_draws_its_figures_beside_it_with_the_same_bytes_as_in_line(
+    tmp_path, name, duration_s, figures
+):
+    """The figures a run's forked children write are those ``report`` writes in this
     process (the sweep's path), byte for byte, with the same results."""
     from drake_flight.core.config import load_scenario
     from drake_flight.core.run import run
 
     summaries = {}
     for background in (True, False):
-        out = tmp_path / str(background)
-        scenario = load_scenario("hexarotor_three_phase", ["run.duration_s=1.0"])
+        scenario = load_scenario(name, [f"run.duration_s={duration_s}"])
         summaries[background] = run(
             scenario=scenario,
-            out_dir=out,
+            out_dir=tmp_path / str(background),
             progress=False,
             log=lambda *a, **k: None,
             outputs=("figures", "log"),
             background=background,
         )
-    png = [(tmp_path / str(b) / "fig4.png").read_bytes() for b in (True, False)]
-    assert png[0] == png[1]
+    for figure in figures:
+        png = [(tmp_path / str(b) / figure).read_bytes() for b in (True, False)]
+        assert png[0] == png[1], figure
     same = [json.dumps(summaries[b]["results"], sort_keys=True) for b in (True, False)]
     assert same[0] == same[1]  # (as text: a settling time that never came is NaN)
 
@@ -158,30 +172,6 @@ def test_an_error_after_an_early_result_is_raised_by_join():
     assert child() == 1
     with pytest.raises(ValueError, match="the figure failed"):
         child.join()
-
-
-def test_a_balancing_run_draws_its_analyses_beside_it_with_the_same_bytes_as_in_line(tmp_path):
-    """The analyses' figures (drawn in their child after it handed over their result)
-    and the run's own are those drawn in line, byte for byte, with the same results."""
-    from drake_flight.core.config import load_scenario
-    from drake_flight.core.run import run
-
-    summaries = {}
-    for background in (True, False):
-        scenario = load_scenario("balancing_one_foot_stable", ["run.duration_s=0.5"])
-        summaries[background] = run(
-            scenario=scenario,
-            out_dir=tmp_path / str(background),
-            progress=False,
-            log=lambda *a, **k: None,
-            outputs=("figures", "log"),
-            background=background,
-        )
-    for name in ("stability.png", "forced_response.png", "balancing.png"):
-        png = [(tmp_path / str(b) / name).read_bytes() for b in (True, False)]
-        assert png[0] == png[1], name
-    same = [json.dumps(summaries[b]["results"], sort_keys=True) for b in (True, False)]
-    assert same[0] == same[1]
 
 
 def killed_after_its_result(on_result):
