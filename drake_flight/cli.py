@@ -10,8 +10,9 @@
                      [--set KEY=VALUE ...] --out DIR
 
 SCENARIO is a built-in name (see ``list``) or a path to a YAML file. Exit status: 0 ok,
-1 the run failed (diverged, tracking_lost, qp_failed, failed; what it logged is kept),
-2 bad input (the message names the field), 130 interrupted (Ctrl-C; logs kept).
+1 the run failed (diverged, tracking_lost, qp_failed, failed; what it logged is kept) or
+its folder could not be written (a full disk), 2 bad input (the message names the field),
+130 / 143 / 129 interrupted by Ctrl-C / SIGTERM / SIGHUP (what was logged is kept).
 """
 
 import argparse
@@ -34,8 +35,9 @@ def _parser():
         description="Run a scenario; writes log.npz, summary.json, figures "
         "(PNG) and replay.html into --out.",
         epilog="exit status: 0 ok, 1 the run failed (diverged, tracking_lost, "
-        "qp_failed, failed; what it logged is kept), 2 bad input (the "
-        "message names the field), 130 interrupted (Ctrl-C; logs kept)",
+        "qp_failed, failed; what it logged is kept) or its folder could not be written, "
+        "2 bad input (the message names the field), 130 / 143 / 129 interrupted by "
+        "Ctrl-C / SIGTERM / SIGHUP (what was logged is kept)",
     )
     r.add_argument(
         "scenario",
@@ -82,7 +84,7 @@ def _parser():
         type=int,
         default=None,
         metavar="PORT",
-        help="Meshcat's port (default: the first free one from 7000)",
+        help="Meshcat's port, 1024-65535 (default, or 0: the first free one from 7000)",
     )
     r.add_argument(
         "--interactive",
@@ -113,6 +115,12 @@ def _parser():
         help="what to write beside summary.json: a comma-separated subset of figures, "
         "replay, log (default all; 'drake-flight report' writes figures and replay later "
         "from the log)",
+    )
+    r.add_argument(
+        "--force",
+        action="store_true",
+        help="run even when the log or replay would be larger than run.max_log_mb / "
+        "run.max_replay_mb (the estimate is named when it is refused)",
     )
     r.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     rp = run_dir_command(
@@ -270,9 +278,13 @@ def main(argv=None):
             )
         if not (0 < args.rate < float("inf")):
             raise ConfigError("--rate", "a positive, finite real-time rate", args.rate)
+        check_meshcat_address(args.meshcat_host, args.meshcat_port)
+        if args.force:
+            scenario.run.max_log_mb = scenario.run.max_replay_mb = float("inf")
     except ConfigError as e:
         print(f"drake-flight: invalid scenario: {e}", file=sys.stderr)
         return 2
+    from drake_flight.core.errors import OutputError, interrupted_exit_code
     from drake_flight.core.run import run
 
     out = args.out or Path("runs") / scenario.name
@@ -280,8 +292,13 @@ def main(argv=None):
     if args.meshcat:
         from drake_flight.core.run import new_meshcat
 
-        meshcat = new_meshcat(args.meshcat_host, args.meshcat_port)
-        where = "this machine only" if args.meshcat_host == "localhost" else "the network"
+        try:
+            meshcat = new_meshcat(args.meshcat_host, args.meshcat_port or None)
+        except ConfigError as e:
+            print(f"drake-flight: invalid scenario: {e}", file=sys.stderr)
+            return 2
+        local = args.meshcat_host in LOCAL_HOSTS
+        where = "this machine only" if local else "the network"
         print(f"Meshcat: {meshcat.web_url()} (served to {where})", flush=True)
     say(f"running {scenario.name} -> {out}")
     try:
@@ -299,16 +316,28 @@ def main(argv=None):
     except ConfigError as e:  # found while building the diagram, before the simulation
         print(f"drake-flight: invalid scenario: {e}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:  # outside the simulation loop (building, writing figures)
-        print("drake-flight: interrupted", file=sys.stderr)
-        return EXIT_CODES["interrupted"]
+    except KeyboardInterrupt as e:  # before the folder was claimed
+        from drake_flight.core.errors import STOP_SIGNALS, interruption
+
+        print(f"drake-flight: interrupted ({interruption(e)})", file=sys.stderr)
+        return STOP_SIGNALS[interruption(e)]
+    except OutputError as e:  # a full disk: nothing half-written is left looking whole
+        print(
+            f"drake-flight: {e.strerror}; the run folder {out} keeps the files its "
+            "summary.json (if written) lists",
+            file=sys.stderr,
+        )
+        return 1
     status, failure = summary.get("status"), summary.get("failure") or {}
     if status == "interrupted":
+        when = failure.get("time_s")
         say(
-            f"{failure.get('cause')} at t = {failure['time_s']:.2f} s; wrote "
-            f"{', '.join(summary['files'])} in {out}"
+            f"{failure.get('cause')}"
+            + (f" at t = {when:.2f} s" if when is not None else "")
+            + f"; wrote {', '.join(summary['files'])} in {out}"
         )
-        code = 0 if "operator" in failure.get("cause", "") else EXIT_CODES["interrupted"]
+        cause = failure.get("cause", "")
+        code = 0 if "operator" in cause else interrupted_exit_code(cause)
     elif status != "ok":
         print(
             f"drake-flight: run {status} at t = {failure.get('time_s', float('nan')):.3f} "
@@ -322,6 +351,23 @@ def main(argv=None):
     if meshcat is not None and sys.stdin.isatty():
         keep_serving(meshcat)
     return code
+
+
+#: Hosts that serve Meshcat to this machine only.
+LOCAL_HOSTS = ("localhost", "127.0.0.1", "::1")
+
+
+def check_meshcat_address(host, port):
+    """``ConfigError`` for a Meshcat host that is empty (an unset variable would bind
+    every interface) or a port outside 1024-65535 (0 or none: the first free one)."""
+    if not isinstance(host, str) or not host.strip():
+        raise ConfigError(
+            "--meshcat-host",
+            "a host name or address (localhost: this machine only; 0.0.0.0: the network)",
+            host,
+        )
+    if port is not None and port != 0 and not 1024 <= port <= 65535:
+        raise ConfigError("--meshcat-port", "a port in 1024-65535, or 0 (the first free one)", port)
 
 
 def end_line(scenario, summary, out):
@@ -370,6 +416,7 @@ def parse_outputs(text):
 
 
 def _report(args, say):
+    from drake_flight.core.errors import OutputError
     from drake_flight.core.run import report_run
 
     try:
@@ -378,6 +425,9 @@ def _report(args, say):
     except ConfigError as e:
         print(f"drake-flight: invalid report: {e}", file=sys.stderr)
         return 2
+    except OutputError as e:
+        print(f"drake-flight: {e.strerror}", file=sys.stderr)
+        return 1
     say(f"wrote {', '.join(written)} in {args.run_dir}")
     return 0
 
@@ -468,6 +518,18 @@ def _sweep(args, say):
     except ConfigError as e:
         print(f"drake-flight: invalid sweep: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as e:
+        from drake_flight.core.errors import STOP_SIGNALS, interruption
+
+        print(
+            f"drake-flight: sweep interrupted ({interruption(e)}); the runs completed so far "
+            f"are in {args.out / 'results.csv'} (the same command resumes it)",
+            file=sys.stderr,
+        )
+        return STOP_SIGNALS[interruption(e)]
+    except OSError as e:
+        print(f"drake-flight: sweep stopped: {e.strerror or e}", file=sys.stderr)
+        return 1
     counts = {}
     for row in rows:
         counts[row["status"]] = counts.get(row["status"], 0) + 1

@@ -27,21 +27,74 @@ from drake_flight.core.registry import papers
 from drake_flight.core.resources import DIAGRAMS_DIR
 from drake_flight.core.scenario import RunConfig, Scenario
 
+#: The most nodes a scenario document may stand for once its aliases are expanded (the
+#: shipped scenarios have a few hundred; a "billion laughs" document, billions).
+MAX_YAML_NODES = 100_000
 
-class _Yaml12Floats(yaml.SafeLoader):
-    """PyYAML's safe loader, reading 1e6 and 1.5E-3 as numbers (YAML 1.2), not strings."""
+
+class _ScenarioLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading 1e6 and 1.5E-3 as numbers (YAML 1.2), not strings,
+    refusing a key written twice in one mapping and a document whose aliases expand to
+    more than ``MAX_YAML_NODES`` nodes."""
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        seen: dict = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            if isinstance(key, (str, int, float, bool)) and key in seen:
+                raise ConfigError(
+                    f"line {key_node.start_mark.line + 1}",
+                    f"each key once in a mapping ({key!r} is also on line {seen[key]})",
+                    key,
+                )
+            if isinstance(key, (str, int, float, bool)):
+                seen[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep=deep)
 
 
-_Yaml12Floats.add_implicit_resolver(
+_ScenarioLoader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$"),
     list("-+0123456789."),
 )
 
 
-def read_yaml(text: str) -> Any:
-    """A YAML document as Python data (1e6 is a number)."""
-    return yaml.load(text, Loader=_Yaml12Floats)
+def expanded_nodes(node: Any, memo: dict | None = None) -> int:
+    """How many nodes a composed YAML node stands for with its aliases expanded (a node
+    used twice counts twice), without expanding them."""
+    memo = {} if memo is None else memo
+    if id(node) in memo:
+        return memo[id(node)]
+    memo[id(node)] = 1  # a recursive alias counts once
+    if isinstance(node, yaml.MappingNode):
+        size = 1 + sum(expanded_nodes(k, memo) + expanded_nodes(v, memo) for k, v in node.value)
+    elif isinstance(node, yaml.SequenceNode):
+        size = 1 + sum(expanded_nodes(v, memo) for v in node.value)
+    else:
+        size = 1
+    memo[id(node)] = size
+    return size
+
+
+def read_yaml(text: str, where: str = "YAML") -> Any:
+    """A YAML document as Python data (1e6 is a number); ``ConfigError`` naming ``where``
+    for a key written twice or aliases expanding past ``MAX_YAML_NODES`` nodes."""
+    loader = _ScenarioLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        size = expanded_nodes(node)
+        if size > MAX_YAML_NODES:
+            raise ConfigError(
+                where,
+                f"a document of at most {MAX_YAML_NODES} values once its aliases (*name) "
+                "are expanded",
+                f"{size:.3g} values",
+            )
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
 
 
 #: Keys a scenario file may have besides its one paper section.
@@ -56,6 +109,16 @@ class _FaultList:
 def fault_list_schema() -> type:
     """The schema of a scenario's ``faults:`` list (a mapping with that one key)."""
     return _FaultList
+
+
+#: A scenario's name: it names the default run folder ``runs/<name>``.
+SCENARIO_NAME = re.compile(r"^[A-Za-z0-9_+-][A-Za-z0-9._+-]{0,99}$")
+
+
+def plain_name(text: str) -> str:
+    """``text`` (a file's stem) as a scenario name: other characters become ``_``."""
+    name = re.sub(r"[^A-Za-z0-9._+-]", "_", text)[:100].lstrip(".")
+    return name or "scenario"
 
 
 def builtin_scenarios() -> dict[str, Path]:
@@ -103,7 +166,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
         raise ConfigError("--set", "KEY=VALUE (e.g. multirotor.controller.gains.k_pp=10)", text)
     key, value = text.split("=", 1)
     try:
-        parsed = read_yaml(value)
+        parsed = read_yaml(value, f"--set {key}")
     except yaml.YAMLError as e:
         raise ConfigError(f"--set {key}", "a YAML value", value) from e
     return key.strip().split("."), parsed
@@ -132,7 +195,7 @@ def load_scenario(name_or_path: str | Path, overrides: Sequence[str] = ()) -> Sc
     """Load, override, type and validate a scenario; returns a ``Scenario``."""
     path = resolve_scenario_path(name_or_path)
     try:
-        tree = read_yaml(path.read_text()) or {}
+        tree = read_yaml(path.read_text(), str(path)) or {}
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
@@ -263,6 +326,13 @@ def scenario_from_tree(tree: Any, default_name: str = "scenario") -> Scenario:
     for text_key in ("name", "description"):
         if not isinstance(tree.get(text_key, ""), str):
             raise ConfigError(text_key, "a string", tree[text_key])
+    if tree.get("name") and not SCENARIO_NAME.match(tree["name"]):
+        raise ConfigError(
+            "name",
+            "a plain name (letters, digits, '.', '_', '+', '-'; not starting with '.'; at most "
+            "100 characters): it names the run's folder under runs/",
+            tree["name"],
+        )
     run_tree, section_tree = tree.get("run") or {}, tree[key] or {}
     check_known_keys(run_tree, RunConfig, "run")
     check_known_keys(section_tree, paper.schema, key)
@@ -272,7 +342,7 @@ def scenario_from_tree(tree: Any, default_name: str = "scenario") -> Scenario:
     check_known_keys(fault_tree, _FaultList)
     faults = _typed(_FaultList, fault_tree, "faults").faults
     scenario = Scenario(
-        name=tree.get("name") or default_name,
+        name=tree.get("name") or plain_name(default_name),
         description=tree.get("description", ""),
         paper=key,
         run=run,

@@ -9,12 +9,17 @@ A run ends with one status (``summary.json``, the CLI's exit code):
 | ``tracking_lost`` | tracking error, tilt or saturation past ``run.limits`` | 1 |
 | ``qp_failed`` | a controller's QP failed more ticks in a row than it may | 1 |
 | ``failed`` | any other error during the run (a controller singularity, ...) | 1 |
-| ``interrupted`` | Ctrl-C (exit 130), or "Stop and save" of an interactive run (exit 0) | 130 / 0 |
+| ``interrupted`` | Ctrl-C, SIGTERM, SIGHUP, or "Stop and save" (interactive) | 130/143/129/0 |
 
-Bad input (``ConfigError``) is found before simulating and exits with status 2.
+Bad input (``ConfigError``) is found before simulating and exits with status 2; a run
+folder that cannot be written (a full disk: ``OutputError``) exits with status 1.
 """
 
+import signal
 from typing import Any
+
+#: How many characters of a refused value an error message quotes.
+QUOTED_CHARS = 80
 
 #: Exit code of the CLI per status.
 EXIT_CODES = {
@@ -40,8 +45,54 @@ class ConfigError(ValueError):
         self.got = got
         message = f"{field}: expected {expected}"
         if got is not None:
-            message += f", got {got!r}"
+            message += f", got {quoted(got)}"
         super().__init__(message)
+
+
+def quoted(value: Any) -> str:
+    """``repr(value)``, cut to ``QUOTED_CHARS`` characters (a huge or expanded value is
+    not printed whole)."""
+    try:
+        text = repr(value)
+    except Exception:  # noqa: BLE001 -- a value whose repr fails is still named
+        text = f"<{type(value).__name__}>"
+    if len(text) > QUOTED_CHARS:
+        text = f"{text[:QUOTED_CHARS]}... ({len(text)} characters)"
+    return text
+
+
+class OutputError(OSError):
+    """A file of a run folder that could not be written (a full disk, a read-only
+    folder): ``path`` and ``reason``; nothing half-written is left under its name."""
+
+    def __init__(self, path: Any, error: OSError) -> None:
+        self.path, self.reason = path, error.strerror or str(error)
+        super().__init__(error.errno, f"could not write {path}: {self.reason}")
+
+
+class Interrupted(KeyboardInterrupt):
+    """A run stopped by a signal: SIGTERM (a job scheduler, ``docker stop``) or SIGHUP (a
+    closed terminal) end a run as Ctrl-C does; ``signum`` is the signal."""
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        super().__init__(signal.Signals(signum).name)
+
+
+#: How an interruption is named in a run's cause, and the exit code it gives.
+STOP_SIGNALS = {"Ctrl-C": 130, "SIGTERM": 143, "SIGHUP": 129}
+
+
+def interruption(error: BaseException) -> str:
+    """The name of what interrupted a run (a key of ``STOP_SIGNALS``)."""
+    if isinstance(error, Interrupted):
+        return signal.Signals(error.signum).name
+    return "Ctrl-C"
+
+
+def interrupted_exit_code(cause: str) -> int:
+    """The exit code of an interrupted run from its cause (``interrupted (SIGTERM)``)."""
+    return next((code for name, code in STOP_SIGNALS.items() if f"({name}" in cause), 130)
 
 
 class SimulationFailure(RuntimeError):

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from drake_flight.core.errors import ConfigError
+from drake_flight.core.errors import ConfigError, OutputError
 
 XYZ = ("x", "y", "z")
 WXYZ = ("w", "x", "y", "z")
@@ -139,20 +139,29 @@ def signal_columns(paper: Any, built: Any, scenario: Any) -> dict[str, list[str]
 
 def write_signal_csv(path: Path, time: np.ndarray, values: np.ndarray, headers: list[str]) -> None:
     """One signal as CSV: ``time [s]`` and ``headers`` (one per column of ``values``)."""
+    import io
+
+    from drake_flight.core.folders import write_file
+
     values = np.asarray(values, float).reshape(len(time), -1)
     if values.shape[1] != len(headers):
         raise ValueError(f"{path.stem}: {values.shape[1]} columns but {len(headers)} headers")
-    with path.open("w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(["time [s]", *headers])
-        writer.writerows(np.column_stack([time, values]).tolist())
+    text = io.StringIO(newline="")
+    writer = csv.writer(text)
+    writer.writerow(["time [s]", *headers])
+    writer.writerows(np.column_stack([time, values]).tolist())
+    write_file(path, text.getvalue())
 
 
 def export_csv(run_dir: Path | str, out_dir: Path | str | None = None) -> list[Path]:
     """Write a finished run's ``log.npz`` as CSV files, one per signal (module docstring),
     into ``out_dir`` (default ``RUN_DIR/csv``); returns the files written. The run's
     diagram is built again from its ``scenario.yaml`` for the signals' components and
-    units. ``ConfigError`` for a folder without a single run's log."""
+    units. The output folder is claimed as ``core.folders`` says (new, empty, or an
+    export drake-flight wrote; ``RUN_DIR/csv`` is listed in the run's folder).
+    ``ConfigError`` for a folder without a single run's log, a damaged one, or an output
+    folder that cannot be written."""
+    from drake_flight.core.folders import OwnedFolder, owned_subfolder
     from drake_flight.core.interactive import recorded_operator
     from drake_flight.core.run import load_run
 
@@ -160,24 +169,36 @@ def export_csv(run_dir: Path | str, out_dir: Path | str | None = None) -> list[P
     extra = {"operator": recorded_operator(logs)} if "operator_controls" in logs else {}
     built = paper.build(scenario, **extra)
     headers = signal_columns(paper, built, scenario)
-    out = Path(run_dir) / "csv" if out_dir is None else Path(out_dir)
     try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise ConfigError("--out", f"a folder that can be created ({e.strerror})", str(out)) from e
-    written = []
-    for name, values in logs.items():
-        if name == "time":
-            continue
-        if name not in headers:
-            raise ValueError(
-                f"no CSV columns declared for the logged signal {name!r} "
-                f"(the {paper.key} paper's Paper.signal_columns)"
-            )
-        path = out / f"{name}.csv"
-        write_signal_csv(path, logs["time"], values, headers[name])
-        written.append(path)
-    return written
+        if out_dir is None:
+            with OwnedFolder(run_dir, "run", "RUN_DIR"):
+                out = owned_subfolder(Path(run_dir), "csv", "export")
+        else:
+            out = Path(out_dir)
+        with OwnedFolder(out, "export", "--out") as folder:
+            folder.clear()
+            return [
+                _export_signal(out, name, logs, headers, paper.key)
+                for name in logs
+                if name != "time"
+            ]
+    except OutputError as e:
+        raise ConfigError("--out", f"a folder that can be written ({e.reason})", str(e.path)) from e
+
+
+def _export_signal(out: Path, name: str, logs: dict, headers: dict, paper: str) -> Path:
+    if name not in headers:
+        raise ConfigError(
+            "log.npz",
+            f"signals the {paper} paper declares CSV columns for (Paper.signal_columns)",
+            name,
+        )
+    path = out / f"{name}.csv"
+    try:
+        write_signal_csv(path, logs["time"], logs[name], headers[name])
+    except ValueError as e:
+        raise ConfigError("log.npz", f"signals of the {paper} paper's shapes", str(e)) from e
+    return path
 
 
 def viewable_files(run_dir: Path | str) -> list[Path]:

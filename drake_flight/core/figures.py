@@ -21,7 +21,8 @@ def save_figure(
     column_gap=0.6,
     tight=False,
 ):
-    """Write ``fig`` to ``path`` (PNG at ``dpi``) and close it. Margins and the gaps
+    """Write ``fig`` to ``path`` (PNG at ``dpi``, written whole: ``core.folders``) and
+    close it. Margins and the gaps
     between rows and columns of its subplot grid in inches (room for two-line y labels,
     tick labels, the suptitle and the x label); ``tight``: ``tight_layout`` instead."""
     import matplotlib.pyplot as plt
@@ -41,8 +42,12 @@ def save_figure(
             hspace=row_gap / axes_height,
             wspace=column_gap / axes_width,
         )
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    from drake_flight.core.folders import write_file
+
+    try:
+        write_file(path, lambda f: fig.savefig(f, dpi=dpi, format="png"))
+    finally:
+        plt.close(fig)
 
 
 #: Name endings of logged metrics and their units, for labels ("..._rad" -> "[rad]").

@@ -1,20 +1,41 @@
-"""Writing and reading a run's folder: ``log.npz``, ``summary.json``, ``replay.html``."""
+"""Writing and reading a run's folder: ``log.npz``, ``summary.json``, ``replay.html``.
+
+Each is written whole (``core.folders.write_file``: a temporary name renamed into place).
+"""
 
 import json
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from drake_flight.core.folders import write_file
+
 
 def save_log(path, logs):
     """``log.npz``: ``time`` (N,) and one array per signal (N, k), SI units."""
-    np.savez_compressed(path, **{k: np.asarray(v) for k, v in logs.items()})
+    arrays = {k: np.asarray(v) for k, v in logs.items()}
+    write_file(path, lambda f: np.savez_compressed(f, **arrays))
 
 
 def load_log(path):
-    """The dict written by ``save_log``."""
-    with np.load(path) as data:
-        return {k: data[k] for k in data.files}
+    """The dict written by ``save_log``; ``ValueError`` naming the file for one that is
+    not a readable ``.npz`` (truncated, another format) or holds no ``time``, or whose
+    signals are not one row per sample."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            logs = {k: data[k] for k in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as e:
+        raise ValueError(f"{path}: not a readable log.npz ({' '.join(str(e).split())[:80]})") from e
+    except AttributeError as e:  # np.load of a plain .npy array: no .files
+        raise ValueError(f"{path}: not a log.npz archive (a single array)") from e
+    time = logs.get("time")
+    if time is None or time.ndim != 1:
+        raise ValueError(f"{path}: no 1-D 'time' signal")
+    short = [k for k, v in logs.items() if len(time) not in v.shape[:2]]
+    if short:
+        raise ValueError(f"{path}: signals shorter than 'time' ({', '.join(short[:5])})")
+    return logs
 
 
 def _jsonable(x):
@@ -32,9 +53,21 @@ def _jsonable(x):
 
 
 def save_summary(path, summary):
-    Path(path).write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
+    write_file(path, json.dumps(_jsonable(summary), indent=2) + "\n")
+
+
+def load_summary(path):
+    """A ``summary.json`` as a dict; ``ValueError`` naming the file for one that is not
+    a JSON object (truncated, damaged)."""
+    try:
+        summary = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        raise ValueError(f"{path}: not readable JSON ({' '.join(str(e).split())[:80]})") from e
+    if not isinstance(summary, dict):
+        raise ValueError(f"{path}: not a JSON object")
+    return summary
 
 
 def save_replay(path, meshcat):
     """Self-contained HTML of Meshcat's scene and recording (viewable offline)."""
-    Path(path).write_text(meshcat.StaticHtml())
+    write_file(path, meshcat.StaticHtml())

@@ -10,6 +10,7 @@ calling ``register`` directly.
 
 import importlib
 import os
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
@@ -90,6 +91,7 @@ class Paper:
 
 _PAPERS: dict[str, Paper] = {}
 _LOADED = False
+_LOADING = threading.RLock()  # the registry loads once, whichever thread asks first
 
 
 def register(paper: Paper) -> Paper:
@@ -105,11 +107,14 @@ def _load():
     global _LOADED
     if _LOADED:
         return
-    _LOADED = True
-    for entry in entry_points(group="drake_flight.papers"):
-        register(entry.load())
-    for name in filter(None, os.environ.get("DRAKE_FLIGHT_PAPERS", "").split(",")):
-        register(importlib.import_module(name.strip()).PAPER)
+    with _LOADING:
+        if _LOADED:  # another thread loaded it meanwhile
+            return
+        for entry in entry_points(group="drake_flight.papers"):
+            register(entry.load())
+        for name in filter(None, os.environ.get("DRAKE_FLIGHT_PAPERS", "").split(",")):
+            register(importlib.import_module(name.strip()).PAPER)
+        _LOADED = True
 
 
 def papers() -> dict[str, Paper]:

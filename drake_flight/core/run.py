@@ -10,8 +10,6 @@ The paper's entry in the registry supplies the simulation and the report.
 
 import contextlib
 import inspect
-import json
-import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -20,17 +18,18 @@ from typing import Any
 
 from drake_flight.core.background import InBackgroundLater, in_background, second_core
 from drake_flight.core.config import scenario_tree
-from drake_flight.core.errors import ConfigError, SimulationFailure
+from drake_flight.core.errors import ConfigError, OutputError, SimulationFailure, interruption
+from drake_flight.core.folders import OwnedFolder, read_marker, write_file
 from drake_flight.core.interactive import (
     LivePanel,
     MeshcatControls,
     SessionButtons,
     recorded_operator,
 )
-from drake_flight.core.logs import load_log, save_log, save_replay, save_summary
+from drake_flight.core.logs import load_log, load_summary, save_log, save_replay, save_summary
 from drake_flight.core.registry import Paper, get_paper
 from drake_flight.core.scenario import Scenario, first_violation
-from drake_flight.core.simulation import SimulationResult
+from drake_flight.core.simulation import SimulationResult, stopping_on_signals
 
 #: What a run can write besides ``summary.json`` (``run``'s ``outputs``).
 OUTPUTS = ("figures", "replay", "log")
@@ -62,6 +61,12 @@ def new_meshcat(host: str = "localhost", port: int | None = None, quiet: bool = 
         drake_log.setLevel(logging.WARNING)
     try:
         return Meshcat(params)
+    except RuntimeError as e:  # the port is taken, or the host cannot be bound
+        raise ConfigError(
+            "--meshcat-port" if port else "--meshcat-host",
+            "a free port on an address of this machine",
+            f"{host}:{port or 'from 7000'}: {' '.join(str(e).split())[:80]}",
+        ) from e
     finally:
         drake_log.setLevel(level)
 
@@ -223,40 +228,43 @@ def operator_options(
     }
 
 
-#: What a run folder written before runs listed their files may hold.
-RUN_FILES = ("log.npz", "summary.json", "scenario.yaml", "replay.html", "*.png", "runs")
+def check_run_arguments(
+    scenario: Any, out_dir: Any, duration_s: Any, realtime_rate: Any, outputs: Any, **flags: Any
+) -> tuple[Path, tuple[str, ...]]:
+    """``run``'s arguments checked as the command line checks its options (``ConfigError``
+    naming the argument): returns (the folder, the outputs)."""
+    import math
 
-
-def prepare_folder(out: Path) -> None:
-    """Make ``out`` ready for a run: a new or empty folder, or a previous run's folder
-    (it has ``summary.json``), whose files -- those its summary lists -- are removed first,
-    so no other run's files stay beside the new ones (anything else in it is kept). A
-    non-empty folder that is not a run's is refused."""
-    if out.exists() and not out.is_dir():
-        raise ConfigError("--out", "a folder (new, empty, or a previous run's)", str(out))
-    if not out.exists() or not any(out.iterdir()):
-        return
-    summary_path = out / "summary.json"
-    if not summary_path.is_file():
+    if not isinstance(scenario, Scenario):
         raise ConfigError(
-            "--out",
-            "a new or empty folder, or a previous run's folder (this one holds other files)",
-            str(out),
+            "scenario",
+            "a Scenario (drake_flight.core.config.load_scenario(name) loads one)",
+            type(scenario).__name__,
         )
-    try:
-        files = json.loads(summary_path.read_text()).get("files")
-    except (OSError, ValueError):
-        files = None
-    paths = (
-        [out / name for name in files]
-        if files
-        else [p for pattern in RUN_FILES for p in out.glob(pattern)]
-    )
-    for path in paths + [summary_path]:
-        if path.is_dir():
-            shutil.rmtree(path)
-        elif path.exists():
-            path.unlink()
+    if not isinstance(out_dir, (str, Path)) or not str(out_dir):
+        raise ConfigError("out_dir", "a folder path (str or pathlib.Path)", out_dir)
+    for name, value in (("duration_s", duration_s), ("realtime_rate", realtime_rate)):
+        if value is None and name == "duration_s":
+            continue
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+            or not value > 0
+        ):
+            raise ConfigError(
+                name,
+                "a positive, finite number" + (" of seconds" if name == "duration_s" else ""),
+                value,
+            )
+    if isinstance(outputs, str):
+        raise ConfigError(
+            "outputs", f"a list of names from {', '.join(OUTPUTS)} (not one string)", outputs
+        )
+    for name, value in flags.items():
+        if not isinstance(value, bool):
+            raise ConfigError(name, "True or False", value)
+    return Path(out_dir), check_outputs(outputs, "outputs")
 
 
 def run(
@@ -281,28 +289,65 @@ def run(
     paper's sliders and buttons steer the run through the diagram's input ports, with
     pause/resume and stop-and-save buttons and ``live.png`` redrawn every second; the log
     keeps the controls as ``operator_controls``. ``recorded_controls``: a ``log.npz`` of
-    an interactive run whose controls are replayed (no Meshcat needed). A previous run
-    in ``out_dir`` is replaced (``prepare_folder``). ``outputs``: which of ``OUTPUTS``
-    to write (all by default; a sweep's lean points write none); ``report_run`` writes
-    the figures and replay of a run that kept its log. ``background``: the paper's
-    model-only analyses (``Paper.analyses``) and the figures may be computed in forked
-    processes beside the simulation on a second core (``write_single_run``; a sweep,
-    whose runs already share the cores, turns it off).
+    an interactive run whose controls are replayed (no Meshcat needed). ``outputs``: which
+    of ``OUTPUTS`` to write (all by default; a sweep's lean points write none);
+    ``report_run`` writes the figures and replay of a run that kept its log.
+    ``background``: the paper's model-only analyses (``Paper.analyses``) and the figures
+    may be computed in forked processes beside the simulation on a second core
+    (``write_single_run``; a sweep, whose runs already share the cores, turns it off).
+
+    ``out_dir`` is claimed as ``core.folders`` says: new, empty, or a folder drake-flight
+    wrote (whose previous run's files are removed first; anything else in it is kept); a
+    folder holding other files, or one another run is writing, is refused. Every argument
+    and the scenario are checked first (``ConfigError``, nothing touched). SIGTERM and
+    SIGHUP end the run as Ctrl-C does (status ``interrupted``, what was logged kept); a
+    stop while the files are written leaves a summary of what is there; a file that cannot
+    be written (a full disk) raises ``core.errors.OutputError`` after a summary is tried.
     """
-    out = Path(out_dir)
-    outputs = check_outputs(outputs, "outputs")
+    out, outputs = check_run_arguments(
+        scenario,
+        out_dir,
+        duration_s,
+        realtime_rate,
+        outputs,
+        progress=progress,
+        interactive=interactive,
+        background=background,
+    )
+    scenario.resolve()  # a scenario changed in code is checked before anything is touched
     paper = get_paper(scenario.paper)
     extra = operator_options(paper, scenario, out, meshcat, interactive, recorded_controls)
-    try:
-        prepare_folder(out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / ".drake_flight_write_test").touch()
-        (out / ".drake_flight_write_test").unlink()
-    except OSError as e:
-        raise ConfigError(
-            "--out", f"a folder that can be created and written ({e.strerror})", str(out)
-        ) from e
-    others = {p.name for p in out.iterdir()}  # not this run's: kept, not listed
+    with OwnedFolder(out, "run") as folder, stopping_on_signals():
+        folder.clear()
+        return _write_run(
+            paper,
+            scenario,
+            out,
+            extra,
+            duration_s,
+            meshcat,
+            progress,
+            log,
+            realtime_rate,
+            outputs,
+            background,
+        )
+
+
+def _write_run(
+    paper: Paper,
+    scenario: Scenario,
+    out: Path,
+    extra: dict,
+    duration_s: float | None,
+    meshcat: Any,
+    progress: bool,
+    log: Callable[..., None],
+    realtime_rate: float,
+    outputs: tuple[str, ...],
+    background: bool,
+) -> dict:
+    """``run``'s work in its claimed folder: the simulation, the files, the summary."""
     live = meshcat is not None
     if not live and "replay" in outputs:
         meshcat = new_meshcat()
@@ -312,52 +357,81 @@ def run(
         "paper": paper.key,
         "configuration": scenario_tree(scenario),
     }
-    save_scenario(out / "scenario.yaml", summary["configuration"])
     start = time.perf_counter()
-    rate = realtime_rate if live else 0.0
-    # the replay is saved by the paper's writer (``finish``), while the figures are drawn
-    save_the_replay = (
-        (lambda: save_replay(out / "replay.html", meshcat)) if "replay" in outputs else None
-    )
-    if paper.write_run is not None:
-        optional = {"background": background, "finish": save_the_replay}
-        entries = paper.write_run(
-            scenario,
-            out,
-            duration_s=duration_s,
-            meshcat=meshcat,
-            progress=progress,
-            log=log,
-            realtime_rate=rate,
-            outputs=outputs,
-            **{name: value for name, value in optional.items() if takes(paper.write_run, name)},
-            **extra,
+
+    def finish(entries: dict) -> dict:
+        summary.update(entries)
+        summary["outputs"] = list(outputs)
+        summary["wall_time_s"] = time.perf_counter() - start
+        summary["files"] = written_files(out)
+        save_summary(out / "summary.json", summary)
+        return summary
+
+    try:
+        save_scenario(out / "scenario.yaml", summary["configuration"])
+        rate = realtime_rate if live else 0.0
+        # the replay is saved by the paper's writer (``finish``), while the figures are drawn
+        save_the_replay = (
+            (lambda: save_replay(out / "replay.html", meshcat)) if "replay" in outputs else None
         )
-        if save_the_replay is not None and not takes(paper.write_run, "finish"):
-            save_the_replay()  # a writer that does not save it
-    else:
-        entries = write_single_run(
-            paper.simulate,
-            paper.report,
-            scenario,
-            out,
-            duration_s=duration_s,
-            meshcat=meshcat,
-            progress=progress,
-            realtime_rate=rate,
-            tracking=paper.tracking,
-            outputs=outputs,
-            analyses=paper.analyses,
-            background=background,
-            finish=save_the_replay,
-            **extra,
+        if paper.write_run is not None:
+            optional = {"background": background, "finish": save_the_replay}
+            entries = paper.write_run(
+                scenario,
+                out,
+                duration_s=duration_s,
+                meshcat=meshcat,
+                progress=progress,
+                log=log,
+                realtime_rate=rate,
+                outputs=outputs,
+                **{k: v for k, v in optional.items() if takes(paper.write_run, k)},
+                **extra,
+            )
+            if save_the_replay is not None and not takes(paper.write_run, "finish"):
+                save_the_replay()  # a writer that does not save it
+        else:
+            entries = write_single_run(
+                paper.simulate,
+                paper.report,
+                scenario,
+                out,
+                duration_s=duration_s,
+                meshcat=meshcat,
+                progress=progress,
+                realtime_rate=rate,
+                tracking=paper.tracking,
+                outputs=outputs,
+                analyses=paper.analyses,
+                background=background,
+                finish=save_the_replay,
+                **extra,
+            )
+    except KeyboardInterrupt as e:  # outside the simulation loop: building, writing files
+        return finish(
+            stopped_entries(
+                f"interrupted ({interruption(e)}) before its files "
+                "were all written (files lists those complete)"
+            )
         )
-    summary.update(entries)
-    summary["outputs"] = list(outputs)
-    summary["wall_time_s"] = time.perf_counter() - start
-    summary["files"] = sorted({p.name for p in out.iterdir()} - others) + ["summary.json"]
-    save_summary(out / "summary.json", summary)
-    return summary
+    except OutputError as e:
+        with contextlib.suppress(OutputError):
+            finish(stopped_entries(str(e), status="failed"))
+        raise
+    return finish(entries)
+
+
+def stopped_entries(cause: str, status: str = "interrupted") -> dict:
+    """The summary entries of a run stopped outside its simulation loop."""
+    return {"status": status, "failure": {"time_s": None, "cause": cause}}
+
+
+def written_files(folder: Path) -> list[str]:
+    """The files of ``folder`` the project wrote (its marker's list, those present), and
+    ``summary.json``."""
+    marker = read_marker(folder)
+    names = {n for n in (marker[1] if marker else []) if (folder / n).exists()}
+    return sorted(names - {"summary.json"}) + ["summary.json"]
 
 
 def save_scenario(path: Path, tree: dict) -> None:
@@ -365,9 +439,10 @@ def save_scenario(path: Path, tree: dict) -> None:
     ``drake-flight run RUN_DIR/scenario.yaml`` runs it again)."""
     import yaml
 
-    path.write_text(
+    write_file(
+        path,
         "# the resolved configuration of this run (drake-flight run this file runs it again)\n"
-        + yaml.safe_dump(tree, sort_keys=False)
+        + yaml.safe_dump(tree, sort_keys=False),
     )
 
 
@@ -376,45 +451,94 @@ def report_run(run_dir: Path | str, outputs: Any = ("figures", "replay")) -> lis
     ``replay``) from its folder's ``scenario.yaml`` (the resolved configuration),
     ``summary.json`` and ``log.npz``: the diagram is built again and the logged plant
     states are drawn, frame by frame, into a fresh Meshcat recording. Returns the files
-    written (listed in ``summary.json`` as well). A folder without them raises
-    ``ConfigError``."""
+    written (listed in ``summary.json`` as well). The folder is locked meanwhile (a run
+    writing it is refused). A folder without them, or with a damaged one, raises
+    ``ConfigError`` naming the file and what is wrong."""
     out = Path(run_dir)
     outputs = check_outputs(outputs, "outputs")
     if "log" in outputs:
         raise ConfigError("outputs", "figures and/or replay (the log is the run's)", "log")
     scenario, summary, logs, paper = load_run(out)
-    before = {p.name for p in out.iterdir()}
-    meshcat = new_meshcat() if "replay" in outputs else None
-    built = paper.build(scenario, meshcat=meshcat)
-    if "figures" in outputs:
-        paper.report(SimpleNamespace(logs=logs, built=built), scenario, out, figures=True)
-    if meshcat is not None:
-        record_logged_states(built, logs, meshcat, scenario.run.visualization.publish_period)
-        save_replay(out / "replay.html", meshcat)
-    written = sorted(p.name for p in out.iterdir() if p.name not in before) or [
-        p.name for p in out.iterdir() if p.suffix in (".png", ".html")
-    ]
-    summary["files"] = sorted(set(summary.get("files", [])) | set(written))
-    summary["outputs"] = sorted(set(summary.get("outputs", [])) | set(outputs))
-    save_summary(out / "summary.json", summary)
+    with OwnedFolder(out, "run", "RUN_DIR"), stopping_on_signals():
+        meshcat = new_meshcat() if "replay" in outputs else None
+        built = paper.build(scenario, meshcat=meshcat)
+        written = []
+        if "figures" in outputs:
+            before = set(written_files(out))
+            with damaged_log(out, paper):
+                paper.report(SimpleNamespace(logs=logs, built=built), scenario, out, figures=True)
+            written += sorted(set(written_files(out)) - before) or [
+                p.name for p in out.iterdir() if p.suffix == ".png"
+            ]
+        if meshcat is not None:
+            with damaged_log(out, paper):
+                record_logged_states(
+                    built, logs, meshcat, scenario.run.visualization.publish_period
+                )
+            save_replay(out / "replay.html", meshcat)
+            written.append("replay.html")
+        summary["files"] = written_files(out)
+        summary["outputs"] = sorted(set(summary.get("outputs", [])) | set(outputs))
+        save_summary(out / "summary.json", summary)
     return written
+
+
+@contextlib.contextmanager
+def damaged_log(out: Path, paper: Paper) -> Any:
+    """Within: a log whose signals are missing or of the wrong shape for ``paper``'s
+    figures raises ``ConfigError`` naming ``log.npz``, not a traceback."""
+    try:
+        yield
+    except (KeyError, IndexError, ValueError) as e:
+        raise ConfigError(
+            str(out / "log.npz"),
+            f"the signals a {paper.key} run logs",
+            f"{type(e).__name__}: {' '.join(str(e).split())[:80]}",
+        ) from e
 
 
 def load_run(run_dir: Path | str) -> tuple[Scenario, dict, dict, Paper]:
     """(scenario, summary, logs, paper) of a finished single run's folder, from its
     ``scenario.yaml`` (the resolved configuration), ``summary.json`` and ``log.npz``;
-    ``ConfigError`` for a folder without them or holding a grid of runs."""
+    ``ConfigError`` naming the file for a folder without them, a damaged one (not JSON,
+    not an npz archive, truncated, short signals), a summary of another paper than its
+    scenario, or a folder holding a grid of runs. A run that ended before it wrote its
+    summary (killed) is loaded with ``status`` ``incomplete``."""
     from drake_flight.core.config import load_scenario
 
     out = Path(run_dir)
-    if not all((out / name).is_file() for name in ("scenario.yaml", "summary.json", "log.npz")):
+    if not out.is_dir():
+        raise ConfigError("RUN_DIR", "a run's folder", str(run_dir))
+    missing = [n for n in ("scenario.yaml", "log.npz") if not (out / n).is_file()]
+    if missing:
         raise ConfigError(
             "RUN_DIR",
-            "a run folder with its scenario.yaml, summary.json and log.npz",
-            str(run_dir),
+            "a run folder with its scenario.yaml and log.npz (a run stopped before its "
+            "log was written has none: run it again)",
+            f"{out}: no {' and no '.join(missing)}",
         )
-    summary = json.loads((out / "summary.json").read_text())
-    scenario = load_scenario(out / "scenario.yaml")
+    try:
+        scenario = load_scenario(out / "scenario.yaml")
+    except ConfigError as e:
+        raise ConfigError(str(out / "scenario.yaml"), "a run's resolved scenario", str(e)) from e
+    if (out / "summary.json").exists():
+        try:
+            summary = load_summary(out / "summary.json")
+        except ValueError as e:
+            raise ConfigError(str(out / "summary.json"), "a run's summary", str(e)) from e
+    else:
+        summary = {
+            "scenario": scenario.name,
+            "paper": scenario.paper,
+            "status": "incomplete",
+            "failure": {"time_s": None, "cause": "the run ended before it wrote its summary"},
+        }
+    if summary.get("paper", scenario.paper) != scenario.paper:
+        raise ConfigError(
+            str(out / "summary.json"),
+            f"the summary of a {scenario.paper} run (as its scenario.yaml)",
+            summary.get("paper"),
+        )
     paper = get_paper(scenario.paper)
     if paper.write_run is not None and "runs" in (summary.get("results") or {}):
         raise ConfigError(
@@ -422,7 +546,11 @@ def load_run(run_dir: Path | str) -> tuple[Scenario, dict, dict, Paper]:
             f"a single run's folder (this one holds a grid: use {out / 'runs'}/<run>)",
             str(out),
         )
-    return scenario, summary, load_log(out / "log.npz"), paper
+    try:
+        logs = load_log(out / "log.npz")
+    except ValueError as e:
+        raise ConfigError(str(out / "log.npz"), "a run's log", str(e)) from e
+    return scenario, summary, logs, paper
 
 
 def record_logged_states(built: Any, logs: dict, meshcat: Any, frame_period_s: float) -> None:

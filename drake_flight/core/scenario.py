@@ -77,6 +77,10 @@ class RunConfig:
         default_factory=lambda: VisualizationConfig(publish_period=DEFAULT_PUBLISH_PERIOD_S)
     )
     limits: TrackingLimits = field(default_factory=TrackingLimits)
+    # A run whose log (in memory) or replay.html would be larger is refused before it
+    # starts, naming the estimate (MB; .inf, or the command line's --force, lifts it).
+    max_log_mb: float = 1000.0
+    max_replay_mb: float = 100.0
 
 
 def as_tree(value: Any) -> Any:
@@ -213,6 +217,11 @@ def validate_run(run: RunConfig, prefix: str = "run") -> None:
         value = getattr(run.limits, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
             raise ConfigError(f"{prefix}.limits.{name}", "a positive number, or .inf (off)", value)
+    for name in ("max_log_mb", "max_replay_mb"):
+        value = getattr(run, name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            raise ConfigError(f"{prefix}.{name}", "a positive size (MB), or .inf (no limit)", value)
+    validate_plant_config(run.plant, f"{prefix}.plant")
     for name in ("max_step_size", "accuracy"):
         check_positive(
             getattr(run.simulator, name), f"{prefix}.simulator.{name}", "a positive number"
@@ -226,6 +235,34 @@ def validate_run(run: RunConfig, prefix: str = "run") -> None:
             "a number >= 0",
             run.simulator.target_realtime_rate,
         )
+
+
+#: The values Drake accepts for ``MultibodyPlantConfig``'s named choices (checked here so a
+#: bad one is refused before the build, not by an assertion inside Drake).
+PLANT_CHOICES = {
+    "contact_model": ("point", "hydroelastic", "hydroelastic_with_fallback"),
+    "discrete_contact_approximation": ("", "tamsi", "sap", "similar", "lagged"),
+    "contact_surface_representation": ("triangle", "polygon"),
+}
+
+
+def validate_plant_config(plant: MultibodyPlantConfig, prefix: str = "run.plant") -> None:
+    """``ConfigError`` for a ``MultibodyPlantConfig`` entry Drake would reject when the
+    plant is built: its named choices, a penetration allowance and stiction tolerance
+    > 0, a near-rigid threshold >= 0 (the time step is checked by ``validate_run``)."""
+    for name, choices in PLANT_CHOICES.items():
+        if getattr(plant, name) not in choices:
+            shown = ", ".join(repr(c) for c in choices)
+            raise ConfigError(f"{prefix}.{name}", f"one of {shown}", getattr(plant, name))
+    check_positive(
+        plant.penetration_allowance, f"{prefix}.penetration_allowance", "a positive length (m)"
+    )
+    check_positive(
+        plant.stiction_tolerance, f"{prefix}.stiction_tolerance", "a positive speed (m/s)"
+    )
+    check_non_negative(
+        plant.sap_near_rigid_threshold, f"{prefix}.sap_near_rigid_threshold", "a number >= 0"
+    )
 
 
 def first_violation(

@@ -5,8 +5,11 @@ failure, divergence) stops it with a ``SimulationFailure`` naming the time and c
 and the logs recorded so far are kept.
 """
 
+import contextlib
+import signal
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 from typing import Any
@@ -16,7 +19,7 @@ from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import Context, Diagram
 
-from drake_flight.core.errors import SimulationFailure
+from drake_flight.core.errors import ConfigError, Interrupted, SimulationFailure, interruption
 from drake_flight.core.scenario import Scenario, first_violation
 
 
@@ -94,6 +97,61 @@ def progress_bar(total: float) -> Any:
     )
 
 
+@contextlib.contextmanager
+def stopping_on_signals() -> Iterator[None]:
+    """Within: SIGTERM (a job scheduler, ``docker stop``) and SIGHUP (a closed terminal)
+    raise ``core.errors.Interrupted``, a ``KeyboardInterrupt``, so they end a run as
+    Ctrl-C does (its logs and summary kept); the previous handlers are restored after.
+    Outside the main thread (where Python takes no signals) it does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum: int, frame: Any) -> None:
+        raise Interrupted(signum)
+
+    previous = {s: signal.signal(s, stop) for s in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+#: Bytes of ``replay.html`` per frame and body (Meshcat's recording), and its fixed part:
+#: measured on the hexarotor (0.1 kB per body and frame, 2.3 MB of viewer).
+REPLAY_BYTES_PER_BODY_FRAME, REPLAY_BASE_BYTES = 120, 2.5e6
+
+
+def check_output_size(built: Any, run: Any, duration_s: float, replay: bool) -> None:
+    """``ConfigError`` when ``duration_s`` of ``built``'s loggers at ``run.log_period_s``
+    would hold more than ``run.max_log_mb`` in memory, or its replay (one frame per
+    ``run.visualization.publish_period``) more than ``run.max_replay_mb``, naming the
+    estimate (``--force`` lifts both)."""
+    samples = duration_s / run.log_period_s + 1
+    width = sum(sink.get_input_port().size() for sink in built.loggers.values())
+    log_mb = samples * (width + 1) * 8 / 1e6
+    if log_mb > run.max_log_mb:
+        raise ConfigError(
+            "run.log_period_s",
+            f"a log of at most run.max_log_mb = {run.max_log_mb:g} MB ({samples:.3g} samples "
+            f"of {width} values are about {log_mb:.4g} MB; a longer period, or --force)",
+            run.log_period_s,
+        )
+    if replay:
+        frames = duration_s / run.visualization.publish_period + 1
+        bodies = built.plant.num_bodies()
+        replay_mb = (REPLAY_BASE_BYTES + frames * bodies * REPLAY_BYTES_PER_BODY_FRAME) / 1e6
+        if replay_mb > run.max_replay_mb:
+            raise ConfigError(
+                "run.visualization.publish_period",
+                f"a replay of at most run.max_replay_mb = {run.max_replay_mb:g} MB "
+                f"({frames:.3g} frames of {bodies} bodies are about {replay_mb:.4g} MB; a "
+                "longer period, --outputs without replay, or --force)",
+                run.visualization.publish_period,
+            )
+
+
 def run_simulator(
     *,
     diagram: Diagram,
@@ -159,15 +217,20 @@ def run_simulator(
                 bar.update(t - bar.n)
     except SimulationFailure as e:
         result.failure = e
-    except KeyboardInterrupt:  # Ctrl-C: stop here, keep what was logged
+    except KeyboardInterrupt as e:  # Ctrl-C, SIGTERM, SIGHUP: stop here, keep the logs
         result.failure = SimulationFailure(
-            context.get_time(), "interrupted (Ctrl-C)", status="interrupted"
+            context.get_time(), f"interrupted ({interruption(e)})", status="interrupted"
         )
     except Exception as e:  # noqa: BLE001 -- Drake wraps Python errors raised in callbacks
         message = " ".join(str(e).split())
         if len(message) > 400:
             message = message[:400] + " ..."
-        result.failure = SimulationFailure(context.get_time(), f"{type(e).__name__}: {message}")
+        cause = divergence_check(context) if divergence_check is not None else None
+        result.failure = (
+            SimulationFailure(context.get_time(), f"{cause} ({message[:200]})", status="diverged")
+            if cause
+            else SimulationFailure(context.get_time(), f"{type(e).__name__}: {message}")
+        )
     finally:
         result.wall_time_s = time.perf_counter() - start
         if bar is not None:
@@ -300,11 +363,13 @@ def simulate_scenario(
             checks.append(tracking_monitor(built, scenario, signals, tracking))
     if checks:
         options["on_progress"] = lambda context: [check(context) for check in checks]
+    duration_s = run.duration_s if duration_s is None else duration_s
+    check_output_size(built, run, duration_s, replay=built.meshcat is not None)
     if on_built is not None:
         on_built(built)
     result = simulate_built_robot(
         built,
-        duration_s=run.duration_s if duration_s is None else duration_s,
+        duration_s=duration_s,
         random_seed=run.random_seed,
         simulator_config=run.simulator,
         frame_period_s=run.visualization.publish_period,

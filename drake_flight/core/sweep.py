@@ -16,6 +16,7 @@ other in this process (no cluster to start).
 import csv
 import hashlib
 import html
+import io
 import itertools
 import json
 import logging
@@ -28,9 +29,11 @@ import numpy as np
 import yaml
 
 from drake_flight.core.config import load_scenario, read_yaml, scenario_tree
-from drake_flight.core.errors import ConfigError
+from drake_flight.core.errors import STOP_SIGNALS, ConfigError, Interrupted, OutputError
 from drake_flight.core.figures import readable, save_figure
+from drake_flight.core.folders import OwnedFolder, owned_subfolder, write_file
 from drake_flight.core.run import check_outputs, run
+from drake_flight.core.simulation import stopping_on_signals
 
 #: The override a sweep sets per seed.
 SEED_KEY = "run.random_seed"
@@ -49,13 +52,17 @@ def parse_grid(texts: Sequence[str]) -> dict[str, list]:
             )
         key, values = text.split("=", 1)
         try:
-            parsed = read_yaml(values)
+            parsed = read_yaml(values, f"--grid {key}")
             if not isinstance(parsed, list):
-                parsed = [read_yaml(v) for v in values.split(",")]
+                parsed = [read_yaml(v, f"--grid {key}") for v in values.split(",")]
         except yaml.YAMLError as e:
             raise ConfigError(f"--grid {key}", "YAML values", values) from e
         if not parsed:
             raise ConfigError(f"--grid {key}", "at least one value", values)
+        if key.strip() in grid:
+            raise ConfigError(
+                f"--grid {key.strip()}", "each key once (give all its values in one --grid)", text
+            )
         grid[key.strip()] = parsed
     return grid
 
@@ -79,6 +86,7 @@ def sweep_points(
     seeds: int = 1,
     scenario: str | Path | None = None,
     overrides: Sequence[str] = (),
+    progress: bool = False,
 ) -> list[dict]:
     """One dict per run: ``run_id`` (the readable grid values and seed, and a short hash
     of the resolved configuration), ``params`` {key: value}, ``seed``, ``key`` (that
@@ -90,7 +98,13 @@ def sweep_points(
         raise ConfigError("--seeds", f"1 when the grid sweeps {SEED_KEY} itself", seeds)
     keys = list(grid)
     points = []
-    for values in itertools.product(*(grid[k] for k in keys)):
+    combos = itertools.product(*(grid[k] for k in keys))
+    count = int(np.prod([len(grid[k]) for k in keys]))
+    if progress and scenario is not None and count * seeds > 50:  # ~10 ms a point
+        from tqdm import tqdm
+
+        combos = tqdm(combos, total=count, unit="point", desc="checking the grid")
+    for values in combos:
         for seed in range(seeds):
             params = dict(zip(keys, values))
             if SEED_KEY in params:
@@ -151,7 +165,9 @@ def run_point(
             summary = run(
                 scenario=loaded, out_dir=run_dir, progress=False, outputs=outputs, background=False
             )
-            failure = summary.get("failure")
+            failure = summary.get("failure") or {}
+            if summary["status"] == "interrupted":  # a signal: the sweep stops, no row
+                raise interruption_of(failure.get("cause", ""))
             row.update(
                 status=summary["status"],
                 message="" if not failure else f"t = {failure['time_s']:.4f} s: {failure['cause']}",
@@ -162,16 +178,35 @@ def run_point(
     except Exception as e:  # noqa: BLE001 -- a sweep reports, it does not stop
         row.update(status="error", message=f"{type(e).__name__}: {e}")
     row["wall_time_s"] = time.perf_counter() - start
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "row.json").write_text(json.dumps(row, default=float, indent=1))
+    try:  # run() made the folder; a point refused before it ran has none yet
+        owned_subfolder(run_dir.parent, run_dir.name, "run")
+        write_file(run_dir / "row.json", json.dumps(row, default=float, indent=1))
+    except (ConfigError, OutputError) as e:
+        row["message"] = f"{row.get('message', '')}; row.json not written: {e}".lstrip("; ")
     return row
+
+
+def interruption_of(cause: str) -> KeyboardInterrupt:
+    """The exception that stops a sweep whose point was interrupted with ``cause``."""
+    import signal
+
+    for name in STOP_SIGNALS:
+        if f"({name}" in cause and name.startswith("SIG"):
+            return Interrupted(getattr(signal, name))
+    return KeyboardInterrupt()
 
 
 def _completed(out_dir, point):
     """The row of a completed run of this very configuration (its hash is in the run
-    id), or None."""
+    id), or None: a point without a whole ``row.json`` (interrupted, killed, or one
+    whose row is damaged) is run again."""
     path = Path(out_dir) / "runs" / point["run_id"] / "row.json"
-    return json.loads(path.read_text()) if path.exists() else None
+    try:
+        row = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    ok = isinstance(row, dict) and row.get("run_id") == point["run_id"] and "status" in row
+    return row if ok and row["status"] != "interrupted" else None
 
 
 def sweep(
@@ -194,7 +229,7 @@ def sweep(
     out = Path(out_dir)
     outputs = check_outputs(outputs, "--outputs")
     load_scenario(scenario, list(overrides))  # validate the base first
-    points = sweep_points(grid, seeds, scenario, overrides)
+    points = sweep_points(grid, seeds, scenario, overrides, progress)
     invalid = [p for p in points if "invalid" in p]
     if invalid:
         first = invalid[0]
@@ -203,45 +238,70 @@ def sweep(
             f"valid values for every grid point ({len(invalid)} of {len(points)} invalid; "
             f"the first, {first['params']}: {first['invalid']})",
         )
-    out.mkdir(parents=True, exist_ok=True)
-    rows = {p["run_id"]: r for p in points if (r := _completed(out, p)) is not None}
-    todo = [p for p in points if p["run_id"] not in rows]
-    if todo and workers == 1 and not scheduler:
-        rows.update(_run_here(scenario, list(overrides), todo, out, progress, outputs))
-    elif todo:
-        rows.update(
-            _run_parallel(
-                scenario, list(overrides), todo, out, workers, scheduler, progress, outputs
-            )
-        )
-    ordered = [rows[p["run_id"]] for p in points]
-    write_results(out / "results.csv", ordered)
-    plot_sweep(ordered, list(grid), out)
-    write_index(out, ordered, outputs)
+    with OwnedFolder(out, "sweep"), stopping_on_signals():
+        owned_subfolder(out, "runs", "runs")
+        rows = {p["run_id"]: r for p in points if (r := _completed(out, p)) is not None}
+        todo = [p for p in points if p["run_id"] not in rows]
+        try:
+            if todo and workers == 1 and not scheduler:
+                _run_here(scenario, list(overrides), todo, out, progress, outputs, rows)
+            elif todo:
+                _run_parallel(
+                    scenario,
+                    list(overrides),
+                    todo,
+                    out,
+                    workers,
+                    scheduler,
+                    progress,
+                    outputs,
+                    rows,
+                )
+        except KeyboardInterrupt:  # Ctrl-C, SIGTERM, SIGHUP: the rows so far are kept
+            done = [rows[p["run_id"]] for p in points if p["run_id"] in rows]
+            write_results(out / "results.csv", done)
+            write_index(out, done, outputs)
+            raise
+        ordered = [rows[p["run_id"]] for p in points]
+        write_results(out / "results.csv", ordered)
+        plot_sweep(ordered, list(grid), out)
+        write_index(out, ordered, outputs)
     return ordered
 
 
-def _run_here(scenario, overrides, points, out, progress, outputs):
-    """The points one after the other in this process: {run_id: row}."""
+def _run_here(scenario, overrides, points, out, progress, outputs, rows):
+    """The points one after the other in this process, each row put in ``rows`` (by
+    run id) as it ends."""
     scenario = str(Path(scenario).resolve()) if Path(scenario).is_file() else str(scenario)
     if progress:
         from tqdm import tqdm
 
         points = tqdm(points, unit="run")
-    rows = {}
     for p in points:
         row = run_point(scenario, overrides, p, str(out.resolve()), tuple(outputs))
         rows[row["run_id"]] = row
-    return rows
 
 
-def _run_parallel(scenario, overrides, points, out, workers, scheduler, progress, outputs):
-    from dask.distributed import Client, LocalCluster, as_completed
+def _connect(scheduler, workers, progress):
+    """(client, cluster or None): a client of ``scheduler`` (``ConfigError`` naming
+    ``--scheduler`` when it does not answer within 10 s), or of a local cluster whose
+    worker processes ignore Ctrl-C (the sweep in the foreground stops them)."""
+    import signal
 
-    scenario = str(Path(scenario).resolve()) if Path(scenario).is_file() else str(scenario)
+    from dask.distributed import Client, LocalCluster
+
     if scheduler:
-        client, cluster = Client(scheduler), None
-    else:
+        try:
+            return Client(scheduler, timeout="10s"), None
+        except (OSError, TimeoutError, ValueError, TypeError) as e:
+            raise ConfigError(
+                "--scheduler",
+                "the address of a running Dask scheduler (tcp://HOST:PORT)",
+                f"{scheduler}: {' '.join(str(e).split())[:80]}",
+            ) from e
+    # a process started with SIGINT ignored keeps ignoring it (Python installs no handler)
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
         cluster = LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
@@ -249,13 +309,22 @@ def _run_parallel(scenario, overrides, points, out, workers, scheduler, progress
             dashboard_address=None,
             silence_logs=logging.ERROR if progress else logging.CRITICAL,
         )
-        client = Client(cluster)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    return Client(cluster), cluster
+
+
+def _run_parallel(scenario, overrides, points, out, workers, scheduler, progress, outputs, rows):
+    """The points on Dask workers, each row put in ``rows`` (by run id) as it ends."""
+    from dask.distributed import as_completed
+
+    scenario = str(Path(scenario).resolve()) if Path(scenario).is_file() else str(scenario)
+    client, cluster = _connect(scheduler, workers, progress)
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=len(points), unit="run")
-    rows = {}
     try:
         futures = [
             client.submit(
@@ -275,26 +344,30 @@ def _run_parallel(scenario, overrides, points, out, workers, scheduler, progress
             rows[row["run_id"]] = row
             if bar is not None:
                 bar.update(1)
+    except BaseException:  # stopped: the cluster is closed without its noise
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        raise
     finally:
         if bar is not None:
             bar.close()
         client.close()
         if cluster is not None:
             cluster.close()
-    return rows
 
 
 def write_results(path: Path | str, rows: list[dict]) -> None:
+    """``results.csv``: one row per run, every key any row has as a column."""
     columns = []
     for row in rows:
         columns += [k for k in row if k not in columns]
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=columns)
-        writer.writeheader()
-        for row in rows:
-            writer.writerow(
-                {k: json.dumps(v) if isinstance(v, (list, dict)) else v for k, v in row.items()}
-            )
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=columns)
+    writer.writeheader()
+    for row in rows:
+        writer.writerow(
+            {k: json.dumps(v) if isinstance(v, (list, dict)) else v for k, v in row.items()}
+        )
+    write_file(path, text.getvalue())
 
 
 def plot_sweep(
@@ -415,7 +488,9 @@ def write_index(out: Path | str, rows: list[dict], outputs: Sequence[str] = ("lo
         )
         or "none"
     )
-    (out / "index.html").write_text(f"""<!DOCTYPE html>
+    write_file(
+        out / "index.html",
+        f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>sweep: {len(rows)} runs</title>
 <style>body{{font:13px sans-serif}} table{{border-collapse:collapse}}
 td,th{{border:1px solid #ccc;padding:2px 6px}} th{{cursor:pointer;background:#eee}}
@@ -429,4 +504,5 @@ Summary plots: {plots}. Click a column header to sort.</p>
 </thead><tbody>
 {chr(10).join(lines)}
 </tbody></table></body></html>
-""")
+""",
+    )

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_flight.core.errors import ConfigError
+from drake_flight.core.folders import owned_subfolder
 from drake_flight.core.logs import save_log, save_summary
 from drake_flight.core.run import run_status, write_single_run
 from drake_flight.multirotor.diagram import simulate_multirotor
@@ -68,8 +69,7 @@ def write_run(
             meshcat=meshcat if i == 0 else None,
             progress=False,
         )
-        run_dir = out / "runs" / f"run_{i:02d}"
-        run_dir.mkdir(parents=True, exist_ok=True)
+        run_dir = owned_subfolder(owned_subfolder(out, "runs", "runs"), f"run_{i:02d}", "run")
         if "log" in outputs:
             save_log(run_dir / "log.npz", result.logs)
         metrics = multirotor_metrics(result.logs, section, result.built.vehicle)

@@ -180,11 +180,15 @@ def test_a_lean_run_then_report_gives_the_full_runs_files(tmp_path, scenario):
     lean, full = tmp_path / "lean", tmp_path / "full"
     common = [scenario, "--duration", "1", "--quiet"]
     assert main(["run", *common, "--outputs", "log", "--out", str(lean)]) == 0
-    assert {p.name for p in lean.iterdir()} == {"log.npz", "summary.json", "scenario.yaml"}
+    assert {p.name for p in lean.iterdir() if not p.name.startswith(".")} == {
+        "log.npz",
+        "summary.json",
+        "scenario.yaml",
+    }
     assert main(["report", str(lean), "--quiet"]) == 0
     assert main(["run", *common, "--out", str(full)]) == 0
-    written = {p.name for p in full.iterdir()}
-    assert {p.name for p in lean.iterdir()} == written
+    written = {p.name for p in full.iterdir() if not p.name.startswith(".")}
+    assert {p.name for p in lean.iterdir() if not p.name.startswith(".")} == written
     for name in written - {"log.npz", "summary.json", "scenario.yaml", "replay.html"}:
         assert (lean / name).read_bytes() == (full / name).read_bytes(), name
     sizes = [(folder / "replay.html").stat().st_size for folder in (lean, full)]

@@ -181,7 +181,7 @@ def test_a_run_folder_never_keeps_another_runs_files(tmp_path):
         )
         == 0
     )
-    names = {p.name for p in out.iterdir()}
+    names = {p.name for p in out.iterdir() if not p.name.startswith(".")}
     assert "fig4.png" not in names  # the hexarotor's figure is gone
     assert {"balancing.png", "stability.png", "log.npz", "my_notes.txt"} <= names
     assert summary(out)["scenario"] == "balancing_one_foot_stable"

@@ -14,6 +14,7 @@ from pydrake.multibody.tree import PrismaticJoint, SpatialInertia
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from drake_flight.core.errors import ConfigError
+from drake_flight.core.folders import write_file
 from drake_flight.core.registry import Paper
 from drake_flight.core.scenario import RunConfig
 from drake_flight.core.simulation import run_simulator
@@ -85,7 +86,7 @@ def simulate(*, scenario, duration_s=None, meshcat=None, progress=False, realtim
 def report(result, scenario, out_dir, figures=True):
     x = result.logs["state"][:, 0]
     if figures:
-        Path(out_dir, "toy.txt").write_text(f"final position {x[-1]:.6f} m\n")
+        write_file(Path(out_dir, "toy.txt"), f"final position {x[-1]:.6f} m\n")
     return {"final_error_m": float(abs(x[-1] - scenario.section.reference_m))}
 
 
