@@ -23,12 +23,13 @@ def load_log(path):
     not a readable ``.npz`` (truncated, another format) or holds no ``time``, or whose
     signals are not one row per sample."""
     try:
-        with np.load(path, allow_pickle=False) as data:
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):  # a plain .npy array
+            raise ValueError("a single array, not an archive of signals")
+        with data:
             logs = {k: data[k] for k in data.files}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as e:
         raise ValueError(f"{path}: not a readable log.npz ({' '.join(str(e).split())[:80]})") from e
-    except AttributeError as e:  # np.load of a plain .npy array: no .files
-        raise ValueError(f"{path}: not a log.npz archive (a single array)") from e
     time = logs.get("time")
     if time is None or time.ndim != 1:
         raise ValueError(f"{path}: no 1-D 'time' signal")

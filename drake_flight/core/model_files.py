@@ -22,7 +22,13 @@ MOVING_JOINT_TYPES = (
 
 def locked_model_text(model_path, keep):
     """(text, locked joint names) of a URDF or SDF file with every moving joint not in
-    ``keep`` made fixed (its axis and limits dropped); text is None if none was locked."""
+    ``keep`` made fixed (its axis and limits dropped); text is None if none was locked.
+    The text keeps the file's namespace prefixes (``drake:rotor_inertia``,
+    ``drake:gear_ratio``, ...: Drake reads them by prefix), so the kept joints keep
+    their drives."""
+    for _, (prefix, uri) in ET.iterparse(model_path, events=("start-ns",)):
+        if prefix:
+            ET.register_namespace(prefix, uri)
     tree = ET.parse(model_path)
     locked = []
     for joint in tree.getroot().iter("joint"):

@@ -458,8 +458,10 @@ def report_run(run_dir: Path | str, outputs: Any = ("figures", "replay")) -> lis
     outputs = check_outputs(outputs, "outputs")
     if "log" in outputs:
         raise ConfigError("outputs", "figures and/or replay (the log is the run's)", "log")
-    scenario, summary, logs, paper = load_run(out)
+    if not out.is_dir():
+        raise ConfigError("RUN_DIR", "a run's folder", str(run_dir))
     with OwnedFolder(out, "run", "RUN_DIR"), stopping_on_signals():
+        scenario, summary, logs, paper = load_run(out)
         meshcat = new_meshcat() if "replay" in outputs else None
         built = paper.build(scenario, meshcat=meshcat)
         written = []

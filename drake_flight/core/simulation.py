@@ -119,8 +119,10 @@ def stopping_on_signals() -> Iterator[None]:
 
 
 #: Bytes of ``replay.html`` per frame and body (Meshcat's recording), and its fixed part:
-#: measured on the hexarotor (0.1 kB per body and frame, 2.3 MB of viewer).
-REPLAY_BYTES_PER_BODY_FRAME, REPLAY_BASE_BYTES = 120, 2.5e6
+#: measured on the hexarotor (0.73 kB a frame for its 2 bodies, 2.3 MB of viewer).
+REPLAY_BYTES_PER_BODY_FRAME, REPLAY_BASE_BYTES = 400, 2.5e6
+#: Copies of the log a run holds in memory at once (the loggers' and the extracted one).
+LOG_COPIES = 2
 
 
 def check_output_size(built: Any, run: Any, duration_s: float, replay: bool) -> None:
@@ -130,7 +132,7 @@ def check_output_size(built: Any, run: Any, duration_s: float, replay: bool) -> 
     estimate (``--force`` lifts both)."""
     samples = duration_s / run.log_period_s + 1
     width = sum(sink.get_input_port().size() for sink in built.loggers.values())
-    log_mb = samples * (width + 1) * 8 / 1e6
+    log_mb = LOG_COPIES * samples * (width + 1) * 8 / 1e6
     if log_mb > run.max_log_mb:
         raise ConfigError(
             "run.log_period_s",
