@@ -239,7 +239,7 @@ def run_dir_command(sub, name, help, description):
 
 def main(argv=None):
     args = _parser().parse_args(argv)
-    from drake_flight.core.config import builtin_scenarios, load_scenario
+    from drake_flight.core.config import TOP_LEVEL_KEYS, builtin_scenarios, load_scenario
 
     if args.command == "list":
         import yaml
@@ -247,7 +247,7 @@ def main(argv=None):
         try:
             for name, path in builtin_scenarios().items():
                 tree = yaml.safe_load(path.read_text()) or {}
-                paper = next((k for k in tree if k not in ("name", "description", "run")), "")
+                paper = next((k for k in tree if k not in TOP_LEVEL_KEYS), "")
                 print(f"{name:38s} {paper:16s} {tree.get('description', '')}")
         except BrokenPipeError:  # e.g. piped into head
             sys.stderr.close()

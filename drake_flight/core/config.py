@@ -98,7 +98,7 @@ def read_yaml(text: str, where: str = "YAML") -> Any:
 
 
 #: Keys a scenario file may have besides its one paper section.
-TOP_LEVEL_KEYS = ("name", "description", "run", "faults")
+TOP_LEVEL_KEYS = ("name", "description", "run", "faults", "controller")
 
 
 @dataclass
@@ -203,10 +203,30 @@ def load_scenario(name_or_path: str | Path, overrides: Sequence[str] = ()) -> Sc
         raise ConfigError(where, "valid YAML", problem) from e
     except UnicodeDecodeError as e:
         raise ConfigError(str(path), "a UTF-8 scenario YAML file", str(e)) from e
+    relative_to_file(tree, path.parent)
     for text in overrides:
         keys, value = parse_override(text)
         tree = _apply_override(tree, keys, value, ".".join(keys))
-    return scenario_from_tree(tree, default_name=path.stem)
+    return scenario_from_tree(tree, default_name=path.stem, base_dir=path.parent)
+
+
+def relative_to_file(tree: Any, folder: Path) -> None:
+    """The file paths of a scenario tree (its paper's ``path_fields``, the controller
+    slot's ``file.py``) taken from the scenario file's ``folder`` where they are relative
+    and the file is there (in place; ``--set`` values stay relative to the working
+    directory)."""
+    if not isinstance(tree, dict):
+        return
+    for key, paper in papers().items():
+        section = tree.get(key)
+        if not isinstance(section, dict):
+            continue
+        for name in paper.path_fields:
+            value = section.get(name)
+            if isinstance(value, str) and value and not Path(value).is_absolute():
+                beside = folder / value
+                if Path(value).suffix and beside.is_file():
+                    section[name] = str(beside.resolve())
 
 
 def _schema_fields(schema):
@@ -299,8 +319,13 @@ def _typed(schema, tree, field, defaults=None):
         ) from e
 
 
-def scenario_from_tree(tree: Any, default_name: str = "scenario") -> Scenario:
-    """Type and validate a YAML tree (dict) as a ``Scenario``."""
+def scenario_from_tree(
+    tree: Any, default_name: str = "scenario", base_dir: Path | None = None
+) -> Scenario:
+    """Type and validate a YAML tree (dict) as a ``Scenario`` (``base_dir``: the folder a
+    controller slot's ``file.py`` is relative to)."""
+    from drake_flight.core.contract import parse_slot
+
     known = papers()
     if not isinstance(tree, dict):
         raise ConfigError(
@@ -348,7 +373,10 @@ def scenario_from_tree(tree: Any, default_name: str = "scenario") -> Scenario:
         run=run,
         section=section,
         faults=sorted(faults, key=lambda f: f.time_s),
+        controller=parse_slot(tree.get("controller"), base_dir),
     )
+    if scenario.controller is not None and paper.contract is None:
+        raise ConfigError("controller", f"no controller slot: the {key} paper has none", "set")
     scenario.resolve()  # every check, and the paper's setup, once
     return scenario
 
@@ -364,4 +392,6 @@ def scenario_tree(scenario: Scenario) -> dict:
     }
     if scenario.faults:
         tree["faults"] = yaml.safe_load(yaml_dump_typed(_FaultList(scenario.faults)))["faults"]
+    if scenario.controller is not None:
+        tree["controller"] = scenario.controller.tree()
     return tree

@@ -64,6 +64,11 @@ class Paper:
     - ``signal_columns(built)``: {logged signal: its CSV headers, ``name.component
       [unit]``} for ``drake-flight export`` (``core.export``; the signals every paper
       logs, such as ``plant_state``, are the core's).
+    - ``path_fields``: the section's keys that name files (a vehicle or robot YAML, a
+      model file): relative ones are taken from the scenario file's folder when the file
+      is there, so a scenario and its files travel as one folder.
+    - ``contract``: ``fn(resolved) -> core.contract.ControllerContract``, the ports a
+      controller in the ``controller:`` slot must have (None: the paper has no slot).
     - ``live_panels``: the key signals of an interactive run's ``live.png``, a list of
       (y label, fn(logs) -> array); empty if the paper has no Meshcat controls (its
       ``build``/``simulate`` then take no ``operator``).
@@ -85,6 +90,8 @@ class Paper:
     key_results: tuple = ()
     live_panels: tuple = ()
     signal_columns: Callable = lambda built: {}
+    path_fields: tuple = ()
+    contract: Callable | None = None
     fault_kinds: dict = field(default_factory=dict)
     fault_targets: Callable = lambda resolved: {}
 

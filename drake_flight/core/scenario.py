@@ -114,6 +114,7 @@ class Scenario:
     run: RunConfig
     section: Any
     faults: list = field(default_factory=list)  # core.faults.Fault, in time order
+    controller: Any = None  # core.contract.ControllerSlot, or None: the paper's controller
     _resolved: Any = field(default=None, repr=False, compare=False)
     _checked: Any = field(default=None, repr=False, compare=False)
 

@@ -14,7 +14,7 @@ multirotors with generically tilted propellers.
 """
 
 from drake_flight.core.registry import Paper
-from drake_flight.multirotor import config, diagram, grid, report, rotor_drive
+from drake_flight.multirotor import config, contract, diagram, grid, report, rotor_drive
 
 PAPER = Paper(
     key="multirotor",
@@ -34,4 +34,6 @@ PAPER = Paper(
     random_sources=config.draws_random_numbers,
     fault_kinds=rotor_drive.ROTOR_FAULTS,
     fault_targets=config.fault_targets,
+    path_fields=("vehicle",),
+    contract=lambda resolved: contract.contract(resolved),
 )

@@ -30,12 +30,15 @@ from pydrake.systems.primitives import (
     ZeroOrderHold,
 )
 
+from drake_flight.core.contract import ControllerSetup, connect_present, make_controller
+from drake_flight.core.errors import ConfigError
 from drake_flight.core.model_files import add_model_file
 from drake_flight.core.quaternion import rpy_to_quat
 from drake_flight.core.scenario import Scenario
 from drake_flight.core.simulation import SimulationResult, simulate_scenario
 from drake_flight.core.state import STATE_SIZE, join_free_body_state, split_free_body_log
 from drake_flight.core.wiring import Wiring
+from drake_flight.multirotor.contract import contract, paper_controller
 from drake_flight.multirotor.interactive import operator_controls
 from drake_flight.multirotor.kernels import DIAGNOSTICS
 from drake_flight.multirotor.law import ZeroMomentLaw
@@ -48,7 +51,6 @@ from drake_flight.multirotor.rotor_drive import (
     make_thrust_command,
 )
 from drake_flight.multirotor.sdf import vehicle_sdf
-from drake_flight.multirotor.systems import ContinuousZeroMomentController, ZeroMomentController
 from drake_flight.multirotor.vehicle import VehicleConfig, rotor_arrays, rotor_frame_rotation
 
 
@@ -58,11 +60,12 @@ class MultirotorDiagram:
 
     diagram: Any
     plant: Any
-    controller: ZeroMomentController | ContinuousZeroMomentController
+    controller: Any  # the controller block (the paper's ZeroMomentController by default)
     vehicle: Any
     loggers: dict = field(default_factory=dict)  # log name -> VectorLogSink
     initial_state: np.ndarray | None = None  # plant state (13,)
-    initial_controller_state: tuple | None = None  # (q_d, f)
+    initial_controller_state: tuple | None = None  # the paper's (q_d, f) at t = 0
+    initial_command: np.ndarray | None = None  # u(0) the sensor/ESC buffers hold
     meshcat: Any = None  # the Meshcat drawn into, or None
     held_blocks: list = field(default_factory=list)  # sampling/delay/ESC blocks to pre-fill
     motor: Any = None  # the motor block (its speed state is pre-set), or None
@@ -245,34 +248,31 @@ def add_rotor_faults(
     applied = block.GetOutputPort("applied")
     wiring.log(applied_rotor_command=applied)
     if controller is not None and any(f.controller_knows for f in faults):
+        if not controller.HasInputPort("rotor_health"):
+            raise ConfigError(
+                "faults.controller_knows",
+                "a controller with the optional input rotor_health (this one has none: "
+                "set controller_knows: false)",
+                True,
+            )
         health = block.GetOutputPort("rotor_health")
         wiring.connect(health, controller.GetInputPort("rotor_health"))
         wiring.log(rotor_health=health)
     return applied
 
 
-def make_controller(
-    setup: Any, section: Any
-) -> ZeroMomentController | ContinuousZeroMomentController:
-    """The section's controller: discrete at ``controller.period_s``, or continuous for a
-    period of 0; f(0) = ``initial_force_fraction`` m g, d* of the first phase."""
-    c, vehicle = section.controller, setup.vehicle
-    law, d0 = make_law(setup, c), section.phases[0].zero_moment_direction
-    f0 = c.initial_force_fraction * vehicle.mass_kg * law.g
-    if c.period_s > 0:
-        return ZeroMomentController(law=law, d_star=d0, period_s=c.period_s, initial_force_N=f0)
-    return ContinuousZeroMomentController(law=law, d_star=d0, initial_force_N=f0)
-
-
 def add_controller(wiring: Wiring, controller: Any, inputs: dict[str, OutputPort]) -> OutputPort:
-    """The controller reading ``inputs`` ({its input port: source}), its diagnostics and
-    state logged; returns its rotor-command port."""
+    """The controller (``multirotor.contract``) reading those of ``inputs`` ({its input
+    port: source}) it has, its optional diagnostics and state logged when it has them;
+    returns its rotor-command port."""
     wiring.add("controller", controller)
-    for name, port in inputs.items():
-        wiring.connect(port, controller.GetInputPort(name))
+    connect_present(wiring.builder, controller, inputs, required=("measured_state",))
     wiring.log(
-        diagnostics=controller.GetOutputPort("diagnostics"),
-        controller_state=controller.GetOutputPort("controller_state"),
+        **{
+            name: controller.GetOutputPort(name)
+            for name in ("diagnostics", "controller_state")
+            if controller.HasOutputPort(name)
+        }
     )
     return controller.GetOutputPort("rotor_command")
 
@@ -299,6 +299,7 @@ def build_multirotor_diagram(
     meshcat: Any = None,
     constant_command: bool = False,
     operator: Any = None,
+    controller: Callable[..., Any] | None = None,
 ) -> MultirotorDiagram:
     """Build the diagram of a multirotor ``Scenario`` (its ``multirotor`` section).
 
@@ -306,38 +307,55 @@ def build_multirotor_diagram(
     ``meshcat``: a Meshcat to draw into; ``constant_command``: a C++ source of the hover
     command u_bar m g instead of the controller (the benchmark's floor); ``operator``:
     ``make_source(controls)`` of ``core.interactive`` (live Meshcat or a recorded
-    session): the references and a rotor mask then come from the operator's controls."""
+    session): the references and a rotor mask then come from the operator's controls.
+    ``controller``: a factory ``f(setup: core.contract.ControllerSetup)`` returning a
+    system that meets ``multirotor.contract`` (default: the scenario's ``controller:``
+    slot, else the paper's ``ZeroMomentController``)."""
     setup, section = scenario.resolve(), scenario.section
     vehicle, c, nonideal = setup.vehicle, section.controller, section.nonidealities
     wiring = Wiring(scenario, meshcat=meshcat)
     model, body = add_vehicle(wiring, vehicle, section)
     propellers = add_propellers(wiring, vehicle, body)
-    controller = make_controller(setup, section)
+    x0, q_d0 = initial_states(section, initial_rpy_rad)
+    law = make_law(setup, c)  # the paper's model: the hover command, the buffers' u(0)
+    d0 = law.allocation(section.phases[0].zero_moment_direction).d_star
+    f0 = c.initial_force_fraction * vehicle.mass_kg * law.g
+    u0 = law.allocation(d0).u_bar * f0
     references, mask = add_references(wiring, section, setup, operator)
     feedback, held = add_feedback(wiring, model, nonideal, c.period_s)
+    system = None
     if constant_command:
-        law = controller.law
-        u_hover = law.allocation(controller.d_star).u_bar * vehicle.mass_kg * law.g
+        u_hover = law.allocation(d0).u_bar * vehicle.mass_kg * law.g
         command = wiring.add("constant_command", ConstantVectorSource(u_hover)).get_output_port()
     else:
-        command = add_controller(wiring, controller, {**references, "measured_state": feedback})
+        initial = {
+            "state": x0,
+            "desired_quaternion": q_d0,
+            "force_N": f0,
+            "zero_moment_direction": d0,
+        }
+        slot = controller if controller is not None else scenario.controller
+        cs = ControllerSetup(
+            scenario, setup, wiring.plant, model, c.period_s, contract(setup), initial
+        )
+        system = make_controller(slot, paper_controller, cs)
+        command = add_controller(wiring, system, {**references, "measured_state": feedback})
     wiring.log(rotor_command=command, state=wiring.plant.get_state_output_port(model))
     command, esc, motor = add_rotor_drive(wiring, command, vehicle, nonideal, c.period_s)
-    told = None if constant_command else controller
-    wiring.connect(add_rotor_faults(wiring, command, len(vehicle.rotors), mask, told), propellers)
+    wiring.connect(add_rotor_faults(wiring, command, len(vehicle.rotors), mask, system), propellers)
     # the vehicle at its start, seen from above (its rotors' plane), followed along its path
     span = 2 * max(np.linalg.norm(r.position_m) for r in vehicle.rotors)
     wiring.frame(section.initial_position_m, 0.75 * span, follow=body, view_from=(1.0, -0.8, 1.0))
     diagram, loggers = wiring.build(f"multirotor_{vehicle.name}")
-    x0, q_d0 = initial_states(section, initial_rpy_rad)
     return MultirotorDiagram(
         diagram=diagram,
         plant=wiring.plant,
-        controller=controller,
+        controller=system,
         vehicle=vehicle,
         loggers=loggers,
         initial_state=x0,
-        initial_controller_state=(q_d0, controller.initial_controller_state[4]),
+        initial_controller_state=(q_d0, f0),
+        initial_command=u0,
         meshcat=meshcat,
         held_blocks=held + ([esc] if esc is not None else []),
         motor=motor,
@@ -346,16 +364,12 @@ def build_multirotor_diagram(
 
 
 def set_initial_conditions(built: MultirotorDiagram, root_context: Context) -> None:
-    """Plant at rest at the initial pose; q_d(0) (``initial_desired_rpy_rad``, default
-    q(0)), f(0); sensor buffers pre-filled."""
+    """Plant at rest at the initial pose; sensor buffers and the ESC pre-filled with the
+    initial state and the paper's u(0) (the controller starts from its own default
+    state: the paper's q_d(0), f(0) were given to its factory)."""
     plant_context = built.plant.GetMyMutableContextFromRoot(root_context)
     built.plant.SetPositionsAndVelocities(plant_context, built.model_instance, built.initial_state)
-    q_d, f = built.initial_controller_state or (None, None)
-    if built.diagram.HasSubsystemNamed("controller"):
-        built.controller.set_controller_state(
-            built.controller.GetMyMutableContextFromRoot(root_context), q_d=q_d, f=f
-        )
-    u0 = built.controller.law.allocation(built.controller.d_star).u_bar * f
+    u0 = built.initial_command
     for block in built.held_blocks:
         if isinstance(block, Esc):
             block.set_speed_command(root_context, block.speed_command(u0))

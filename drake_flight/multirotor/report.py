@@ -18,9 +18,15 @@ ATTITUDE_TOLERANCE_RAD = np.deg2rad(2.0)
 
 
 def reference_quaternion(logs):
-    """q_r where k_q > 0 (phase with orientation reference), else q_d (as in Fig. 4)."""
+    """q_r where k_q > 0 (phase with orientation reference), else q_d (as in Fig. 4; NaN
+    for a controller without a ``controller_state`` output)."""
     use_ref = logs["orientation_gain"][:, 0] > 0
-    return np.where(use_ref[:, None], logs["reference_orientation"], logs["desired_quaternion"])
+    q_d = logs.get("desired_quaternion", np.full_like(logs["reference_orientation"], np.nan))
+    return np.where(use_ref[:, None], logs["reference_orientation"], q_d)
+
+
+#: What a panel of Fig. 4 says when the controller does not give its signal.
+NOT_GIVEN = "not given by this controller\n(no optional {port} output)"
 
 
 def multirotor_metrics(logs, scenario, vehicle):
@@ -60,8 +66,22 @@ def multirotor_metrics(logs, scenario, vehicle):
     out["min_commanded_rotor_speed_rad_s"] = float(speed_cmd.min())
     out["esc_range_rad_s"] = [vehicle.min_rotor_speed_rad_s, vehicle.max_rotor_speed_rad_s]
     out["final_position_error_m"] = float(e_p[-1])
-    out["final_f_over_mg"] = float(logs["f"][-1, 0] / (vehicle.mass_kg * GRAVITY))
+    if "f" in logs:  # a controller with the optional controller_state output
+        out["final_f_over_mg"] = float(logs["f"][-1, 0] / (vehicle.mass_kg * GRAVITY))
     return out
+
+
+def _not_given(ax, port):
+    ax.text(
+        0.5,
+        0.5,
+        NOT_GIVEN.format(port=port),
+        transform=ax.transAxes,
+        ha="center",
+        va="center",
+        fontsize=9,
+        color="0.4",
+    )
 
 
 def _phase_lines(ax, scenario):
@@ -93,7 +113,7 @@ def plot_fig4(logs, scenario, vehicle, path=None, title="zero-moment-direction c
     ax.legend(ncol=3, fontsize=8)
     panels = [
         (
-            logs["attitude_error"],
+            logs.get("attitude_error"),
             [
                 r"\eta_\Delta",
                 r"\epsilon_{\Delta,x}",
@@ -102,20 +122,26 @@ def plot_fig4(logs, scenario, vehicle, path=None, title="zero-moment-direction c
             ],
             r"$q_\Delta$",
         ),
-        (logs["angular_velocity_error"], ["x", "y", "z"], r"$\omega_\Delta$ [rad/s]"),
+        (logs.get("angular_velocity_error"), ["x", "y", "z"], r"$\omega_\Delta$ [rad/s]"),
         (logs["position"] - logs["reference_position"], ["x", "y", "z"], r"$e_p$ [m]"),
         (logs["velocity"], ["x", "y", "z"], r"$e_v$ [m/s]"),
     ]
     for ax, (data, names, ylabel) in zip(axes[2:6], panels):
+        ax.set_ylabel(ylabel)
+        if data is None:
+            _not_given(ax, "diagnostics")
+            continue
         for i in range(data.shape[1]):
             ax.plot(t, data[:, i], color=colors[i], label=f"${names[i]}$")
-        ax.set_ylabel(ylabel)
         ax.legend(ncol=4, fontsize=8)
     ax = axes[6]
-    ax.plot(t, logs["f"][:, 0], color="k", label="$f$")
-    ax.axhline(vehicle.mass_kg * GRAVITY, color="k", ls="--", lw=1, label="$mg$")
     ax.set_ylabel("f [N]")
-    ax.legend(fontsize=8)
+    if "f" in logs:
+        ax.plot(t, logs["f"][:, 0], color="k", label="$f$")
+        ax.axhline(vehicle.mass_kg * GRAVITY, color="k", ls="--", lw=1, label="$mg$")
+        ax.legend(fontsize=8)
+    else:
+        _not_given(ax, "controller_state")
     ax = axes[7]
     speeds = logs["rotor_speed"] / (2 * np.pi)
     for i in range(speeds.shape[1]):

@@ -57,14 +57,20 @@ class _ZeroMomentPorts(LeafSystem):
     """The input ports both controllers share, their defaults and the law's checks."""
 
     def __init__(
-        self, law: ZeroMomentLaw, d_star: np.ndarray, initial_force_N: float | None
+        self,
+        law: ZeroMomentLaw,
+        d_star: np.ndarray,
+        initial_force_N: float | None,
+        initial_desired_quaternion: np.ndarray | None = None,
     ) -> None:
         super().__init__()
         self.law = law
         self.n = law.F.shape[1]
         self.d_star = law.allocation(d_star).d_star
         f0 = law.m * law.g / 2 if initial_force_N is None else float(initial_force_N)
-        self.initial_controller_state = np.concatenate([IDENTITY, [f0]])
+        q_d0 = IDENTITY if initial_desired_quaternion is None else initial_desired_quaternion
+        q_d0 = np.asarray(q_d0, float) / np.linalg.norm(q_d0)
+        self.initial_controller_state = np.concatenate([q_d0, [f0]])
         self._state_in = self.DeclareVectorInputPort("measured_state", STATE_SIZE)
         self._p_r_in = self.DeclareVectorInputPort("reference_position", 3)
         self._d_in = self.DeclareVectorInputPort("zero_moment_direction", 3)
@@ -110,8 +116,9 @@ class _ZeroMomentPorts(LeafSystem):
 class ZeroMomentController(_ZeroMomentPorts):
     """The discrete controller (ports: the module docstring): every ``period_s`` one
     compiled tick (``kernels.zero_moment_tick``), q_d advanced by the exact quaternion
-    exponential, f by Euler. ``initial_force_N``: f(0) (the paper uses m g / 2); set
-    q_d(0) with ``set_controller_state``."""
+    exponential, f by Euler. ``initial_force_N``: f(0) (the paper uses m g / 2);
+    ``initial_desired_quaternion``: q_d(0) (w, x, y, z; default identity), or set x_c
+    in a context with ``set_controller_state``."""
 
     def __init__(
         self,
@@ -120,8 +127,9 @@ class ZeroMomentController(_ZeroMomentPorts):
         d_star: np.ndarray,
         period_s: float = 0.002,
         initial_force_N: float | None = None,
+        initial_desired_quaternion: np.ndarray | None = None,
     ) -> None:
-        super().__init__(law, d_star, initial_force_N)
+        super().__init__(law, d_star, initial_force_N, initial_desired_quaternion)
         if not period_s > 0:
             raise ValueError(
                 "period_s must be positive (ContinuousZeroMomentController "
@@ -234,9 +242,14 @@ class ContinuousZeroMomentController(_ZeroMomentPorts):
     period_s = 0.0
 
     def __init__(
-        self, *, law: ZeroMomentLaw, d_star: np.ndarray, initial_force_N: float | None = None
+        self,
+        *,
+        law: ZeroMomentLaw,
+        d_star: np.ndarray,
+        initial_force_N: float | None = None,
+        initial_desired_quaternion: np.ndarray | None = None,
     ) -> None:
-        super().__init__(law, d_star, initial_force_N)
+        super().__init__(law, d_star, initial_force_N, initial_desired_quaternion)
         self._xc = self.DeclareContinuousState(BasicVector(self.initial_controller_state))
         self._law_output = self.DeclareCacheEntry(
             description="zero-moment law",
