@@ -5,6 +5,7 @@
                      [--outputs figures,replay,log] [--meshcat [--interactive] [--rate R]]
                      [--replay-controls LOG] [--quiet]
     drake-flight report RUN_DIR [--outputs figures,replay]
+    drake-flight compare RUN_DIR RUN_DIR ... --out DIR
     drake-flight sweep SCENARIO --grid KEY=V1,V2,... [--grid ...] [--seeds N]
                      [--duration S] [--outputs log] [--workers K] [--scheduler ADDRESS]
                      [--set KEY=VALUE ...] --out DIR
@@ -159,6 +160,18 @@ def _parser():
         "--out", type=Path, default=None, metavar="DIR", help="output folder (default RUN_DIR/csv)"
     )
     ex.add_argument("--quiet", action="store_true", help="no messages")
+    cp = sub.add_parser(
+        "compare",
+        help="compare finished runs of one paper (a table, overlay figures, an index)",
+        description="Compare finished runs of one paper (e.g. your controller and the "
+        "paper's on the same experiment): DIR/compare.md and compare.csv (each run's "
+        "controller, status and key results), DIR/compare.png (the paper's main signals "
+        "of every run on shared axes) and DIR/index.html (linking each run's figures "
+        "and replay).",
+    )
+    cp.add_argument("run_dirs", metavar="RUN_DIR", type=Path, nargs="+", help="run folders")
+    cp.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    cp.add_argument("--quiet", action="store_true", help="no messages")
     w = sub.add_parser(
         "sweep",
         help="run a grid of scenario variants in parallel (Dask)",
@@ -266,6 +279,8 @@ def main(argv=None):
         return _report(args, say)
     if args.command == "export":
         return _export(args, say)
+    if args.command == "compare":
+        return _compare(args, say)
     try:
         overrides = args.overrides + duration_override(args.duration)
         outputs = parse_outputs(args.outputs)
@@ -473,6 +488,20 @@ def _export(args, say):
         return 2
     folder = written[0].parent if written else args.out
     say(f"wrote {len(written)} CSV files (one per signal, units in the headers) in {folder}")
+    return 0
+
+
+def _compare(args, say):
+    from drake_flight.core.compare import compare_runs
+
+    try:
+        rows = compare_runs(args.run_dirs, args.out)
+    except ConfigError as e:
+        print(f"drake-flight: invalid comparison: {e}", file=sys.stderr)
+        return 2
+    for row in rows:
+        say(f"{row['run']}: {row['controller']}, {row['status']}")
+    say(f"wrote compare.md, compare.csv, compare.png and index.html in {args.out}")
     return 0
 
 
