@@ -14,6 +14,7 @@ nav:
       - Tilted multirotor (Michieletto 2020): papers/multirotor.md
       - Flying humanoid (Pucci 2017): papers/flying_humanoid.md
       - Balancing (Nava 2016): papers/balancing.md
+  - Your controller in the experiments: controllers.md
   - Robustness: robustness.md
   - Steer a run live: interactive.md
   - From Python and Jupyter: python.md

@@ -11,7 +11,7 @@
   figures; ``robustness``: the largest push; ``interactive``: Meshcat controls.
 """
 
-from drake_flight.balancing import config, diagram, report
+from drake_flight.balancing import config, contract, diagram, report
 from drake_flight.core.registry import Paper
 from drake_flight.humanoid.faults import PUSH
 
@@ -32,4 +32,6 @@ PAPER = Paper(
     tracking=report.tracking,
     key_results=("joint_error_norm_max_rad", "com_error_rms_m"),
     fault_kinds={"push": PUSH},
+    path_fields=("robot", "robot_model_file"),
+    contract=lambda scenario: contract.contract(scenario.resolve(), len(scenario.section.feet)),
 )

@@ -14,6 +14,7 @@ from pydrake.systems.framework import OutputPort
 from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_flight.balancing.config import BalancingSetup
+from drake_flight.balancing.contract import contract, paper_controller
 from drake_flight.balancing.interactive import operator_controls
 from drake_flight.balancing.model import BalancingModel
 from drake_flight.balancing.references import ComSinusoid, SteeredComSinusoid
@@ -27,7 +28,8 @@ from drake_flight.balancing.support import (
     sole_frame,
     weld_soles,
 )
-from drake_flight.balancing.systems import ContinuousMomentumBalancer, MomentumBalancer
+from drake_flight.balancing.systems import MomentumBalancer
+from drake_flight.core.contract import ControllerSetup, connect_present, make_controller
 from drake_flight.core.scenario import Scenario
 from drake_flight.core.simulation import SimulationResult, simulate_scenario
 from drake_flight.core.wiring import Wiring
@@ -42,9 +44,11 @@ class BalancingDiagram:
     diagram: Any
     plant: Any
     model_instance: Any
-    controller: MomentumBalancer | ContinuousMomentumBalancer
+    controller: Any  # the balancer (the paper's MomentumBalancer by default), or None
     robot: Any
-    model: BalancingModel  # on the controller's plant, for post-processing
+    model: BalancingModel  # the robot's floating-base model, for post-processing
+    feet: list = field(default_factory=list)  # the stance feet
+    joint_position_reference: np.ndarray | None = None  # q_j^d (rad): the standing posture
     loggers: dict = field(default_factory=dict)
     initial_state: np.ndarray | None = None  # the plant's (its model instance's) layout
     meshcat: Any = None  # the Meshcat drawn into, or None
@@ -135,33 +139,41 @@ def add_reference(
 
 def add_balancer(
     wiring: Wiring,
-    controller: MomentumBalancer,
+    controller: Any,
+    model: BalancingModel,
     section: Any,
     state: OutputPort,
     reference: OutputPort,
     operator_block: Any,
 ) -> OutputPort:
-    """The balancer reading the measured state (noise, dropouts) and the reference (and
-    the operator's law switch); returns its joint-torque port."""
+    """The balancer (``balancing.contract``) reading the measured state (noise, dropouts;
+    ``model``: the robot's floating-base model) and the reference (and the operator's law
+    switch, if it has that input), its optional outputs logged; returns its joint-torque
+    port."""
     wiring.add("balancer", controller)
     measured = measured_state(
-        wiring.builder, state, controller.model, section.sensor_noise, section.controller_period_s
+        wiring.builder, state, model, section.sensor_noise, section.controller_period_s
     )
-    wiring.connect(
-        wiring.measured(measured, section.controller_period_s), controller.GetInputPort("state")
-    )
-    wiring.connect(reference, controller.GetInputPort("com_reference"))
+    sources = {
+        "state": wiring.measured(measured, section.controller_period_s),
+        "com_reference": reference,
+    }
     if operator_block is not None:
-        wiring.connect(operator_block.GetOutputPort("law"), controller.GetInputPort("law"))
+        sources["law"] = operator_block.GetOutputPort("law")
+    connect_present(wiring.builder, controller, sources, required=("state", "com_reference"))
+    optional = ("contact_wrench", *(name for name, _ in MomentumBalancer.OUTPUTS))
     wiring.log(
-        contact_wrench=controller.GetOutputPort("contact_wrench"),
-        **{name: controller.GetOutputPort(name) for name, _ in controller.OUTPUTS},
+        **{
+            name: controller.GetOutputPort(name)
+            for name in optional
+            if controller.HasOutputPort(name)
+        }
     )
     return controller.GetOutputPort("joint_torque")
 
 
 def add_floating_state(
-    wiring: Wiring, setup: BalancingSetup, section: Any, model: Any, controller: MomentumBalancer
+    wiring: Wiring, setup: BalancingSetup, section: Any, model: Any, floating: BalancingModel
 ) -> tuple[OutputPort, np.ndarray]:
     """(the port of the robot's state as the controller's floating-base model holds it,
     the plant's initial state): the plant's own state port on the ground; in the rigid
@@ -169,30 +181,51 @@ def add_floating_state(
     plant_state = wiring.plant.get_state_output_port(model)
     if section.setup != "rigid":
         return plant_state, setup.initial_state
-    welded = WeldedSoleState(wiring.plant, model, setup.robot.config, controller.model)
+    welded = WeldedSoleState(wiring.plant, model, setup.robot.config, floating)
     floating = wiring.add("floating_state", FloatingStateOfWeldedRobot(welded))
     wiring.connect(plant_state, floating.get_input_port())
     return floating.get_output_port(), welded.welded_state(setup.initial_state)
 
 
 def build_balancing_diagram(
-    scenario: Scenario, *, meshcat: Any = None, zero_torque: bool = False, operator: Any = None
+    scenario: Scenario,
+    *,
+    meshcat: Any = None,
+    zero_torque: bool = False,
+    operator: Any = None,
+    controller: Callable[..., Any] | None = None,
 ) -> BalancingDiagram:
     """Build the diagram of a balancing ``Scenario``.
 
     ``operator``: ``make_source(controls)`` of ``core.interactive`` (live Meshcat or a
     recorded session): the CoM sinusoid, a push on the base and the law then come from
     the operator's controls (``balancing.interactive``). ``zero_torque``: the balancer's
-    torques replaced by a C++ zero source (the benchmark's floor)."""
+    torques replaced by a C++ zero source (the benchmark's floor). ``controller``: a
+    factory ``f(setup: core.contract.ControllerSetup)`` of a system meeting
+    ``balancing.contract`` (default: the scenario's ``controller:`` slot, else the
+    paper's ``MomentumBalancer``)."""
     setup, section = scenario.resolve(), scenario.section
     robot = setup.robot.config
     wiring = Wiring(scenario, meshcat=meshcat)
     model = add_stance(wiring, setup, section)
-    controller = make_balancer(setup, section)
-    state, initial_state = add_floating_state(wiring, setup, section, model, controller)
-    if wiring.plant.time_step() == 0:
-        controller = ContinuousMomentumBalancer(controller)
-    com0 = controller.model.compute(setup.standing_state, []).com
+    floating = BalancingModel(setup.robot.plant, setup.robot.instance, robot)
+    state, initial_state = add_floating_state(wiring, setup, section, model, floating)
+    initial = {
+        "state": setup.standing_state,
+        "joint_positions": setup.standing_state[floating.joint_q],
+    }
+    cs = ControllerSetup(
+        scenario,
+        setup,
+        wiring.plant,
+        model,
+        section.controller_period_s,
+        contract(setup, len(section.feet)),
+        initial,
+    )
+    slot = controller if controller is not None else scenario.controller
+    system = None if zero_torque else make_controller(slot, paper_controller, cs)
+    com0 = floating.compute(setup.standing_state, []).com
     reference, operator_block = add_reference(wiring, section, com0, operator)
     push = add_base_force(
         wiring.builder,
@@ -207,7 +240,7 @@ def build_balancing_diagram(
             "zero_torque", ConstantVectorSource(np.zeros(len(robot.joint_names())))
         ).get_output_port()
     else:
-        torque = add_balancer(wiring, controller, section, state, reference, operator_block)
+        torque = add_balancer(wiring, system, floating, section, state, reference, operator_block)
         wiring.log(joint_torque=torque)
     connect_joint_torques(wiring.builder, wiring.plant, model, robot, torque)
     wiring.log(state=state, com_reference=reference)
@@ -224,9 +257,11 @@ def build_balancing_diagram(
         diagram=diagram,
         plant=wiring.plant,
         model_instance=model,
-        controller=controller,
+        controller=system,
         robot=robot,
-        model=controller.model,
+        model=floating,
+        feet=list(section.feet),
+        joint_position_reference=initial["joint_positions"],
         loggers=loggers,
         initial_state=initial_state,
         meshcat=meshcat,
@@ -255,8 +290,11 @@ def balancing_signals(raw: dict, built: BalancingDiagram) -> dict:
     ``sole_motion`` (see ``sole_motion``)."""
     m = built.model
     logs, x = humanoid_signals(raw, m)
-    logs["joint_position_reference"] = np.tile(built.controller.q_d, (len(x), 1))
-    logs["sole_motion"] = sole_motion(m, x, built.controller.feet)
+    logs["joint_position_reference"] = np.tile(built.joint_position_reference, (len(x), 1))
+    logs["sole_motion"] = sole_motion(m, x, built.feet)
+    if "joint_error_norm" not in logs:  # a controller without that optional output
+        e = logs["joint_position"] - logs["joint_position_reference"]
+        logs["joint_error_norm"] = np.linalg.norm(e, axis=1)[:, None]
     return logs
 
 

@@ -21,10 +21,12 @@ def balancing_metrics(logs):
     e_q = logs["joint_error_norm"][:, 0]
     e_c = com_tracking_error(logs)
     early = e_q[(t > 0.5) & (t < 2.0)]
-    normal_forces = logs["contact_wrench"][t > 0][:, 2::6]
+    wrench = logs.get("contact_wrench", np.full((len(t), 6), np.nan))  # optional outputs
+    normal_forces = wrench[t > 0][:, 2::6]
+    momentum = logs.get("momentum_error", np.full((len(t), 6), np.nan))
     return {
-        "max_momentum_error": float(np.abs(logs["momentum_error"]).max()),
-        "final_momentum_error_norm": float(np.linalg.norm(logs["momentum_error"][-1])),
+        "max_momentum_error": float(np.abs(momentum).max()),
+        "final_momentum_error_norm": float(np.linalg.norm(momentum[-1])),
         "joint_error_norm_final_rad": float(e_q[-1]),
         "joint_error_norm_max_rad": float(e_q.max()),
         "joint_error_norm_growth": float(e_q[-1] / max(early.mean(), 1e-12))
@@ -37,7 +39,7 @@ def balancing_metrics(logs):
         "min_normal_force_N": float(normal_forces.min()) if normal_forces.size else 0.0,
         "max_sole_displacement_m": float(logs["sole_motion"][:, 0::2].max()),
         "max_sole_rotation_rad": float(logs["sole_motion"][:, 1::2].max()),
-        "qp_failures": int(logs["qp_failures"][-1, 1]),  # failed ticks in total
+        **({"qp_failures": int(logs["qp_failures"][-1, 1])} if "qp_failures" in logs else {}),
     }
 
 
@@ -63,9 +65,21 @@ def plot_balancing(logs, out_dir, title, joint_names=None, most=5, mass_kg=None)
             r"$\tilde H_{\omega z}$",
         ]
     ):
-        axes[0].plot(t, logs["momentum_error"][:, i], lw=1, label=name)
+        if "momentum_error" in logs:  # an optional output of the controller
+            axes[0].plot(t, logs["momentum_error"][:, i], lw=1, label=name)
     axes[0].set_ylabel("momentum error\n[kg m/s, kg m^2/s] (Fig. 1)")
-    axes[0].legend(ncol=6, fontsize=7)
+    if "momentum_error" in logs:
+        axes[0].legend(ncol=6, fontsize=7)
+    else:
+        axes[0].text(
+            0.5,
+            0.5,
+            "not given by this controller\n(no optional momentum_error output)",
+            transform=axes[0].transAxes,
+            ha="center",
+            va="center",
+            color="0.4",
+        )
     axes[1].plot(t, logs["joint_error_norm"][:, 0])
     axes[1].set_ylabel(r"$|q_j - q_j^d|$ [rad]" + "\n(Figs. 2-5)")
     error = logs["joint_position"] - logs["joint_position_reference"]
@@ -123,7 +137,9 @@ def plot_normal_forces(ax, logs, mass_kg=None):
     (dashed): the ground's on each foot (contact setup), else the total the CoM's motion
     implies, m (g + z_c'') (rigid setup: the welds' own forces are not reported)."""
     t = logs["time"]
-    commanded = logs["contact_wrench"][:, 2::6]
+    commanded = (
+        logs["contact_wrench"][:, 2::6] if "contact_wrench" in logs else np.zeros((len(t), 0))
+    )
     for k in range(commanded.shape[1]):
         line = ax.plot(t[1:], commanded[1:, k], label=f"foot {k + 1} commanded")[0]
         if "sole_normal_force" in logs:
@@ -142,7 +158,8 @@ def plot_normal_forces(ax, logs, mass_kg=None):
             t[1:], mass_kg * (GRAVITY + z_ddot[1:]), "k--", lw=1, label="m (g + z_c'') simulated"
         )
     ax.set_ylabel("normal force [N]")
-    ax.legend(fontsize=7, ncol=2)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, ncol=2)
 
 
 def plot_forced_response(forced, path, feet=1):
@@ -254,7 +271,7 @@ def signal_columns(built) -> dict:
     """CSV headers (``core.export``) of the signals a balancing run logs."""
     from drake_flight.core.export import XYZ, columns, per_foot
 
-    feet, joints = list(built.controller.feet), built.robot.joint_names()
+    feet, joints = list(built.feet), built.robot.joint_names()
     return {
         **humanoid_columns(built),
         "contact_wrench": columns(

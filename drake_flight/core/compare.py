@@ -98,8 +98,13 @@ def _overlay(runs: list, paper: Any, path: Path) -> str | None:
         return None
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(paper.live_panels), 1, figsize=(8, 2.6 * len(paper.live_panels)),
-                             sharex=True, squeeze=False)
+    fig, axes = plt.subplots(
+        len(paper.live_panels),
+        1,
+        figsize=(8, 2.6 * len(paper.live_panels)),
+        sharex=True,
+        squeeze=False,
+    )
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, (folder, _, summary, logs, _) in enumerate(runs):
         color = colors[i % len(colors)]
@@ -109,8 +114,13 @@ def _overlay(runs: list, paper: Any, path: Path) -> str | None:
             except KeyError:  # a controller without that optional signal
                 continue
             for j in range(values.shape[1]):
-                ax.plot(logs["time"], values[:, j], color=color, lw=1,
-                        label=f"{folder.name}: {controller_name(summary)}" if j == 0 else None)
+                ax.plot(
+                    logs["time"],
+                    values[:, j],
+                    color=color,
+                    lw=1,
+                    label=f"{folder.name}: {controller_name(summary)}" if j == 0 else None,
+                )
             ax.set_ylabel(label)
     for ax in axes[:, 0]:
         ax.grid(alpha=0.3)

@@ -41,6 +41,20 @@ class Port:
     meaning: str
 
 
+#: Units of the diagnostic outputs the humanoid controllers share, by name.
+DIAGNOSTIC_UNITS = {
+    "momentum": "kg m/s, kg m^2/s",
+    "momentum_reference": "kg m/s, kg m^2/s",
+    "momentum_error": "kg m/s, kg m^2/s",
+    "xi": "kg m, kg m^2",
+    "integral_term": "kg m, kg m^2",
+    "joint_error_norm": "rad",
+    "qp_status": "1 (1 solved, 0 failed)",
+    "qp_failures": "count (in a row, in total)",
+    "qp_iterations": "count",
+}
+
+
 @dataclass(frozen=True)
 class ControllerContract:
     """The ports of a paper's controller: ``inputs`` its diagram connects and ``outputs``
@@ -103,8 +117,8 @@ def check_controller(system: Any, contract: ControllerContract, field: str = FIE
     if problems:
         raise ConfigError(
             field,
-            f"a controller meeting the {contract.paper} contract (docs/controllers.md)",
-            "; ".join(problems),
+            f"a controller meeting the {contract.paper} contract (docs/controllers.md); "
+            f"this {type(system).__name__} has {'; '.join(problems)}",
         )
 
 

@@ -67,7 +67,7 @@ class Paper:
     - ``path_fields``: the section's keys that name files (a vehicle or robot YAML, a
       model file): relative ones are taken from the scenario file's folder when the file
       is there, so a scenario and its files travel as one folder.
-    - ``contract``: ``fn(resolved) -> core.contract.ControllerContract``, the ports a
+    - ``contract``: ``fn(scenario) -> core.contract.ControllerContract``, the ports a
       controller in the ``controller:`` slot must have (None: the paper has no slot).
     - ``live_panels``: the key signals of an interactive run's ``live.png``, a list of
       (y label, fn(logs) -> array); empty if the paper has no Meshcat controls (its

@@ -13,7 +13,7 @@
 """
 
 from drake_flight.core.registry import Paper
-from drake_flight.flying_humanoid import config, diagram, report, systems
+from drake_flight.flying_humanoid import config, contract, diagram, report, systems
 from drake_flight.humanoid.faults import PUSH
 
 PAPER = Paper(
@@ -33,4 +33,6 @@ PAPER = Paper(
     key_results=("final_com_error_m", "max_com_error_after_5s_m"),
     fault_kinds={**systems.JET_FAULTS, "push": PUSH},
     fault_targets=config.fault_targets,
+    path_fields=("robot", "robot_model_file"),
+    contract=lambda scenario: contract.contract(scenario.resolve()),
 )

@@ -19,11 +19,13 @@ from pydrake.systems.primitives import ConstantVectorSource
 from scipy.optimize import lsq_linear
 
 from drake_flight.core.constants import GRAVITY
+from drake_flight.core.contract import ControllerSetup, connect_present, make_controller
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.faults import of_kind
 from drake_flight.core.scenario import Scenario
 from drake_flight.core.simulation import SimulationResult, simulate_scenario
 from drake_flight.core.wiring import Wiring
+from drake_flight.flying_humanoid.contract import contract, paper_controller
 from drake_flight.flying_humanoid.interactive import operator_controls
 from drake_flight.flying_humanoid.model import (
     FlyingHumanoidModel,
@@ -46,7 +48,6 @@ from drake_flight.flying_humanoid.systems import (
 from drake_flight.humanoid.faults import add_base_force
 from drake_flight.humanoid.plant import (
     connect_joint_torques,
-    joint_limits,
     posed_context,
     thruster_frame_pose,
 )
@@ -60,7 +61,7 @@ class FlyingHumanoidDiagram:
     diagram: Any
     plant: Any
     model_instance: Any
-    controller: MomentumFlightController
+    controller: Any  # the flight controller (the paper's MomentumFlightController by default)
     torque_loop: JointVelocityTorqueLoop
     integrator: ThrustRateIntegrator
     robot: Any
@@ -104,16 +105,18 @@ def initial_conditions(
 
 def add_controllers(
     wiring: Wiring,
-    setup: Any,
-    section: Any,
+    scenario: Scenario,
     x0: np.ndarray,
     T0: np.ndarray,
     sim_model: FlyingHumanoidModel,
     known_faults: bool,
-) -> tuple[MomentumFlightController, JointVelocityTorqueLoop, ThrustRateIntegrator]:
-    """The momentum controller, the torque loop, the thrust integrator and the shared
-    model evaluation on the controller's own plant, reading the measured state; returns
-    (controller, torque loop, integrator)."""
+    factory: Callable[..., Any] | None = None,
+) -> tuple[Any, JointVelocityTorqueLoop, ThrustRateIntegrator]:
+    """The flight controller (``flying_humanoid.contract``: the scenario's slot, or
+    ``factory``, else the paper's momentum controller), the torque loop, the thrust
+    integrator and the shared model evaluation on the controller's own plant, reading the
+    measured state; returns (controller, torque loop, integrator)."""
+    setup, section = scenario.resolve(), scenario.section
     robot, c = setup.robot, section.controller
     lo = [t.min_thrust_N for t in robot.config.thrusters]
     hi = [t.max_thrust_N for t in robot.config.thrusters]
@@ -121,22 +124,18 @@ def add_controllers(
     def controller_model():  # each system evaluates it on its own scratch contexts
         return FlyingHumanoidModel(robot.plant, robot.instance, robot.config)
 
-    controller = wiring.add(
-        "controller",
-        MomentumFlightController(
-            model=controller_model(),
-            gains=setup.gains,
-            period_s=c.period_s,
-            integral_form=c.integral_form,
-            model_error_factor=c.model_error_factor,
-            posture_reference=x0[sim_model.joint_q],
-            min_thrust_N=lo,
-            max_thrust_N=hi,
-            joint_limits=joint_limits(wiring.plant, robot.config),
-            solver=c.solver,
-            max_qp_failure_ticks=c.max_qp_failure_ticks,
-        ),
+    initial = {"state": x0, "thrust_N": T0, "joint_positions": x0[sim_model.joint_q]}
+    cs = ControllerSetup(
+        scenario,
+        setup,
+        wiring.plant,
+        sim_model.model,
+        c.period_s,
+        contract(setup, len(x0)),
+        initial,
     )
+    slot = factory if factory is not None else scenario.controller
+    controller = wiring.add("controller", make_controller(slot, paper_controller, cs))
     loop = wiring.add(
         "torque_loop",
         JointVelocityTorqueLoop(
@@ -168,11 +167,12 @@ def add_controllers(
         c.period_s,
     )
     thrust = integrator.GetOutputPort("thrust")
-    for system in (controller, loop, quantities):
+    for system in (loop, quantities):
         wiring.connect(measured, system.GetInputPort("state"))
         wiring.connect(thrust, system.GetInputPort("thrust"))
-    for system in (controller, loop):
-        wiring.connect(quantities.get_output_port(), system.GetInputPort("quantities"))
+    wiring.connect(quantities.get_output_port(), loop.GetInputPort("quantities"))
+    sources = {"state": measured, "thrust": thrust, "quantities": quantities.get_output_port()}
+    connect_present(wiring.builder, controller, sources, required=("state",))
     wiring.connect(controller.GetOutputPort("thrust_rate"), integrator.GetInputPort("thrust_rate"))
     wiring.connect(
         controller.GetOutputPort("joint_velocity_reference"),
@@ -224,7 +224,7 @@ def add_jets(
     model: Any,
     thrust: OutputPort,
     mask: OutputPort | None,
-    controller: MomentumFlightController,
+    controller: Any,
     integrator: ThrustRateIntegrator,
 ) -> None:
     """The jets: the thrust state -> [``JetFaults``: the scenario's jet faults and an
@@ -248,7 +248,8 @@ def add_jets(
         wiring.log(applied_thrust=applied)
         if any(f.controller_knows for f in of_kind(wiring.faults, *JET_FAULTS)):
             known = faults.GetOutputPort("max_thrust")
-            wiring.connect(known, controller.GetInputPort("max_thrust"))
+            if controller.HasInputPort("max_thrust"):
+                wiring.connect(known, controller.GetInputPort("max_thrust"))
             wiring.connect(known, integrator.GetInputPort("max_thrust"))
             wiring.log(max_thrust=known)
     wiring.connect(applied, jets.get_command_input_port())
@@ -257,13 +258,20 @@ def add_jets(
 
 
 def build_flying_humanoid_diagram(
-    scenario: Scenario, *, meshcat: Any = None, operator: Any = None
+    scenario: Scenario,
+    *,
+    meshcat: Any = None,
+    operator: Any = None,
+    controller: Callable[..., Any] | None = None,
 ) -> FlyingHumanoidDiagram:
     """Build the diagram of a flying-humanoid ``Scenario``; returns its handles.
 
     ``operator``: ``make_source(controls)`` of ``core.interactive`` (live Meshcat or a
     recorded session): the CoM velocity reference, R_d's yaw and jet failures then come
-    from the operator's controls (``flying_humanoid.interactive``)."""
+    from the operator's controls (``flying_humanoid.interactive``). ``controller``: a
+    factory ``f(setup: core.contract.ControllerSetup)`` of a system meeting
+    ``flying_humanoid.contract`` (default: the scenario's ``controller:`` slot, else the
+    paper's ``MomentumFlightController``)."""
     setup, section = scenario.resolve(), scenario.section
     robot = setup.robot.config
     wiring = Wiring(scenario, meshcat=meshcat)
@@ -272,10 +280,16 @@ def build_flying_humanoid_diagram(
     sim_model = FlyingHumanoidModel(wiring.plant, model, robot)
     x0, T0, q0 = initial_conditions(sim_model, section, robot)
     known = any(f.controller_knows for f in of_kind(scenario.faults, *JET_FAULTS))
-    controller, loop, integrator = add_controllers(wiring, setup, section, x0, T0, sim_model, known)
+    controller, loop, integrator = add_controllers(
+        wiring, scenario, x0, T0, sim_model, known, controller
+    )
     reference, orientation, R_d, mask = add_references(wiring, section, robot, q0, operator)
-    wiring.connect(reference, controller.GetInputPort("com_reference"))
-    wiring.connect(orientation, controller.GetInputPort("orientation_reference"))
+    connect_present(
+        wiring.builder,
+        controller,
+        {"com_reference": reference, "orientation_reference": orientation},
+        required=("com_reference",),
+    )
     thrust = integrator.GetOutputPort("thrust")
     add_jets(wiring, robot, model, thrust, mask, controller, integrator)
     push = add_base_force(wiring.builder, wiring.plant, scenario.faults)
@@ -296,6 +310,7 @@ def build_flying_humanoid_diagram(
                 "joint_velocity_reference",
                 *(name for name, _ in MomentumFlightController.OUTPUTS),
             )
+            if controller.HasOutputPort(name)
         },
     )
     base = wiring.plant.GetBodyByName(robot.base_link, model)

@@ -34,7 +34,10 @@ def flying_humanoid_metrics(logs, scenario, robot, mass_kg, R_d_quaternion):
     t = logs["time"]
     e_c = com_tracking_error(logs)
     e_s = np.linalg.norm(logs["joint_velocity_reference"] - logs["joint_velocity"], axis=1)
-    h_w = np.linalg.norm(logs["momentum_error"][:, 3:6], axis=1)
+    nan = np.full(len(t), np.nan)  # a controller without the optional momentum_error
+    h_w = (
+        np.linalg.norm(logs["momentum_error"][:, 3:6], axis=1) if "momentum_error" in logs else nan
+    )
     starts = (
         [0.0] + [s for s in scenario.reference.switch_times_s if s < t[-1]]
         if scenario.reference.kind == "velocity_steps"
@@ -67,7 +70,7 @@ def flying_humanoid_metrics(logs, scenario, robot, mass_kg, R_d_quaternion):
         "thrust_to_weight_max": float((thrust.sum(axis=1) / (mass_kg * GRAVITY)).max()),
         "final_orientation_error_deg": float(np.rad2deg(angle[-1])),
         "max_orientation_error_after_5s_deg": float(np.rad2deg(angle[late].max())),
-        "qp_failures": int(logs["qp_failures"][-1, 1]),  # failed ticks in total
+        **({"qp_failures": int(logs["qp_failures"][-1, 1])} if "qp_failures" in logs else {}),
     }
 
 
@@ -78,7 +81,10 @@ def plot_flying_humanoid(logs, robot, mass_kg, R_d_quaternion, out_dir, orientat
     t = logs["time"]
     e_c = logs["com_position"] - logs["com_reference"]
     e_s = np.linalg.norm(logs["joint_velocity_reference"] - logs["joint_velocity"], axis=1)
-    h_w = np.linalg.norm(logs["momentum_error"][:, 3:6], axis=1)
+    nan = np.full(len(t), np.nan)  # a controller without the optional momentum_error
+    h_w = (
+        np.linalg.norm(logs["momentum_error"][:, 3:6], axis=1) if "momentum_error" in logs else nan
+    )
     second = (
         (
             np.rad2deg(orientation_error_angle(logs, R_d_quaternion)),
@@ -94,7 +100,7 @@ def plot_flying_humanoid(logs, robot, mass_kg, R_d_quaternion, out_dir, orientat
     axes[0].legend(fontsize=8)
     axes[1].plot(t, second[0])
     axes[1].set_ylabel(second[1])
-    if not orientation:  # |h^w| is held at zero to rounding when nothing disturbs it
+    if not orientation and "momentum_error" in logs:  # held at zero to rounding, undisturbed
         show_zero_to_rounding(axes[1], second[0], 1e-9)
     axes[2].plot(t, e_s)
     axes[2].set_ylabel(r"$|u_2^* - \dot s|$ [rad/s]")

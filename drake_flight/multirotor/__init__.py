@@ -35,5 +35,5 @@ PAPER = Paper(
     fault_kinds=rotor_drive.ROTOR_FAULTS,
     fault_targets=config.fault_targets,
     path_fields=("vehicle",),
-    contract=lambda resolved: contract.contract(resolved),
+    contract=lambda scenario: contract.contract(scenario.resolve()),
 )

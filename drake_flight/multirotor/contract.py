@@ -36,7 +36,7 @@ def contract(resolved: Any) -> ControllerContract:
                 "rotor_command",
                 n,
                 "(rad/s)^2",
-                "u_i = sigma_i |omega_i| omega_i per rotor, the vehicle YAML's order",
+                "u_i = sigma_i abs(omega_i) omega_i per rotor, the vehicle YAML's order",
             ),
         ),
         optional_inputs=(
