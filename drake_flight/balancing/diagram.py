@@ -173,7 +173,7 @@ def add_balancer(
 
 
 def add_floating_state(
-    wiring: Wiring, setup: BalancingSetup, section: Any, model: Any, floating: BalancingModel
+    wiring: Wiring, setup: BalancingSetup, section: Any, model: Any, floating_model: BalancingModel
 ) -> tuple[OutputPort, np.ndarray]:
     """(the port of the robot's state as the controller's floating-base model holds it,
     the plant's initial state): the plant's own state port on the ground; in the rigid
@@ -181,7 +181,7 @@ def add_floating_state(
     plant_state = wiring.plant.get_state_output_port(model)
     if section.setup != "rigid":
         return plant_state, setup.initial_state
-    welded = WeldedSoleState(wiring.plant, model, setup.robot.config, floating)
+    welded = WeldedSoleState(wiring.plant, model, setup.robot.config, floating_model)
     floating = wiring.add("floating_state", FloatingStateOfWeldedRobot(welded))
     wiring.connect(plant_state, floating.get_input_port())
     return floating.get_output_port(), welded.welded_state(setup.initial_state)

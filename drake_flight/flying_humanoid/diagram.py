@@ -280,18 +280,18 @@ def build_flying_humanoid_diagram(
     sim_model = FlyingHumanoidModel(wiring.plant, model, robot)
     x0, T0, q0 = initial_conditions(sim_model, section, robot)
     known = any(f.controller_knows for f in of_kind(scenario.faults, *JET_FAULTS))
-    controller, loop, integrator = add_controllers(
+    system, loop, integrator = add_controllers(
         wiring, scenario, x0, T0, sim_model, known, controller
     )
     reference, orientation, R_d, mask = add_references(wiring, section, robot, q0, operator)
     connect_present(
         wiring.builder,
-        controller,
+        system,
         {"com_reference": reference, "orientation_reference": orientation},
         required=("com_reference",),
     )
     thrust = integrator.GetOutputPort("thrust")
-    add_jets(wiring, robot, model, thrust, mask, controller, integrator)
+    add_jets(wiring, robot, model, thrust, mask, system, integrator)
     push = add_base_force(wiring.builder, wiring.plant, scenario.faults)
     if push is not None:
         wiring.log(base_force=push)
@@ -304,13 +304,13 @@ def build_flying_humanoid_diagram(
         com_reference=reference,
         joint_torque=loop.GetOutputPort("joint_torque"),
         **{
-            name: controller.GetOutputPort(name)
+            name: system.GetOutputPort(name)
             for name in (
                 "thrust_rate",
                 "joint_velocity_reference",
                 *(name for name, _ in MomentumFlightController.OUTPUTS),
             )
-            if controller.HasOutputPort(name)
+            if system.HasOutputPort(name)
         },
     )
     base = wiring.plant.GetBodyByName(robot.base_link, model)
@@ -320,7 +320,7 @@ def build_flying_humanoid_diagram(
         diagram=diagram,
         plant=wiring.plant,
         model_instance=model,
-        controller=controller,
+        controller=system,
         torque_loop=loop,
         integrator=integrator,
         robot=robot,
