@@ -273,6 +273,7 @@ def main(argv=None):
 
         logging.getLogger("drake").setLevel(logging.WARNING)
         logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        logging.getLogger("drake_flight").setLevel(logging.ERROR)  # the compile notice
     if args.command == "sweep":
         return _sweep(args, say)
     if args.command == "report":

@@ -10,6 +10,7 @@ plant and the diagram (``plant_state``, ``base_force``, ``fault_active``,
 
 import csv
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -135,6 +136,73 @@ def subsystem(diagram: Any, name: str) -> Any:
 def signal_columns(paper: Any, built: Any, scenario: Any) -> dict[str, list[str]]:
     """{signal: its headers} of a run's diagram: the shared signals and the paper's."""
     return {**shared_columns(built, scenario), **paper.signal_columns(built)}
+
+
+@dataclass
+class Signal:
+    """One logged signal with its names and units: ``values`` (N, k) sampled at ``time``
+    (N,, s), ``columns`` (the k component names) and ``units`` (one per component: ``1``
+    dimensionless, ``count`` a number of ticks)."""
+
+    name: str
+    time: np.ndarray
+    values: np.ndarray
+    columns: list[str]
+    units: list[str]
+
+    def to_dataframe(self) -> Any:
+        """A pandas DataFrame indexed by time, one column ``component [unit]`` each
+        (needs pandas: ``pip install "drake_flight[pandas]"``)."""
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError(
+                'Signal.to_dataframe needs pandas: pip install "drake_flight[pandas]"'
+            ) from e
+        index = pd.Index(self.time, name="time [s]")
+        names = [f"{c} [{u}]" for c, u in zip(self.columns, self.units)]
+        return pd.DataFrame(self.values, index=index, columns=names)
+
+
+def parse_header(header: str) -> tuple[str, str, str]:
+    """``'position.x [m]'`` -> ``('position', 'x', 'm')``."""
+    label, _, unit = header.rpartition(" [")
+    name, _, component = label.partition(".")
+    return name, component, unit.rstrip("]")
+
+
+def signals_of(logs: dict, headers: dict[str, list[str]]) -> dict[str, Signal]:
+    """{name: ``Signal``} of a run's logs (``time`` and (N, k) arrays) with their CSV
+    headers (``signal_columns``); signals without declared headers are left out."""
+    out = {}
+    for name, values in logs.items():
+        if name == "time" or name not in headers:
+            continue
+        parts = [parse_header(h) for h in headers[name]]
+        array = np.asarray(values).reshape(len(logs["time"]), -1)
+        out[name] = Signal(name, logs["time"], array, [p[1] for p in parts], [p[2] for p in parts])
+    return out
+
+
+def result_signals(result: Any, scenario: Any) -> dict[str, Signal]:
+    """The ``Signal``s of a ``SimulationResult`` of ``scenario`` (its ``built`` diagram
+    names the components)."""
+    from drake_flight.core.registry import get_paper
+
+    paper = get_paper(scenario.paper)
+    return signals_of(result.logs, signal_columns(paper, result.built, scenario))
+
+
+def run_signals(run_dir: Path | str) -> dict[str, Signal]:
+    """The ``Signal``s of a finished run's folder (its diagram built again from its
+    ``scenario.yaml`` for the names and units, as ``export_csv``)."""
+    from drake_flight.core.interactive import recorded_operator
+    from drake_flight.core.run import load_run
+
+    scenario, _, logs, paper = load_run(run_dir)
+    extra = {"operator": recorded_operator(logs)} if "operator_controls" in logs else {}
+    built = paper.build(scenario, **extra)
+    return signals_of(logs, signal_columns(paper, built, scenario))
 
 
 def write_signal_csv(path: Path, time: np.ndarray, values: np.ndarray, headers: list[str]) -> None:

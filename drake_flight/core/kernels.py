@@ -69,10 +69,47 @@ Vec3: TypeAlias = tuple[float, float, float] | np.ndarray
 Quat: TypeAlias = tuple[float, float, float, float] | np.ndarray
 
 
+#: Every kernel defined so far, by the package that defines it (``announce_compiling``).
+KERNELS: dict[str, list[str]] = {}
+_ANNOUNCED: set[str] = set()
+
+
 def kernel(fn: Callable) -> Any:
     """``fn`` compiled (no Python objects inside, no fast-math: IEEE results, so the
     compiled path matches its numpy reference to rounding), cached on disk."""
+    package = fn.__module__.split(".")[1] if fn.__module__.count(".") >= 1 else fn.__module__
+    KERNELS.setdefault(package, []).append(fn.__name__)
     return numba.njit(cache=True, nogil=True)(fn)
+
+
+def uncompiled_kernels(package: str) -> list[str]:
+    """The kernels of ``package`` (``multirotor``, ``core``, ...) with no machine code in
+    the on-disk cache yet (their first call compiles them)."""
+    cached = {path.name.split(".", 1)[1].rsplit("-", 1)[0] for path in cache_dir().rglob("*.nbi")}
+    return [name for name in KERNELS.get(package, []) if name not in cached]
+
+
+def announce_compiling(packages: Iterable[str] = ()) -> None:
+    """Say once per process (the ``drake_flight`` logger, at WARNING: on stderr unless
+    silenced, as ``--quiet`` does) when kernels of ``packages`` (a paper's: its entry
+    kernels, which compile the shared helpers they call into themselves; default every
+    package imported so far) are about to be compiled for this machine, which happens
+    once and takes a while."""
+    import logging
+
+    for package in list(packages) or list(KERNELS):
+        if package in _ANNOUNCED:
+            continue
+        _ANNOUNCED.add(package)
+        missing = uncompiled_kernels(package)
+        if missing:
+            logging.getLogger("drake_flight").warning(
+                "drake-flight: compiling %d %s kernels for this machine (once: later runs load "
+                "them from %s; up to a minute or more on 2 cores)",
+                len(missing),
+                package,
+                cache_dir(),
+            )
 
 
 def readonly(array: Any) -> np.ndarray:

@@ -33,6 +33,17 @@ class SimulationResult:
     wall_time_s: float = 0.0
     sim_time_s: float = 0.0
     built: Any = None  # the built diagram's handles (``simulate_scenario``)
+    scenario: Any = None  # the Scenario simulated (``simulate_scenario``)
+
+    @property
+    def signals(self) -> dict:
+        """{name: ``core.export.Signal``}: each logged signal with its component names
+        and units (``.columns``, ``.units``, ``.to_dataframe()`` with pandas)."""
+        from drake_flight.core.export import result_signals
+
+        if self.built is None or self.scenario is None:
+            raise ValueError("signals need the result of a paper's simulate (its diagram)")
+        return result_signals(self, self.scenario)
 
     @property
     def realtime_factor(self) -> float:
@@ -378,7 +389,7 @@ def simulate_scenario(
         **options,
     )
     result.logs = signals(result.logs)
-    result.built = built
+    result.built, result.scenario = built, scenario
     if live_panel is not None:
         live_panel.draw(result.logs)  # the whole run, once it has ended
     return result

@@ -33,6 +33,7 @@ from drake_flight.core.errors import STOP_SIGNALS, ConfigError, Interrupted, Out
 from drake_flight.core.figures import readable, save_figure
 from drake_flight.core.folders import OwnedFolder, owned_subfolder, write_file
 from drake_flight.core.run import check_outputs, run
+from drake_flight.core.scenario import Scenario
 from drake_flight.core.simulation import stopping_on_signals
 
 #: The override a sweep sets per seed.
@@ -211,21 +212,47 @@ def _completed(out_dir, point):
 
 def sweep(
     *,
-    scenario: str | Path,
+    scenario: str | Path | Scenario,
     grid: dict[str, list],
     out_dir: Path | str,
     seeds: int = 1,
-    workers: int = 2,
+    workers: int = 1,
     scheduler: str | None = None,
     overrides: Sequence[str] = (),
     progress: bool = True,
     outputs: Sequence[str] = ("log",),
 ) -> list[dict]:
     """Run the sweep; writes ``results.csv``, ``index.html`` and summary plots; returns
-    the rows. Every point is checked first: an invalid one raises ``ConfigError`` (its
-    field, value and grid point) and nothing runs. Each point writes ``outputs`` beside
-    its ``summary.json`` (default: its log only; ``drake-flight report`` draws a point's
-    figures and replay later)."""
+    the rows. ``scenario``: a built-in name, a YAML path, or a loaded ``Scenario`` (as
+    changed in code). Every point is checked first: an invalid one raises
+    ``ConfigError`` (its field, value and grid point) and nothing runs. Each point writes
+    ``outputs`` beside its ``summary.json`` (default: its log only; ``drake-flight
+    report`` draws a point's figures and replay later). ``workers``: 1 (the default from
+    Python) runs the points one after the other in this process; more start a local
+    Dask cluster of processes (a script then needs the ``if __name__ == "__main__":``
+    guard, as any multiprocessing code)."""
+    if isinstance(scenario, Scenario):
+        import tempfile
+
+        from drake_flight.core.run import save_scenario
+
+        scenario.resolve()  # checked as it is now
+        with tempfile.TemporaryDirectory(prefix="drake_flight_sweep_") as folder:
+            path = Path(folder) / f"{scenario.name}.yaml"
+            save_scenario(path, scenario_tree(scenario))
+            return sweep(
+                scenario=path,
+                grid=grid,
+                out_dir=out_dir,
+                seeds=seeds,
+                workers=workers,
+                scheduler=scheduler,
+                overrides=overrides,
+                progress=progress,
+                outputs=outputs,
+            )
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
+        raise ConfigError("workers", "a positive integer", workers)
     out = Path(out_dir)
     outputs = check_outputs(outputs, "--outputs")
     load_scenario(scenario, list(overrides))  # validate the base first

@@ -91,6 +91,9 @@ class Wiring:
     ``meshcat``: the Meshcat to draw into, or None."""
 
     def __init__(self, scenario: Scenario, *, meshcat: Any = None) -> None:
+        from drake_flight.core.kernels import announce_compiling
+
+        announce_compiling((scenario.paper,))  # a paper's first build compiles its kernels
         self.run, self.faults, self.meshcat = scenario.run, scenario.faults, meshcat
         self.builder = DiagramBuilder()
         self.plant, self.scene_graph = AddMultibodyPlant(self.run.plant, self.builder)
