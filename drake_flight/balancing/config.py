@@ -1,18 +1,21 @@
 """Typed config of a balancing scenario (Nava et al. 2016, Secs. III and V) and its
 resolution: the robot loaded once, the postural gains filled in, the standing state."""
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from drake_flight.balancing.law import (
     CLASSICAL_POSTURES,
+    DEFAULT_PERIOD_S,
+    DEFAULT_PSEUDO_INVERSE,
     PSEUDO_INVERSES,
     STABLE_POSTURES,
     VARIANTS,
     BalancingGains,
     ContactLimits,
+    with_posture_gains,
 )
 from drake_flight.core.errors import ConfigError
 from drake_flight.core.scenario import RunConfig, TrackingLimits, check_period_on_plant_steps
@@ -31,7 +34,6 @@ from drake_flight.humanoid.sensors import SensorNoise, validate_sensor_noise
 #: Postural gains of a robot whose YAML gives none (one value for every joint; ours: the
 #: paper gives none): K_bar_p (1/s^2), K_bar_d (1/s) of (23), or the classical law's
 #: K_p^j (N m/rad), K_d^j (N m s/rad) of (15c), numerically equal as in its Sec. V.
-DEFAULT_POSTURE_KP, DEFAULT_POSTURE_KD = [10.0], [6.3]
 
 
 @dataclass
@@ -62,7 +64,7 @@ class BalancingScenario:
     gains: BalancingGains = field(default_factory=BalancingGains)
     # Lambda^+ of (14): the paper's "moore_penrose" (default), "inertia_weighted" or
     # "least_acceleration" (see BalancingLaw.task_inverse and balancing.law's docstring)
-    pseudo_inverse: str = "moore_penrose"
+    pseudo_inverse: str = DEFAULT_PSEUDO_INVERSE
     # regularisation rho of the Moore-Penrose inverse, Lambda^T (Lambda Lambda^T + rho 1)^-1
     # (0: the exact one, the paper's; 0.01: the authors' code, pinvDamped(J_c M^-1 S, 0.01),
     # whose torques then miss (9): ~0.04 m/s^2 at the sole on the shipped model)
@@ -77,7 +79,7 @@ class BalancingScenario:
     # paper's runs by < 2 % (the swing's peak, the CoM error, the normal forces) and costs
     # a quarter as much; the paper's custom setup is continuous-time, the authors' iCub
     # controller ran at 10 ms
-    controller_period_s: float = 0.005
+    controller_period_s: float = DEFAULT_PERIOD_S
     # where the drives' reflected inertia (rotor inertia x gear ratio^2, the robot YAML's
     # drives) is modelled: "both" (simulated robot and controller's model), "plant" (the
     # robot has it, the controller's model does not: the authors' controller computed M
@@ -262,11 +264,7 @@ def resolve_balancing(s: BalancingScenario, prefix: str = "balancing") -> Balanc
     check_count(c.max_qp_failure_ticks, f"{prefix}.contact.max_qp_failure_ticks")
     if s.reference.axis not in (0, 1, 2):
         raise ConfigError(f"{prefix}.reference.axis", "0, 1 or 2", s.reference.axis)
-    gains = replace(
-        s.gains,
-        posture_kp=s.gains.posture_kp or robot.balancing_posture_kp or DEFAULT_POSTURE_KP,
-        posture_kd=s.gains.posture_kd or robot.balancing_posture_kd or DEFAULT_POSTURE_KD,
-    )
+    gains = with_posture_gains(s.gains, robot)
     x0 = standing_state(resolved, s)
     return BalancingSetup(
         robot=resolved, gains=gains, standing_state=x0, initial_state=kicked_state(resolved, x0, s)

@@ -70,6 +70,14 @@ def pinv_with_tolerance(A: np.ndarray, tolerance: float) -> np.ndarray:
     return (Vt[kept].T / sigma[kept]) @ U[:, kept].T
 
 
+#: The defaults a balancer block and a balancing scenario share (one source): the postural
+#: gains when neither the scenario nor the robot YAML gives them, Lambda^+'s form, the
+#: controller's period (s).
+DEFAULT_POSTURE_KP, DEFAULT_POSTURE_KD = [10.0], [6.3]
+DEFAULT_PSEUDO_INVERSE = "moore_penrose"
+DEFAULT_PERIOD_S = 0.005
+
+
 @dataclass
 class BalancingGains:
     """Gains of (11), (12), (15c), (23); diagonal entries.
@@ -308,3 +316,15 @@ class BalancingLaw:
         else:
             f, status = solve_qp(t)
         return t["a"] + t["T_f"] @ f, f, t["H_tilde"], t["H_star"], status
+
+
+def with_posture_gains(gains: BalancingGains, robot: Any) -> BalancingGains:
+    """``gains`` with empty postural gains filled from the robot YAML's
+    ``balancing_posture_kp``/``_kd`` (a ``RobotConfig``), else ``DEFAULT_POSTURE_KP``/``_KD``."""
+    from dataclasses import replace
+
+    return replace(
+        gains,
+        posture_kp=gains.posture_kp or robot.balancing_posture_kp or DEFAULT_POSTURE_KP,
+        posture_kd=gains.posture_kd or robot.balancing_posture_kd or DEFAULT_POSTURE_KD,
+    )

@@ -66,7 +66,24 @@ class BalancingModel:
             [plant.GetJointByName(j, model).velocity_start() for j in robot.joint_names()]
         )
         if sorted(self.joint_v) != list(range(6, self.nv)):
-            raise ValueError("every non-base velocity must be a controlled joint")
+            from pydrake.multibody.tree import JointIndex
+
+            controlled = set(self.joint_v)
+            others = [
+                f"{plant.GetModelInstanceName(j.model_instance())}:{j.name()}"
+                for j in (plant.get_joint(JointIndex(i)) for i in range(plant.num_joints()))
+                if j.num_velocities() > 0
+                and j.velocity_start() >= 6
+                and not controlled
+                & set(range(j.velocity_start(), j.velocity_start() + j.num_velocities()))
+            ]
+            raise ValueError(
+                "the balancer's model plant must hold the robot alone, its floating base and "
+                f"its controlled joints; it also moves {', '.join(others[:8]) or 'other bodies'}"
+                " (build the model on a plant of the robot, e.g. humanoid.resolve."
+                "robot_plant, and feed the block your plant's state of the robot's model "
+                "instance; or list those joints in the robot YAML's groups, or lock them)"
+            )
         self.feet = {f.name: plant.GetFrameByName(f.frame, model) for f in robot.feet}
         self.order = paper_order(self.nv, self.joint_v)  # nu = v[order], joints by group
         self._paper_rows_cols = np.ix_(self.order, self.order)

@@ -21,6 +21,8 @@ from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 from drake_flight.balancing import kernels
 from drake_flight.balancing.law import (
     CLASSICAL_POSTURES,
+    DEFAULT_PERIOD_S,
+    DEFAULT_PSEUDO_INVERSE,
     PSEUDO_INVERSES,
     STABLE_POSTURES,
     VARIANTS,
@@ -28,6 +30,7 @@ from drake_flight.balancing.law import (
     BalancingLaw,
     ContactLimits,
     sole_rows,
+    with_posture_gains,
 )
 from drake_flight.balancing.model import BalancingModel
 from drake_flight.core.constants import GRAVITY
@@ -68,9 +71,9 @@ class MomentumBalancer(LeafSystem):
         variant: str,
         feet: list[str],
         initial_state: ArrayLike,
-        period_s: float = 0.001,
+        period_s: float = DEFAULT_PERIOD_S,
         contact: ContactLimits | None = None,
-        pseudo_inverse: str = "least_acceleration",
+        pseudo_inverse: str = DEFAULT_PSEUDO_INVERSE,
         pseudo_inverse_damping: float = 0.0,
     ) -> None:
         super().__init__()
@@ -78,6 +81,16 @@ class MomentumBalancer(LeafSystem):
             raise ValueError(f"variant must be one of {VARIANTS}")
         if len(feet) not in (1, 2):
             raise ValueError("one foot (closed form) or two feet (QP (16)-(19))")
+        known = {f.name: f.frame for f in model.robot.feet}
+        for foot in feet:
+            if foot not in known:
+                frames = {frame: name for name, frame in known.items()}
+                hint = f" ({foot!r} is foot {frames[foot]!r}'s frame)" if foot in frames else ""
+                raise ValueError(
+                    f"feet: {foot!r} is not a foot of the robot YAML{hint}; its feet are "
+                    + ", ".join(f"{name!r} (frame {frame!r})" for name, frame in known.items())
+                )
+        gains = with_posture_gains(gains, model.robot)
         self.model, self.gains, self.variant, self.feet = model, gains, variant, list(feet)
         self.period_s = float(period_s)
         self.n = len(model.joint_v)

@@ -292,3 +292,92 @@ def test_the_tutorials_yaml_runs_as_printed(tmp_path):
         path.write_text(block)
         loaded = load_scenario(path, ["run.duration_s=0.2"])
         assert loaded.controller is not None
+
+
+def test_the_balancer_is_a_block_in_a_users_own_diagram_beside_another_free_body():
+    """Task 1 of a user: their own plant (the robot and a free box), the balancer built on
+    a plant of the robot alone, fed the robot's state by model instance; its torques at
+    t = 0 equal those it gives in the paper's experiment at the same state."""
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.multibody.tree import SpatialInertia, UnitInertia
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from drake_flight.balancing.diagram import build_balancing_diagram
+    from drake_flight.balancing.model import BalancingModel
+    from drake_flight.balancing.systems import MomentumBalancer
+    from drake_flight.humanoid.plant import add_robot, connect_joint_torques
+    from drake_flight.humanoid.resolve import robot_plant
+    from drake_flight.humanoid.robot import load_robot
+
+    scenario = load_scenario("balancing_two_feet_contact_stable")
+    x0 = scenario.resolve().standing_state  # the experiment's standing posture
+    paper = build_balancing_diagram(scenario)  # the paper's experiment, for comparison
+    paper_sim = Simulator(paper.diagram)
+    paper_context = paper_sim.get_mutable_context()
+    paper.plant.SetPositionsAndVelocities(
+        paper.plant.GetMyMutableContextFromRoot(paper_context), paper.model_instance, x0
+    )
+    paper_sim.Initialize()
+    balancer_context = paper.controller.GetMyContextFromRoot(paper_context)
+    reference = paper.controller.GetInputPort("com_reference").Eval(balancer_context)
+    expected = paper.controller.GetOutputPort("joint_torque").Eval(balancer_context)
+
+    robot, model_file = load_robot("icub_balancer")
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.005), builder)
+    instance = add_robot(plant, robot, model_file)
+    plant.AddRigidBody(
+        "box",
+        plant.AddModelInstance("box"),
+        SpatialInertia(2.0, np.zeros(3), UnitInertia.SolidCube(0.2)),
+    )
+    plant.Finalize()
+    balancer = builder.AddSystem(
+        MomentumBalancer(
+            model=BalancingModel(*robot_plant(robot, model_file), robot),
+            gains=scenario.section.gains,  # empty postural gains: the robot YAML's
+            variant="stable",
+            feet=["left", "right"],
+            initial_state=x0,
+            contact=scenario.section.contact,
+        )
+    )
+    builder.Connect(plant.get_state_output_port(instance), balancer.GetInputPort("state"))
+    com = builder.AddSystem(ConstantVectorSource(np.asarray(reference)))
+    builder.Connect(com.get_output_port(), balancer.GetInputPort("com_reference"))
+    connect_joint_torques(builder, plant, instance, robot, balancer.GetOutputPort("joint_torque"))
+    simulator = Simulator(builder.Build())
+    context = simulator.get_mutable_context()
+    plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(context), instance, x0)
+    simulator.Initialize()
+    mine = balancer.GetOutputPort("joint_torque").Eval(balancer.GetMyContextFromRoot(context))
+    assert np.abs(expected).max() > 1.0  # it holds the robot up
+    np.testing.assert_allclose(mine, expected, rtol=1e-6, atol=1e-6)
+    simulator.AdvanceTo(0.05)  # and it runs there, beside the falling box
+    assert np.isfinite(plant.GetPositions(plant.GetMyContextFromRoot(context))).all()
+
+
+def test_the_balancers_defaults_are_the_scenarios_and_its_errors_name_the_feet():
+    from drake_flight.balancing.config import BalancingScenario
+    from drake_flight.balancing.law import BalancingGains
+    from drake_flight.balancing.model import BalancingModel
+    from drake_flight.balancing.systems import MomentumBalancer
+    from drake_flight.humanoid.resolve import robot_plant
+    from drake_flight.humanoid.robot import load_robot
+
+    robot, model_file = load_robot("icub_balancer")
+    model = BalancingModel(*robot_plant(robot, model_file), robot)
+    x0 = load_scenario("balancing_two_feet_stable").resolve().standing_state
+    defaults = BalancingScenario()
+
+    block = MomentumBalancer(
+        model=model, gains=BalancingGains(), variant="stable", feet=["left"], initial_state=x0
+    )
+    assert block.period_s == defaults.controller_period_s
+    assert block.law.pseudo_inverse == defaults.pseudo_inverse
+    with pytest.raises(ValueError, match=r"'l_sole' is foot 'left'.s frame"):
+        MomentumBalancer(
+            model=model, gains=BalancingGains(), variant="stable", feet=["l_sole"], initial_state=x0
+        )
