@@ -276,12 +276,17 @@ def main(argv=None):
         logging.getLogger("drake_flight").setLevel(logging.ERROR)  # the compile notice
     if args.command == "sweep":
         return _sweep(args, say)
-    if args.command == "report":
-        return _report(args, say)
-    if args.command == "export":
-        return _export(args, say)
-    if args.command == "compare":
-        return _compare(args, say)
+    on_a_folder = {"report": _report, "export": _export, "compare": _compare}
+    if args.command in on_a_folder:
+        from drake_flight.core.errors import STOP_SIGNALS, interruption
+        from drake_flight.core.simulation import stopping_on_signals
+
+        try:
+            with stopping_on_signals():
+                return on_a_folder[args.command](args, say)
+        except KeyboardInterrupt as e:  # what was written is whole (core.folders)
+            print(f"drake-flight: {args.command} interrupted ({interruption(e)})", file=sys.stderr)
+            return STOP_SIGNALS[interruption(e)]
     try:
         overrides = args.overrides + duration_override(args.duration)
         outputs = parse_outputs(args.outputs)
@@ -494,12 +499,16 @@ def _export(args, say):
 
 def _compare(args, say):
     from drake_flight.core.compare import compare_runs
+    from drake_flight.core.errors import OutputError
 
     try:
         rows = compare_runs(args.run_dirs, args.out)
     except ConfigError as e:
         print(f"drake-flight: invalid comparison: {e}", file=sys.stderr)
         return 2
+    except OutputError as e:
+        print(f"drake-flight: {e.strerror}", file=sys.stderr)
+        return 1
     for row in rows:
         say(f"{row['run']}: {row['controller']}, {row['status']}")
     say(f"wrote compare.md, compare.csv, compare.png and index.html in {args.out}")

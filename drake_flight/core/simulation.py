@@ -6,6 +6,7 @@ and the logs recorded so far are kept.
 """
 
 import contextlib
+import re
 import signal
 import threading
 import time
@@ -106,6 +107,10 @@ def progress_bar(total: float) -> Any:
         unit="sim s",
         bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}]",
     )
+
+
+#: What Drake's and numpy's messages say when a value of the loop is NaN or infinite.
+NON_FINITE = re.compile(r"\bnan\b|non-?finite|not finite|\binf(inite|inity)?\b", re.IGNORECASE)
 
 
 @contextlib.contextmanager
@@ -239,6 +244,8 @@ def run_simulator(
         if len(message) > 400:
             message = message[:400] + " ..."
         cause = divergence_check(context) if divergence_check is not None else None
+        if cause is None and NON_FINITE.search(message):  # a NaN or inf met in the loop
+            cause = "a value in the loop became non-finite"
         result.failure = (
             SimulationFailure(context.get_time(), f"{cause} ({message[:200]})", status="diverged")
             if cause

@@ -596,3 +596,56 @@ def test_show_on_a_folder_that_is_not_a_run_is_one_line(tmp_path):
     proc = cli("show", str(tmp_path / "nowhere"), "--print")
     assert proc.returncode == 2
     one_line_error(proc, "RUN_DIR")
+
+
+def test_ctrl_c_in_a_terminal_stops_a_two_worker_sweep_in_one_line(tmp_path):
+    """Ctrl-C in a terminal reaches the whole process group (the sweep and its Dask
+    workers): one line, exit 130, no worker left behind."""
+    out = tmp_path / "sweep"
+    argv = _sweep_argv(out, "--quiet")
+    argv[argv.index("--workers") + 1] = "2"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "drake_flight.cli", *argv],
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + 180
+    while not list(out.glob("runs/*/scenario.yaml")) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(2.0)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    deadline = time.monotonic() + 15  # a worker's exit is reaped a moment later
+    while time.monotonic() < deadline:
+        left = subprocess.run(["pgrep", "-g", str(proc.pid), "-a"], capture_output=True, text=True)
+        if not left.stdout.strip():
+            break
+        time.sleep(0.5)
+    assert left.stdout.strip() == "", f"processes left in the group: {left.stdout}"
+
+
+def test_a_large_grid_shows_its_progress_while_it_is_checked(tmp_path):
+    values = ",".join(str(1.0 + 0.01 * i) for i in range(59)) + ",-1"  # the last is bad
+    proc = cli(
+        "sweep",
+        "hexarotor_three_phase_ideal",
+        "--grid",
+        f"multirotor.controller.gains.k_delta={values}",
+        "--out",
+        str(tmp_path / "s"),
+    )
+    assert proc.returncode == 2
+    assert "checking the grid" in proc.stderr and "60/60" in proc.stderr
+    assert not (tmp_path / "s").exists()  # refused before anything is written
+
+
+def test_a_value_that_turns_non_finite_in_the_loop_is_diverged(tmp_path):
+    out = tmp_path / "run"
+    argv = ["run", "hexarotor_three_phase_ideal", "--duration", "1", "--quiet"]
+    argv += ["--set", "multirotor.controller.gains.k_pp=1e300", "--outputs", "log"]
+    assert main([*argv, "--out", str(out)]) == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "diverged" and "non-finite" in summary["failure"]["cause"]
