@@ -96,21 +96,31 @@ def test_rotor_efficiency_and_stuck_rotor():
     assert np.all(logs["applied_rotor_command"][t >= 1.51, 3] != stuck**2)
 
 
-@pytest.mark.parametrize("knows", [False, True])
-def test_jet_capped_at_half_with_and_without_the_qp_knowing(knows):
-    result, status = simulate(
-        "flying_humanoid_sim1",
-        [],
-        [Fault(time_s=1.0, kind="jet_cap", target=3, value=[0.5], controller_knows=knows)],
-        3.0,
-    )
-    logs, t = result.logs, result.logs["time"]
-    cap = 0.5 * 100.0
-    assert np.all(logs["applied_thrust"][t > 1.0, 2] <= cap + 1e-9)
-    if knows:  # the QP and the integrator keep the thrust state within the cap
-        assert np.all(logs["thrust"][t > 1.02, 2] <= cap + 1e-6)
-        np.testing.assert_allclose(logs["max_thrust"][t > 1.0, 2], cap)
-    assert status["status"] in ("ok", "tracking_lost")  # an outcome, not a crash
+def test_jet_capped_at_half_with_and_without_the_qp_knowing():
+    """Foot jet 3 capped at 50 N from 1 s. Not told, the controller's thrust state (the
+    command, before the fault block) rises past the cap while the plant gets exactly
+    min(T, cap); told, the QP and the integrator keep the command within the cap, and the
+    CoM tracks better than untold."""
+    cap, final_error = 0.5 * 100.0, {}
+    for knows in (False, True):
+        result, status = simulate(
+            "flying_humanoid_sim1",
+            [],
+            [Fault(time_s=1.0, kind="jet_cap", target=3, value=[0.5], controller_knows=knows)],
+            3.0,
+        )
+        logs, t = result.logs, result.logs["time"]
+        after = t > 1.0
+        commanded, applied = logs["thrust"][after, 2], logs["applied_thrust"][after, 2]
+        np.testing.assert_array_equal(applied, np.minimum(commanded, cap))  # the plant's input
+        if knows:
+            assert commanded.max() <= cap + 1e-6
+            np.testing.assert_allclose(logs["max_thrust"][after, 2], cap)
+        else:
+            assert commanded.max() > cap + 10.0  # it asks for more than the jet gives
+        e_c = np.linalg.norm(logs["com_position"] - logs["com_reference"], axis=1)
+        final_error[knows] = e_c[-1]
+    assert final_error[True] < 0.5 * final_error[False], final_error
 
 
 def test_push_on_the_balancer_small_survives_large_does_not():

@@ -89,7 +89,9 @@ def test_local_sweep_with_failures_and_resume(tmp_path, capsys):
     assert failed["message"].startswith("t = ")
     ok = [r for r in rows if r["status"] == "ok"]
     assert ok[0]["final_position_error_m"] != ok[1]["final_position_error_m"]  # 2 seeds
-    assert float(ok[0]["final_position_error_m"]) >= 0 and float(ok[0]["wall_time_s"]) > 0
+    # 2 s into the take-off to 1 m: three quarters of the way (0.26 m left for both seeds)
+    assert all(0.1 < float(r["final_position_error_m"]) < 0.4 for r in ok)
+    assert float(ok[0]["wall_time_s"]) > 0
     run_dir = out / "runs" / ok[0]["run_id"]
     assert {"log.npz", "summary.json", "replay.html", "fig4.png", "row.json"} <= {
         p.name for p in run_dir.iterdir()

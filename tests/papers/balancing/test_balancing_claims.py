@@ -106,8 +106,11 @@ def test_two_feet_classical_drifts_stable_bounded_wrenches_feasible(setup):
             slack_t = (tilt + 1e-4) * np.linalg.norm(force, axis=1) + 1e-3
             f_z = force[:, 2]
             assert np.all(f_z >= 10.0 - slack_f)  # minimum normal force
-            tangential = np.hypot(force[:, 0], force[:, 1])
-            assert np.all(tangential <= 0.5 * f_z + (1 + 0.5) * slack_f)  # friction cone
+            # the pyramid the QP enforces, inscribed in the cone mu = 0.5: each tangential
+            # component within mu / sqrt 2 of f_z (the cone, |f_t| <= mu f_z, is looser)
+            pyramid = 0.5 / np.sqrt(2)
+            for i in (0, 1):
+                assert np.all(np.abs(force[:, i]) <= pyramid * f_z + (1 + pyramid) * slack_f)
             half_sole = 0.5 * np.array([0.07, 0.15]) / 2  # CoP limits: half the sole
             for i in (0, 1):  # (tau_x, tau_y) <= (half width, half length) f_z
                 assert np.all(np.abs(torque[:, i]) <= half_sole[i] * (f_z + slack_f) + slack_t)

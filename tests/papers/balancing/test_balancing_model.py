@@ -329,6 +329,25 @@ def sole_constraints(contact, feet, sole_rotations):
     return np.array(rows), np.array(bounds)
 
 
+def torque_map_from_the_paper(q, gains, q_d):
+    """(a, T_f) of tau*(f) = a + T_f f, (17)-(18), from the model quantities ``q``, the
+    paper's Moore-Penrose Lambda^+ and (23)'s K_p^j = K_bar_p N M_j, K_d^j = K_bar_d N M_j
+    (written here, not the law's)."""
+    L, n = q.lemma1, len(q_d)
+    J_bar_j, M_j = L.jacobian(q.J)[:, 6:], L.M_j
+    Lam = J_bar_j @ np.linalg.inv(M_j)
+    Lam_pinv = np.linalg.pinv(Lam)
+    N = np.eye(n) - Lam_pinv @ Lam
+    K_pj = np.broadcast_to(gains.posture_kp, n) * np.eye(n) @ N @ M_j
+    K_dj = np.broadcast_to(gains.posture_kd, n) * np.eye(n) @ N @ M_j
+    e_q = q.q_j - q_d
+    a = Lam_pinv @ (q.J @ np.linalg.solve(q.M, q.h) - q.J_dot_nu) + N @ (
+        q.h_bar[6:] - K_pj @ e_q - K_dj @ q.q_j_dot
+    )
+    T_f = -Lam_pinv @ q.J @ np.linalg.solve(q.M, q.J.T) - N @ J_bar_j.T
+    return a, T_f
+
+
 def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
     """QP (16)-(19) on a fixed state: the balancer's wrenches satisfy (16c), the friction
     pyramid (mu / sqrt 2 per component), the minimum normal force and the CoP limits, its
@@ -367,20 +386,7 @@ def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
         assert abs(force[1]) <= mu * force[2] + tol
         assert abs(torque[0]) <= cop * foot.width_m / 2 * force[2] + tol  # CoP along y
         assert abs(torque[1]) <= cop * foot.length_m / 2 * force[2] + tol  # CoP along x
-    # (17)-(18) from the model quantities, the paper's Moore-Penrose Lambda^+ and (23)'s
-    # K_p^j = K_bar_p N M_j, K_d^j = K_bar_d N M_j
-    L = q.lemma1
-    J_bar_j, M_j = L.jacobian(q.J)[:, 6:], L.M_j
-    Lam = J_bar_j @ np.linalg.inv(M_j)
-    Lam_pinv = np.linalg.pinv(Lam)
-    N = np.eye(c.n) - Lam_pinv @ Lam
-    K_pj = np.broadcast_to(gains.posture_kp, c.n) * np.eye(c.n) @ N @ M_j
-    K_dj = np.broadcast_to(gains.posture_kd, c.n) * np.eye(c.n) @ N @ M_j
-    e_q = q.q_j - c.q_d
-    a = Lam_pinv @ (q.J @ np.linalg.solve(q.M, q.h) - q.J_dot_nu) + N @ (
-        q.h_bar[6:] - K_pj @ e_q - K_dj @ q.q_j_dot
-    )
-    T_f = -Lam_pinv @ q.J @ np.linalg.solve(q.M, q.J.T) - N @ J_bar_j.T
+    a, T_f = torque_map_from_the_paper(q, gains, c.q_d)
     assert_allclose(a + T_f @ f, tau, atol=1e-8)
     C, d = sole_constraints(contact, built.robot.feet, q.sole_rotations)
     reg = contact.regularisation
@@ -697,7 +703,8 @@ def test_two_feet_qp_active_set_short_cut_equals_osqp(rng):
     assert np.all(C @ f_exact <= d + 1e-8 * (1 + np.abs(d).max()))
     assert_allclose((C @ f_exact)[active], d[active], atol=1e-8 * (1 + np.abs(d).max()))
     # the same problem with a wrong active set: none (the equality-only minimiser
-    # violates a row) or one inactive row more (its multiplier turns negative): refused
+    # violates a row) or one inactive row more: refused (here for the rows it then
+    # violates; a case refused on a multiplier's sign alone is in test_equations.py)
     H, g, A, b, C2, d2 = c.qp_problem(x, ref, np.zeros(3))
     assert_allclose(C2, C, atol=1e-12)
     assert_allclose(active_set_minimum(H, g, A, b, C2, d2, active), f_exact, atol=1e-12)
@@ -729,3 +736,70 @@ def test_compiled_qp_short_cut_matches_the_numpy_one(rng):
             assert_allclose(x, reference[0], rtol=0, atol=1e-10)
             assert np.array_equal(active, reference[1])
     assert accepted >= 15
+
+
+def test_two_feet_qp_where_friction_and_the_cop_box_bind(rng):
+    """A state where (16b) binds: friction 0.15 and a CoM acceleration of (0.5, 0.8, 0)
+    m/s^2 put one foot's lateral force on its pyramid (|f_y| = mu / sqrt 2 f_z) and both
+    feet's centres of pressure on the box. The balancer's wrenches meet ``sole_constraints``
+    (written here from the paper) with those rows active, and the KKT conditions of QP
+    (16) posed here: the cost's gradient is a combination of the equality rows and the
+    active rows with multipliers >= 0 (a least-squares fit of them leaves a residual within
+    1e-3 of the gradient's size: OSQP's accuracy at eps = 1e-6 is ~1e-4 of it), and
+    scipy's SLSQP reaches no lower cost (to 1e-6 relative). With the pyramid at mu instead
+    of mu / sqrt 2 the friction row is no longer met with equality."""
+    from scipy.optimize import minimize, nnls
+
+    from drake_flight.balancing.diagram import build_balancing_diagram
+    from drake_flight.core.config import load_scenario
+    from drake_flight.core.constants import E3_WRENCH as E3
+    from drake_flight.core.constants import GRAVITY
+
+    scenario = load_scenario(
+        "balancing_two_feet_stable", ["balancing.contact.friction_coefficient=0.15"]
+    )
+    built = build_balancing_diagram(scenario)
+    c, m, contact = built.controller, built.model, scenario.section.contact
+    x = built.model_state.copy()
+    com = m.compute(x, []).com
+    ref = np.concatenate([com, np.zeros(3), [0.5, 0.8, 0.0]])
+    tau, f, _, H_star, q, status = c.control(x, ref, np.zeros(3))
+    assert status == 1.0
+    C, d = sole_constraints(contact, built.robot.feet, q.sole_rotations)
+    scale = 1 + np.abs(d).max() + np.abs(f).max()
+    slack = d - C @ f
+    assert np.all(slack >= -1e-4 * scale)
+    active = slack <= 1e-4 * scale
+    mu = contact.friction_coefficient / np.sqrt(2)
+    lateral = [R.T @ f[6 * k : 6 * k + 3] for k, R in enumerate(q.sole_rotations)]
+    assert max(abs(w[1]) / w[2] for w in lateral) == pytest.approx(mu, rel=1e-3)  # friction
+    assert active[5:9].any() and active[16:20].any()  # a CoP limit on each foot
+    # the KKT conditions of QP (16) posed here
+    A_eq = np.hstack([contact_jacobian_base(p, q.com).T for p in q.sole_positions])
+    b_eq = H_star + q.mass * GRAVITY * E3
+    assert_allclose(A_eq @ f, b_eq, atol=1e-5 * scale)
+    reg = contact.regularisation
+    a, T_f = torque_map_from_the_paper(q, scenario.resolve().gains, c.q_d)
+    assert_allclose(a + T_f @ f, tau, atol=1e-7 * scale)
+    gradient = 2 * T_f.T @ (a + T_f @ f) + 2 * reg * f
+    # -gradient = A_eq^T nu + C_act^T lambda, lambda >= 0: nu free as nu+ - nu-
+    basis = np.hstack([A_eq.T, -A_eq.T, C[active].T])
+    weights, residual = nnls(basis, -gradient)
+    assert residual <= 1e-3 * np.linalg.norm(gradient), residual / np.linalg.norm(gradient)
+
+    def objective(g):
+        return np.sum((a + T_f @ g) ** 2) + reg * g @ g
+
+    solution = minimize(
+        objective,
+        f + rng.normal(size=12),
+        jac=lambda g: 2 * T_f.T @ (a + T_f @ g) + 2 * reg * g,
+        method="SLSQP",
+        constraints=[
+            {"type": "eq", "fun": lambda g: A_eq @ g - b_eq, "jac": lambda g: A_eq},
+            {"type": "ineq", "fun": lambda g: d - C @ g, "jac": lambda g: -C},
+        ],
+        options={"ftol": 1e-12, "maxiter": 1000},
+    )
+    assert solution.success
+    assert objective(f) <= objective(solution.x) * (1 + 1e-6) + 1e-9

@@ -270,7 +270,10 @@ def test_simulation_1_converges():
     assert e_c[(t > 6) & (t < 10)].max() < 0.05
     assert e_c[t > 16].max() < 0.05
     assert e_c[-1] < 0.01
-    assert logs["thrust"].min() >= 0 and logs["thrust"].max() <= 100 + 1e-9
+    # the QP's bound (23c) on the thrust rates u1 (the integrator clamps T, not u1): met
+    # to OSQP's accuracy, and reached while the robot accelerates
+    rates = np.abs(logs["thrust_rate"])
+    assert rates.max() <= 100.0 + 1e-6 and rates.max() > 50.0
     e_s = np.linalg.norm(logs["joint_velocity_reference"] - logs["joint_velocity"], axis=1)
     assert e_s[-1] < 1e-3
     assert np.linalg.norm(logs["momentum_error"][-1, 3:]) < 1e-2

@@ -1,0 +1,105 @@
+"""Nava et al. 2016's equations, each against a computation that does not use the code
+under test, where the term is active: the momentum-rate command (11a) with Lemma 2's
+integral (22) at a posture 0.15 rad off q_j^d, and the QP short-cut's dual feasibility."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from drake_flight.balancing.diagram import build_balancing_diagram
+from drake_flight.core.config import load_scenario
+
+
+@pytest.fixture(scope="module")
+def one_foot():
+    scenario = load_scenario("balancing_one_foot_stable")
+    return scenario, build_balancing_diagram(scenario)
+
+
+def angular_momentum_jacobian_at(model, x, foot_frame):
+    """J_G^omega(q_j) of (20) from Drake: for each joint velocity alone, the base velocity
+    that keeps the stance foot still (J_foot nu = 0), and the robot's angular momentum
+    about its CoM that motion has (Drake's spatial momentum)."""
+    plant, instance = model.plant, model.model
+    context = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(context, x)
+    world = plant.world_frame()
+    J = plant.CalcJacobianSpatialVelocity(
+        context, JacobianWrtVariable.kV, foot_frame, np.zeros(3), world, world
+    )
+    columns = []
+    for j in model.joint_v:
+        v = np.zeros(plant.num_velocities())
+        v[j] = 1.0
+        v[0:6] = np.linalg.solve(J[:, 0:6], -J[:, j])
+        plant.SetVelocities(context, v)
+        com = plant.CalcCenterOfMassPositionInWorld(context, [instance])
+        momentum = plant.CalcSpatialMomentumInWorldAboutPoint(context, [instance], com)
+        columns.append(momentum.rotational())
+    return np.array(columns).T
+
+
+def test_momentum_rate_command_with_lemma_2s_integral_at_an_offset_posture(one_foot, rng):
+    """At joints 0.15 rad off q_j^d (and moving): H~ = H - H_d with H Drake's centroidal
+    momentum, I = [m (x_c - x_c^d), J_G^omega(q_j^d) (q_j - q_j^d)] of (22) with the
+    Jacobian taken at q_j^d (not at q_j: 0.15 rad changes it by ~10 %), and
+    H_dot* = H_dot_d - K_p H~ - K_i I of (11a)."""
+    scenario, built = one_foot
+    law, model = built.controller.law, built.model
+    gains = scenario.resolve().gains
+    x_d = built.model_state
+    q_d = x_d[model.joint_q]
+    foot = model.feet[built.controller.feet[0]]
+    J_G_d = angular_momentum_jacobian_at(model, x_d, foot)
+    x = x_d.copy()
+    x[model.joint_q] += 0.15 * rng.choice([-1.0, 1.0], len(q_d))
+    x[model.nq :][model.joint_v] = rng.uniform(-0.2, 0.2, len(q_d))
+    x[model.nq : model.nq + 6] = rng.uniform(-0.1, 0.1, 6)
+    J_G_here = angular_momentum_jacobian_at(model, x, foot)
+    assert np.abs(J_G_here - J_G_d).max() > 0.05 * np.abs(J_G_d).max()  # where it matters
+    q = model.compute(x, built.controller.feet)
+    ref = np.concatenate([q.com + [0.0, 0.02, 0.0], [0.0, 0.05, 0.0], [0.0, -0.1, 0.0]])
+    terms = law.terms(q, ref, np.zeros(3), "stable")
+
+    plant, instance = model.plant, model.model
+    context = plant.CreateDefaultContext()
+    plant.SetPositionsAndVelocities(context, x)
+    mass = plant.CalcTotalMass(context, [instance])
+    com = plant.CalcCenterOfMassPositionInWorld(context, [instance])
+    spatial = plant.CalcSpatialMomentumInWorldAboutPoint(context, [instance], com)
+    H = np.concatenate([spatial.translational(), spatial.rotational()])
+    H_d = np.concatenate([mass * ref[3:6], np.zeros(3)])
+    H_d_dot = np.concatenate([mass * ref[6:9], np.zeros(3)])
+    I = np.concatenate([mass * (com - ref[0:3]), J_G_d @ (x[model.joint_q] - q_d)])
+    expected = H_d_dot - np.diag(gains.k_p) @ (H - H_d) - np.diag(gains.k_i) @ I
+    assert_allclose(terms["H_tilde"], H - H_d, rtol=1e-9, atol=1e-9)
+    assert_allclose(terms["H_star"], expected, rtol=1e-8, atol=1e-8)
+    assert np.abs(np.asarray(gains.k_i)[3:] * I[3:]).max() > 1.0  # (22)'s term is active
+
+
+def test_the_qp_short_cut_refuses_an_active_set_whose_multiplier_is_negative():
+    """min 1/2 |x|^2 - (1, 1) x subject to x_1 <= 2: the optimum (1, 1) leaves the row
+    inactive. Taking it as active gives x = (2, 1), which meets the row but with the
+    multiplier 1 - 2 = -1 < 0: only the multiplier's sign says it is not the optimum. The
+    short-cut refuses it (readable and compiled) and answers (1, 1) with no row active."""
+    from drake_flight.core.osqp import (
+        active_set_minimum,
+        compiled_exact_qp_solution,
+        exact_qp_solution,
+        kkt_minimum,
+    )
+
+    H, g = np.eye(2), np.array([-1.0, -1.0])
+    A, b = np.zeros((0, 2)), np.zeros(0)
+    C, d = np.array([[1.0, 0.0]]), np.array([2.0])
+    guess = np.array([True])
+    # primal feasible with the row active: the KKT solve's x, written here
+    assert np.all(C @ np.array([2.0, 1.0]) <= d)
+    assert active_set_minimum(H, g, A, b, C, d, guess) is None
+    x, accepted = kkt_minimum(H, g, A, b, C, d, guess)
+    assert not accepted and x == pytest.approx([2.0, 1.0])
+    x, active = exact_qp_solution(H, g, A, b, C, d, hint=guess)
+    assert x == pytest.approx([1.0, 1.0]) and not active.any()
+    x, active, accepted = compiled_exact_qp_solution(H, g, A, b, C, d, guess)
+    assert accepted and x == pytest.approx([1.0, 1.0]) and not active.any()
