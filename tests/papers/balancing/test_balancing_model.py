@@ -432,7 +432,17 @@ def test_two_feet_qp_short_cut_equals_osqp(rng, monkeypatch):
     monkeypatch.setattr(balancer, "exact_qp_solution", lambda *args: None)  # OSQP only
     _, f_osqp, _, _, _, status = c.control(x, ref, np.zeros(3), workspace=c.new_workspace())
     assert status == 1.0
-    assert_allclose(f_osqp, f, atol=1e-3)
+    # by cost, with a margin over OSQP's measured accuracy: on these states OSQP (eps
+    # 1e-6) reaches the exact optimum's cost to 1e-14..6e-10 of it and meets (16c) to
+    # 2e-5; the margins (1e-7, 1e-4) are over 100 x those
+    H, g, A, b, _, _ = c.qp_problem(x, ref, np.zeros(3))
+
+    def cost(w):
+        return 0.5 * w @ H @ w + g @ w
+
+    assert cost(f) <= cost(f_osqp) + 1e-9 * abs(cost(f))  # the exact answer is optimal
+    assert cost(f_osqp) - cost(f) <= 1e-7 * abs(cost(f))
+    assert np.abs(A @ f_osqp - b).max() <= 1e-4 * (1 + np.abs(b).max())
 
 
 def test_two_feet_qp_failure_keeps_the_previous_wrenches():
@@ -696,7 +706,16 @@ def test_two_feet_qp_active_set_short_cut_equals_osqp(rng):
     active = ws.active.copy()
     _, f_exact, _, status = c.tick(x, ref, np.zeros(3), workspace=ws)
     assert status == 1.0 and np.array_equal(ws.active, active)
-    assert_allclose(f_exact, f_osqp, atol=1e-3 * np.abs(f_osqp).max())
+    # by cost, with a margin over OSQP's measured accuracy: OSQP's answer (eps 1e-6)
+    # leaves the rows by up to 2e-4 and so undercuts the exact optimum's cost by 3e-8 of
+    # it; the margins (1e-6 of the cost, 2e-3 on the rows) are ten times those
+    H, g, A, b, C2, d2 = c.qp_problem(x, ref, np.zeros(3))
+
+    def cost(w):
+        return 0.5 * w @ H @ w + g @ w
+
+    assert abs(cost(f_osqp) - cost(f_exact)) <= 1e-6 * abs(cost(f_exact))
+    assert np.all(C2 @ f_osqp <= d2 + 2e-3 * (1 + np.abs(d2).max()))
     # KKT conditions of the accepted solution, from the problem's own matrices
     q = m.compute(x, c.feet)
     C, d = wrench_constraints(c.sole_rows, q.sole_rotations)
@@ -704,8 +723,7 @@ def test_two_feet_qp_active_set_short_cut_equals_osqp(rng):
     assert_allclose((C @ f_exact)[active], d[active], atol=1e-8 * (1 + np.abs(d).max()))
     # the same problem with a wrong active set: none (the equality-only minimiser
     # violates a row) or one inactive row more: refused (here for the rows it then
-    # violates; a case refused on a multiplier's sign alone is in test_equations.py)
-    H, g, A, b, C2, d2 = c.qp_problem(x, ref, np.zeros(3))
+    # violates; a case refused on a multiplier's sign alone is in test_balancing_equations.py)
     assert_allclose(C2, C, atol=1e-12)
     assert_allclose(active_set_minimum(H, g, A, b, C2, d2, active), f_exact, atol=1e-12)
     assert active_set_minimum(H, g, A, b, C2, d2, np.zeros(len(d2), bool)) is None
