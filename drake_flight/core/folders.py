@@ -12,9 +12,10 @@ Every folder drake-flight writes (a run's, a sweep's, an export's) is *claimed* 
   releases the lock of a process that died, so a stale lock is simply taken over.
 
 Clearing a previous run's folder removes only entries that are listed in its marker *and*
-have a name the project writes (``OWN_NAMES``, ``*.png``, its temporary names), by plain
-names (no separators, no ``..``), never following a symbolic link, and a listed folder
-only if it carries a marker itself (cleared the same way, then removed if empty). Every
+are the project's: files with a name the project writes (``OWN_NAMES``, ``*.png``,
+``*.csv``, its temporary names), folders that carry a marker themselves (cleared the same
+way, then removed if nothing else is in them); by plain names (no separators, no
+``..``), never following a symbolic link. Every
 file is written to a temporary name in the same folder and renamed into place
 (``write_file``): a file is either complete or absent.
 """
@@ -234,18 +235,22 @@ def clear_own_entries(folder: Path) -> None:
         name = entry.name
         if _TEMPORARY.match(name):  # a write cut short
             listed.add(name)
-        if name not in listed or not _is_own_name(name):
+        if name not in listed or not is_plain_name(name):
             continue
         path = Path(folder) / name
-        if entry.is_dir(follow_symlinks=False):
-            if read_marker(path) is not None:
+        if entry.is_dir(follow_symlinks=False):  # the project's if it carries a marker
+            inner = read_marker(path)
+            if inner is not None:
                 clear_own_entries(path)
-                for own in (MARKER, LOCK):
-                    with contextlib.suppress(FileNotFoundError):
-                        (path / own).unlink()
-                with contextlib.suppress(OSError):
-                    path.rmdir()  # kept if someone else's files are in it
-        else:
+                if {e.name for e in os.scandir(path)} <= {MARKER, LOCK}:
+                    for own in (MARKER, LOCK):
+                        with contextlib.suppress(FileNotFoundError):
+                            (path / own).unlink()
+                    with contextlib.suppress(OSError):
+                        path.rmdir()
+                else:  # someone else's files are in it: it stays, marked, listing nothing
+                    _write_marker(path, inner[0].get("kind", "run"))
+        elif _is_own_name(name):
             with contextlib.suppress(FileNotFoundError):
                 path.unlink()
 

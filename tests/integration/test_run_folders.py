@@ -649,3 +649,22 @@ def test_a_value_that_turns_non_finite_in_the_loop_is_diverged(tmp_path):
     assert main([*argv, "--out", str(out)]) == 1
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "diverged" and "non-finite" in summary["failure"]["cause"]
+
+
+def test_a_grid_run_folder_reruns_and_keeps_a_users_file_in_a_point_folder(tmp_path):
+    """The attitude grid writes a run folder per point under runs/ (each marked): a rerun
+    clears them all but a point folder holding a file of the user's, which stays with
+    that file (and the run's new files)."""
+    out = tmp_path / "grid"
+    argv = ["run", "hexarotor_attitude_grid", "--duration", "0.2", "--outputs", "log"]
+    argv += ["--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    points = sorted(p.name for p in (out / "runs").iterdir())
+    assert len(points) == 9
+    (out / "runs" / points[3] / "my_notes.txt").write_text("mine")
+    (out / "runs" / points[5] / "log.npz").write_bytes(b"stale")  # replaced by the rerun
+    assert main(argv) == 0
+    assert (out / "runs" / points[3] / "my_notes.txt").read_text() == "mine"
+    assert sorted(p.name for p in (out / "runs").iterdir()) == points
+    with np.load(out / "runs" / points[5] / "log.npz") as log:
+        assert log["time"][-1] == pytest.approx(0.2, abs=0.011)
