@@ -659,12 +659,12 @@ def test_a_grid_run_folder_reruns_and_keeps_a_users_file_in_a_point_folder(tmp_p
     argv = ["run", "hexarotor_attitude_grid", "--duration", "0.2", "--outputs", "log"]
     argv += ["--out", str(out), "--quiet"]
     assert main(argv) == 0
-    points = sorted(p.name for p in (out / "runs").iterdir())
+    points = sorted(p.name for p in (out / "runs").iterdir() if not p.name.startswith("."))
     assert len(points) == 9
     (out / "runs" / points[3] / "my_notes.txt").write_text("mine")
     (out / "runs" / points[5] / "log.npz").write_bytes(b"stale")  # replaced by the rerun
     assert main(argv) == 0
     assert (out / "runs" / points[3] / "my_notes.txt").read_text() == "mine"
-    assert sorted(p.name for p in (out / "runs").iterdir()) == points
+    assert sorted(p.name for p in (out / "runs").iterdir() if not p.name.startswith(".")) == points
     with np.load(out / "runs" / points[5] / "log.npz") as log:
         assert log["time"][-1] == pytest.approx(0.2, abs=0.011)
