@@ -18,13 +18,13 @@ balancing:
   joint_torque_limit_N_m: 34.0 # sat.torque = 34 (every joint)
   gains:
     k_i: [50.0, 50.0, 50.0, 10.0, 10.0, 10.0]  # PCOM = 50 (1/s^2); PAngularMomentum = 10
-    k_p: [0.0, 0.0, 0.0, 6.3246, 6.3246, 6.3246]  # DCOM = 0; DAngularMomentum = 2 sqrt(10)
+    k_p: [0.0, 0.0, 0.0, 6.324555320336759, 6.324555320336759, 6.324555320336759]  # DCOM = 0; DAngularMomentum = 2 sqrt(10), to double precision
     stable_posture: authors    # (diag(impedances) pinv(N M_j) + reg.impedances) N M_j
     # impedances: torso [10 10 20], arms [10 10 10 8], legs [30 30 30 60 10 10] (N m/rad)
     posture_kp: [10, 10, 20, 10, 10, 10, 8, 10, 10, 10, 8, 30, 30, 30, 60, 10, 10, 30, 30, 30, 60, 10, 10]
     posture_kd: [0.0]          # dampings = 0 * sqrt(impedances), reg.dampings = 0
   contact:
-    friction_coefficient: 1.0  # forceFrictionCoefficient (their cone: 16 sides; ours the inscribed pyramid)
+    friction_coefficient: 1.0  # forceFrictionCoefficient (their cone: a 12-sided polygon, numberOfPoints = 4; ours the inscribed pyramid)
     torsional_friction_m: 0.013333  # torsionalFrictionCoefficient = 2/150
     center_of_pressure_box_m: [0.07, 0.03]  # gain.footSize: x in +-0.07, y in +-0.03 m
     min_normal_force_N: 10.0   # fZmin
