@@ -5,13 +5,12 @@ folder, ``compare``, and the contracts the shipped controllers and baselines mee
 import json
 import re
 import shutil
-import subprocess
-import sys
 import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_process import cli
 
 from drake_flight.core.config import load_scenario
 from drake_flight.core.contract import check_controller
@@ -70,16 +69,6 @@ USER_CONTROLLER = textwrap.dedent(
         return system
     """
 )
-
-
-def cli(*argv, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "drake_flight.cli", *argv],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        cwd=cwd,
-    )
 
 
 @pytest.fixture

@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import pytest
+from cli_process import cli as run_cli
 from paths import ROOT
 
 from drake_flight.core.registry import papers
@@ -17,19 +18,11 @@ TESTS = ROOT / "tests" / "support"
 
 
 def cli(*args, cwd):
-    env = dict(
-        os.environ,
-        DRAKE_FLIGHT_PAPERS="toy_paper",
-        PYTHONPATH=os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]),
-    )
-    return subprocess.run(
-        [sys.executable, "-m", "drake_flight.cli", *args],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    env = {
+        "DRAKE_FLIGHT_PAPERS": "toy_paper",
+        "PYTHONPATH": os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]),
+    }
+    return run_cli(*args, cwd=cwd, env=env)
 
 
 @pytest.fixture

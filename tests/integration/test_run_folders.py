@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_process import cli
 
 from drake_flight.cli import main
 from drake_flight.core.config import load_scenario
@@ -21,16 +22,6 @@ from drake_flight.core.folders import LOCK, MARKER, OwnedFolder
 from drake_flight.core.run import report_run, run
 
 QUICK = ["hexarotor_three_phase_ideal", "--duration", "0.5", "--quiet"]
-
-
-def cli(*argv, cwd=None, timeout=300):
-    return subprocess.run(
-        [sys.executable, "-m", "drake_flight.cli", *argv],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        cwd=cwd,
-    )
 
 
 def visible(folder):

@@ -348,6 +348,28 @@ def torque_map_from_the_paper(q, gains, q_d):
     return a, T_f
 
 
+def slsqp_solve(a, T_f, reg, A_eq, b_eq, C, d, start):
+    """QP (16) posed here, min |a + T_f f|^2 + reg |f|^2 s.t. A_eq f = b_eq, C f <= d,
+    solved by scipy's SLSQP from ``start``: (the objective, scipy's result)."""
+    from scipy.optimize import minimize
+
+    def objective(g):
+        return np.sum((a + T_f @ g) ** 2) + reg * g @ g
+
+    solution = minimize(
+        objective,
+        start,
+        jac=lambda g: 2 * T_f.T @ (a + T_f @ g) + 2 * reg * g,
+        method="SLSQP",
+        constraints=[
+            {"type": "eq", "fun": lambda g: A_eq @ g - b_eq, "jac": lambda g: A_eq},
+            {"type": "ineq", "fun": lambda g: d - C @ g, "jac": lambda g: -C},
+        ],
+        options={"ftol": 1e-12, "maxiter": 1000},
+    )
+    return objective, solution
+
+
 def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
     """QP (16)-(19) on a fixed state: the balancer's wrenches satisfy (16c), the friction
     pyramid (mu / sqrt 2 per component), the minimum normal force and the CoP limits, its
@@ -355,7 +377,6 @@ def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
     (23)'s gains written from the paper, and they equal scipy's SLSQP solve of QP (16)
     posed here from those and ``sole_constraints`` (to 1e-2 N: SLSQP's answer differs by
     5.2e-3 N of ~180 N on this state, at no lower cost)."""
-    from scipy.optimize import minimize
 
     from drake_flight.core.constants import E3_WRENCH as E3
     from drake_flight.core.constants import GRAVITY
@@ -391,23 +412,8 @@ def test_two_feet_qp_respects_cones_and_matches_an_independent_solve(rng):
     C, d = sole_constraints(contact, built.robot.feet, q.sole_rotations)
     reg = contact.regularisation
 
-    def objective(g):
-        return np.sum((a + T_f @ g) ** 2) + reg * g @ g
-
-    solution = minimize(
-        objective,
-        f + rng.normal(size=12),
-        jac=lambda g: 2 * T_f.T @ (a + T_f @ g) + 2 * reg * g,
-        method="SLSQP",
-        constraints=[
-            {
-                "type": "eq",
-                "fun": lambda g: A_eq @ g - (H_star + q.mass * GRAVITY * E3),
-                "jac": lambda g: A_eq,
-            },
-            {"type": "ineq", "fun": lambda g: d - C @ g, "jac": lambda g: -C},
-        ],
-        options={"ftol": 1e-12, "maxiter": 500},
+    objective, solution = slsqp_solve(
+        a, T_f, reg, A_eq, H_star + q.mass * GRAVITY * E3, C, d, f + rng.normal(size=12)
     )
     assert solution.success
     assert np.all(C @ f <= d + tol)
@@ -766,7 +772,7 @@ def test_two_feet_qp_where_friction_and_the_cop_box_bind(rng):
     1e-3 of the gradient's size: OSQP's accuracy at eps = 1e-6 is ~1e-4 of it), and
     scipy's SLSQP reaches no lower cost (to 1e-6 relative). With the pyramid at mu instead
     of mu / sqrt 2 the friction row is no longer met with equality."""
-    from scipy.optimize import minimize, nnls
+    from scipy.optimize import nnls
 
     from drake_flight.balancing.diagram import build_balancing_diagram
     from drake_flight.core.config import load_scenario
@@ -805,19 +811,6 @@ def test_two_feet_qp_where_friction_and_the_cop_box_bind(rng):
     weights, residual = nnls(basis, -gradient)
     assert residual <= 1e-3 * np.linalg.norm(gradient), residual / np.linalg.norm(gradient)
 
-    def objective(g):
-        return np.sum((a + T_f @ g) ** 2) + reg * g @ g
-
-    solution = minimize(
-        objective,
-        f + rng.normal(size=12),
-        jac=lambda g: 2 * T_f.T @ (a + T_f @ g) + 2 * reg * g,
-        method="SLSQP",
-        constraints=[
-            {"type": "eq", "fun": lambda g: A_eq @ g - b_eq, "jac": lambda g: A_eq},
-            {"type": "ineq", "fun": lambda g: d - C @ g, "jac": lambda g: -C},
-        ],
-        options={"ftol": 1e-12, "maxiter": 1000},
-    )
+    objective, solution = slsqp_solve(a, T_f, reg, A_eq, b_eq, C, d, f + rng.normal(size=12))
     assert solution.success
     assert objective(f) <= objective(solution.x) * (1 + 1e-6) + 1e-9
