@@ -182,3 +182,26 @@ def test_did_you_mean_suggests_a_close_name_or_the_names_a_shortened_one_begins(
         " (did you mean hexarotor_three_phase or hexarotor_rotor_loss?)"
     )
     assert did_you_mean("zzz", names) == ""
+
+
+def test_a_papers_first_build_says_its_kernels_compile_once(tmp_path, monkeypatch, caplog):
+    """With no machine code cached for a paper's kernels (a fresh install), the first build
+    in a process logs one line naming the paper and the cache; a cache holding them, none."""
+    import logging
+
+    import drake_flight.multirotor.kernels  # noqa: F401  (registers its kernels)
+    from drake_flight.core import kernels
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(kernels, "_ANNOUNCED", set())
+    with caplog.at_level(logging.WARNING, logger="drake_flight"):
+        kernels.announce_compiling(["multirotor"])
+        kernels.announce_compiling(["multirotor"])  # once per process
+    lines = [r.getMessage() for r in caplog.records if r.name == "drake_flight"]
+    assert len(lines) == 1 and "multirotor kernels" in lines[0] and str(tmp_path) in lines[0]
+    for name in kernels.KERNELS["multirotor"]:  # as numba names its cache index files
+        (tmp_path / f"kernels.{name}-1.py311.nbi").write_text("")
+    caplog.clear()
+    monkeypatch.setattr(kernels, "_ANNOUNCED", set())
+    kernels.announce_compiling(["multirotor"])
+    assert not [r for r in caplog.records if r.name == "drake_flight"]
