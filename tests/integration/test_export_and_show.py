@@ -152,3 +152,44 @@ def test_show_says_how_to_draw_a_lean_runs_figures(tmp_path, capsys):
     (tmp_path / "log.npz").write_text("x")
     assert main(["show", str(tmp_path)]) == 2
     assert "drake-flight report" in capsys.readouterr().err
+
+
+def test_a_results_signals_carry_their_names_and_units(tmp_path):
+    """Task 4 of a user, in Python: change two gains, run, read signals by name with their
+    components and units (the same as the CSV export's headers), a 2-point sweep from the
+    loaded Scenario in one process."""
+    from drake_flight.core.config import load_scenario
+    from drake_flight.core.export import run_signals
+    from drake_flight.core.run import run
+    from drake_flight.core.sweep import sweep
+    from drake_flight.multirotor.diagram import simulate_multirotor
+
+    scenario = load_scenario(
+        "hexarotor_three_phase_ideal",
+        ["multirotor.controller.gains.k_pp=8", "multirotor.controller.gains.k_delta=2"],
+    )
+    scenario.run.duration_s = 0.3
+    result = simulate_multirotor(scenario=scenario)
+    position = result.signals["position"]
+    assert position.columns == ["x", "y", "z"] and position.units == ["m", "m", "m"]
+    assert position.values.shape == (len(position.time), 3)
+    assert result.signals["rotor_command"].units == ["(rad/s)^2"] * 6
+    run(scenario=scenario, out_dir=tmp_path / "run", progress=False, outputs=["log"])
+    from_folder = run_signals(tmp_path / "run")
+    np.testing.assert_array_equal(from_folder["position"].values, position.values)
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        with pytest.raises(ImportError, match="drake_flight\\[pandas\\]"):
+            position.to_dataframe()
+    else:
+        frame = position.to_dataframe()
+        assert list(frame.columns) == ["x [m]", "y [m]", "z [m]"]
+    rows = sweep(
+        scenario=scenario,
+        grid={"multirotor.controller.gains.k_pp": [6, 12]},
+        out_dir=tmp_path / "sweep",
+        progress=False,
+    )
+    assert [r["multirotor.controller.gains.k_pp"] for r in rows] == [6, 12]
+    assert all(r["status"] == "ok" for r in rows)
