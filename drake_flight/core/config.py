@@ -93,6 +93,10 @@ def read_yaml(text: str, where: str = "YAML") -> Any:
                 f"{size:.3g} values",
             )
         return loader.construct_document(node)
+    except ConfigError as e:  # a key written twice: the file (or --set) and its line
+        if e.field.startswith("line "):
+            raise ConfigError(f"{where}, {e.field}", e.expected, e.got) from e
+        raise
     finally:
         loader.dispose()
 
