@@ -370,3 +370,34 @@ def test_the_balancers_defaults_are_the_scenarios_and_its_errors_name_the_feet()
         MomentumBalancer(
             model=model, gains=BalancingGains(), variant="stable", feet=["l_sole"], initial_state=x0
         )
+
+
+def test_a_sweep_passes_the_slot_and_sweeps_its_parameters(tmp_path, bundle):
+    """The slot travels to a sweep's points, its params as grid keys: each point's run
+    records the factory and its own kp, and the gains change the flight."""
+    out = tmp_path / "sweep"
+    proc = cli(
+        "sweep",
+        str(bundle / "mine.yaml"),
+        "--grid",
+        "controller.params.kp=2,6",
+        "--set",
+        "faults=[]",
+        "--duration",
+        "2",
+        "--workers",
+        "1",
+        "--out",
+        str(out),
+        "--quiet",
+    )
+    assert proc.returncode == 0, proc.stderr
+    errors = {}
+    for row_path in out.glob("runs/*/row.json"):
+        row = json.loads(row_path.read_text())
+        summary = json.loads((row_path.parent / "summary.json").read_text())
+        slot = summary["configuration"]["controller"]
+        assert slot["factory"].endswith("my_controller.py:make")
+        assert slot["params"]["kp"] == row["controller.params.kp"]
+        errors[slot["params"]["kp"]] = row["final_position_error_m"]
+    assert set(errors) == {2, 6} and errors[2] != errors[6]
