@@ -215,10 +215,10 @@ def load_scenario(name_or_path: str | Path, overrides: Sequence[str] = ()) -> Sc
 
 
 def relative_to_file(tree: Any, folder: Path) -> None:
-    """The file paths of a scenario tree (its paper's ``path_fields``, the controller
-    slot's ``file.py``) taken from the scenario file's ``folder`` where they are relative
-    and the file is there (in place; ``--set`` values stay relative to the working
-    directory)."""
+    """The file paths of a scenario tree (its paper's ``path_fields``) taken from the
+    scenario file's ``folder`` where they are relative and the file is there (in place;
+    ``--set`` values stay relative to the working directory; a controller slot's
+    ``file.py`` is resolved by ``core.contract.parse_slot``)."""
     if not isinstance(tree, dict):
         return
     for key, paper in papers().items():

@@ -19,6 +19,7 @@ the same call. The slot is recorded in ``summary.json`` and ``scenario.yaml``.
 
 import importlib
 import importlib.util
+import inspect
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -78,14 +79,6 @@ class ControllerContract:
         ):
             rows += [f"| `{p.name}` | {kind} | {p.size} | {p.units} | {p.meaning} |" for p in ports]
         return "\n".join(rows)
-
-
-def has_input(system: Any, name: str) -> bool:
-    return system.HasInputPort(name)
-
-
-def has_output(system: Any, name: str) -> bool:
-    return system.HasOutputPort(name)
 
 
 def check_controller(system: Any, contract: ControllerContract, field: str = FIELD) -> None:
@@ -228,15 +221,20 @@ def make_controller(
         factory, params = load_factory(slot), slot.params
     else:
         factory, params = slot, {}
+    name = getattr(factory, "__name__", str(factory))
+    try:
+        inspect.signature(factory).bind(setup, **params)
+    except TypeError as e:  # params the factory does not take, or one it needs missing
+        raise ConfigError("controller.params", f"the keyword arguments of {name}", str(e)) from e
+    except ValueError:  # a callable without a signature to check
+        pass
     try:
         system = factory(setup, **params)
     except ConfigError:
         raise
-    except TypeError as e:
+    except Exception as e:  # noqa: BLE001 -- whatever the user's factory raised, in one line
         raise ConfigError(
-            "controller.params",
-            f"the keyword arguments of {getattr(factory, '__name__', factory)}",
-            str(e)[:160],
+            FIELD, f"a factory that builds a controller ({name} raised)", f"{type(e).__name__}: {e}"
         ) from e
     check_controller(system, setup.contract)
     return system

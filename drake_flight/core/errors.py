@@ -90,9 +90,22 @@ def interruption(error: BaseException) -> str:
     return "Ctrl-C"
 
 
+def interruption_in(cause: str) -> str:
+    """What interrupted a run, from its cause (``interrupted (SIGTERM)`` -> ``SIGTERM``;
+    a key of ``STOP_SIGNALS``, Ctrl-C when it names none)."""
+    return next((name for name in STOP_SIGNALS if f"({name}" in cause), "Ctrl-C")
+
+
 def interrupted_exit_code(cause: str) -> int:
     """The exit code of an interrupted run from its cause (``interrupted (SIGTERM)``)."""
-    return next((code for name, code in STOP_SIGNALS.items() if f"({name}" in cause), 130)
+    return STOP_SIGNALS[interruption_in(cause)]
+
+
+def interruption_from(cause: str) -> KeyboardInterrupt:
+    """The exception an interruption with ``cause`` is raised as again (a sweep stopping
+    when its point was interrupted)."""
+    name = interruption_in(cause)
+    return KeyboardInterrupt() if name == "Ctrl-C" else Interrupted(signal.Signals[name])
 
 
 class SimulationFailure(RuntimeError):

@@ -193,16 +193,23 @@ def result_signals(result: Any, scenario: Any) -> dict[str, Signal]:
     return signals_of(result.logs, signal_columns(paper, result.built, scenario))
 
 
-def run_signals(run_dir: Path | str) -> dict[str, Signal]:
-    """The ``Signal``s of a finished run's folder (its diagram built again from its
-    ``scenario.yaml`` for the names and units, as ``export_csv``)."""
+def logs_and_columns(run_dir: Path | str) -> tuple[dict, dict[str, list[str]], Any]:
+    """(logs, {signal: its headers}, paper) of a finished run's folder: its diagram built
+    again from its ``scenario.yaml`` (with its recorded operator, if any) names the
+    components and units."""
     from drake_flight.core.interactive import recorded_operator
     from drake_flight.core.run import load_run
 
     scenario, _, logs, paper = load_run(run_dir)
     extra = {"operator": recorded_operator(logs)} if "operator_controls" in logs else {}
     built = paper.build(scenario, **extra)
-    return signals_of(logs, signal_columns(paper, built, scenario))
+    return logs, signal_columns(paper, built, scenario), paper
+
+
+def run_signals(run_dir: Path | str) -> dict[str, Signal]:
+    """The ``Signal``s of a finished run's folder (``logs_and_columns``)."""
+    logs, headers, _ = logs_and_columns(run_dir)
+    return signals_of(logs, headers)
 
 
 def write_signal_csv(path: Path, time: np.ndarray, values: np.ndarray, headers: list[str]) -> None:
@@ -230,13 +237,8 @@ def export_csv(run_dir: Path | str, out_dir: Path | str | None = None) -> list[P
     ``ConfigError`` for a folder without a single run's log, a damaged one, or an output
     folder that cannot be written."""
     from drake_flight.core.folders import OwnedFolder, owned_subfolder
-    from drake_flight.core.interactive import recorded_operator
-    from drake_flight.core.run import load_run
 
-    scenario, _, logs, paper = load_run(run_dir)
-    extra = {"operator": recorded_operator(logs)} if "operator_controls" in logs else {}
-    built = paper.build(scenario, **extra)
-    headers = signal_columns(paper, built, scenario)
+    logs, headers, paper = logs_and_columns(run_dir)
     try:
         if out_dir is None:
             with OwnedFolder(run_dir, "run", "RUN_DIR"):

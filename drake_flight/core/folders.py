@@ -21,7 +21,6 @@ file is written to a temporary name in the same folder and renamed into place
 """
 
 import contextlib
-import errno
 import fcntl
 import json
 import os
@@ -86,6 +85,13 @@ def read_marker(folder: Path) -> tuple[dict, list[str]] | None:
     if not isinstance(header, dict) or header.get("owner") != "drake_flight":
         return None
     return header, [line for line in lines[1:] if is_plain_name(line)]
+
+
+def listed_names(folder: Path) -> list[str]:
+    """The names ``folder``'s marker lists, in the order written (with repeats); [] without
+    a marker."""
+    marker = read_marker(folder)
+    return marker[1] if marker else []
 
 
 def _write_marker(folder: Path, kind: str) -> None:
@@ -317,8 +323,3 @@ def write_file(
     except OSError as e:
         raise OutputError(path, e) from e
     return path
-
-
-def disk_full(error: BaseException) -> bool:
-    """Whether ``error`` is a full disk or quota (ENOSPC, EDQUOT)."""
-    return isinstance(error, OSError) and error.errno in (errno.ENOSPC, errno.EDQUOT)

@@ -19,7 +19,7 @@ from typing import Any
 from drake_flight.core.background import InBackgroundLater, in_background, second_core
 from drake_flight.core.config import scenario_tree
 from drake_flight.core.errors import ConfigError, OutputError, SimulationFailure, interruption
-from drake_flight.core.folders import OwnedFolder, read_marker, write_file
+from drake_flight.core.folders import OwnedFolder, listed_names, write_file
 from drake_flight.core.interactive import (
     LivePanel,
     MeshcatControls,
@@ -429,8 +429,7 @@ def stopped_entries(cause: str, status: str = "interrupted") -> dict:
 def written_files(folder: Path) -> list[str]:
     """The files of ``folder`` the project wrote (its marker's list, those present), and
     ``summary.json``."""
-    marker = read_marker(folder)
-    names = {n for n in (marker[1] if marker else []) if (folder / n).exists()}
+    names = {n for n in listed_names(folder) if (folder / n).exists()}
     return sorted(names - {"summary.json"}) + ["summary.json"]
 
 
@@ -464,21 +463,17 @@ def report_run(run_dir: Path | str, outputs: Any = ("figures", "replay")) -> lis
         scenario, summary, logs, paper = load_run(out)
         meshcat = new_meshcat() if "replay" in outputs else None
         built = paper.build(scenario, meshcat=meshcat)
-        written = []
+        recorded = len(listed_names(out))  # the names written from here on are ours
         if "figures" in outputs:
-            before = set(written_files(out))
             with damaged_log(out, paper):
                 paper.report(SimpleNamespace(logs=logs, built=built), scenario, out, figures=True)
-            written += sorted(set(written_files(out)) - before) or [
-                p.name for p in out.iterdir() if p.suffix == ".png"
-            ]
         if meshcat is not None:
             with damaged_log(out, paper):
                 record_logged_states(
                     built, logs, meshcat, scenario.run.visualization.publish_period
                 )
             save_replay(out / "replay.html", meshcat)
-            written.append("replay.html")
+        written = list(dict.fromkeys(listed_names(out)[recorded:]))
         summary["files"] = written_files(out)
         summary["outputs"] = sorted(set(summary.get("outputs", [])) | set(outputs))
         save_summary(out / "summary.json", summary)

@@ -29,7 +29,7 @@ import numpy as np
 import yaml
 
 from drake_flight.core.config import load_scenario, read_yaml, scenario_tree
-from drake_flight.core.errors import STOP_SIGNALS, ConfigError, Interrupted, OutputError
+from drake_flight.core.errors import ConfigError, OutputError, interruption_from
 from drake_flight.core.figures import readable, save_figure
 from drake_flight.core.folders import OwnedFolder, owned_subfolder, write_file
 from drake_flight.core.run import check_outputs, run
@@ -168,7 +168,7 @@ def run_point(
             )
             failure = summary.get("failure") or {}
             if summary["status"] == "interrupted":  # a signal: the sweep stops, no row
-                raise interruption_of(failure.get("cause", ""))
+                raise interruption_from(failure.get("cause", ""))
             row.update(
                 status=summary["status"],
                 message="" if not failure else f"t = {failure['time_s']:.4f} s: {failure['cause']}",
@@ -185,16 +185,6 @@ def run_point(
     except (ConfigError, OutputError) as e:
         row["message"] = f"{row.get('message', '')}; row.json not written: {e}".lstrip("; ")
     return row
-
-
-def interruption_of(cause: str) -> KeyboardInterrupt:
-    """The exception that stops a sweep whose point was interrupted with ``cause``."""
-    import signal
-
-    for name in STOP_SIGNALS:
-        if f"({name}" in cause and name.startswith("SIG"):
-            return Interrupted(getattr(signal, name))
-    return KeyboardInterrupt()
 
 
 def _completed(out_dir, point):

@@ -64,7 +64,6 @@ class MultirotorDiagram:
     vehicle: Any
     loggers: dict = field(default_factory=dict)  # log name -> VectorLogSink
     initial_state: np.ndarray | None = None  # plant state (13,)
-    initial_controller_state: tuple | None = None  # the paper's (q_d, f) at t = 0
     initial_command: np.ndarray | None = None  # u(0) the sensor/ESC buffers hold
     meshcat: Any = None  # the Meshcat drawn into, or None
     held_blocks: list = field(default_factory=list)  # sampling/delay/ESC blocks to pre-fill
@@ -354,7 +353,6 @@ def build_multirotor_diagram(
         vehicle=vehicle,
         loggers=loggers,
         initial_state=x0,
-        initial_controller_state=(q_d0, f0),
         initial_command=u0,
         meshcat=meshcat,
         held_blocks=held + ([esc] if esc is not None else []),
