@@ -62,6 +62,9 @@ USER_CONTROLLER = textwrap.dedent(
         from drake_flight.baselines.balancing import make_joint_pd
         return make_joint_pd(setup, kp=kp)
 
+    def raising(setup):
+        raise RuntimeError("my bug")
+
     def broken(setup):
         from pydrake.systems.framework import LeafSystem
         system = LeafSystem()
@@ -401,3 +404,23 @@ def test_a_sweep_passes_the_slot_and_sweeps_its_parameters(tmp_path, bundle):
         assert slot["params"]["kp"] == row["controller.params.kp"]
         errors[slot["params"]["kp"]] = row["final_position_error_m"]
     assert set(errors) == {2, 6} and errors[2] != errors[6]
+
+
+def test_a_factory_that_raises_or_takes_other_params_is_one_line(tmp_path, bundle):
+    for factory, params, words in (
+        ("raising", "{}", ["controller.factory", "RuntimeError: my bug"]),
+        ("make", "{kp: 1, nope: 2}", ["controller.params", "nope"]),
+    ):
+        proc = cli(
+            "run",
+            "hexarotor_three_phase_ideal",
+            "--duration",
+            "0.2",
+            "--set",
+            f"controller={{factory: '{bundle / 'my_controller.py'}:{factory}', params: {params}}}",
+            "--out",
+            str(tmp_path / factory),
+            "--quiet",
+        )
+        assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        assert all(word in proc.stderr for word in words), proc.stderr
