@@ -10,7 +10,9 @@ from drake_flight.balancing.law import (
     CLASSICAL_POSTURES,
     DEFAULT_PERIOD_S,
     DEFAULT_PSEUDO_INVERSE,
+    ONE_FOOT_WRENCHES,
     PSEUDO_INVERSES,
+    QP_FALLBACKS,
     STABLE_POSTURES,
     VARIANTS,
     BalancingGains,
@@ -70,6 +72,10 @@ class BalancingScenario:
     # whose torques then miss (9): ~0.04 m/s^2 at the sole on the shipped model)
     pseudo_inverse_damping: float = 0.0
     contact: ContactLimits = field(default_factory=ContactLimits)
+    # the wrench on one foot: "closed_form", the paper's (13); "qp", the authors' code's
+    # least squares of (13) under the sole's limits (contact: friction, f_z >= min, the
+    # centre-of-pressure box)
+    one_foot_wrench: str = "closed_form"
     # joint torque saturation (N m) for every controlled joint, applied by the plant to the
     # balancer's torques (Drake clamps actuation at the effort limit); 0: the robot
     # model's effort limits (the shipped model: the iCub's, 34-55.5 N m). Saturated
@@ -183,6 +189,8 @@ def resolve_balancing(s: BalancingScenario, prefix: str = "balancing") -> Balanc
     check_choice(s.variant, VARIANTS, f"{prefix}.variant")
     check_choice(s.pseudo_inverse, PSEUDO_INVERSES, f"{prefix}.pseudo_inverse")
     check_choice(s.setup, ("rigid", "contact"), f"{prefix}.setup")
+    check_choice(s.one_foot_wrench, ONE_FOOT_WRENCHES, f"{prefix}.one_foot_wrench")
+    check_choice(s.contact.qp_fallback, QP_FALLBACKS, f"{prefix}.contact.qp_fallback")
     if not 0 < s.ground_friction_coefficient <= 2:
         raise ConfigError(
             f"{prefix}.ground_friction_coefficient",

@@ -78,6 +78,7 @@ def make_balancer(
         contact=section.contact,
         pseudo_inverse=pseudo_inverse or section.pseudo_inverse,
         pseudo_inverse_damping=section.pseudo_inverse_damping,
+        one_foot_wrench=section.one_foot_wrench,
     )
 
 

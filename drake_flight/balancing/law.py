@@ -61,6 +61,14 @@ STABLE_POSTURES = ("paper", "authors")
 AUTHORS_PINV_TOLERANCE, AUTHORS_IMPEDANCE_REGULARISATION = 1e-5, 0.1
 #: The laws, codes in order.
 VARIANTS = ("classical", "stable")
+#: The wrench on one foot: "closed_form" is the paper's (13); "qp" the authors' code's
+#: (``balancingController.m``): min |J_bar_b^T f - b_eq|^2 + reg |f|^2 under the sole's
+#: limits (16b), the centre-of-pressure box among them.
+ONE_FOOT_WRENCHES = ("closed_form", "qp")
+#: What a failed contact QP gives for its tick: "keep_last" (the previous tick's
+#: wrenches) or "unconstrained" (its minimiser without the inequalities (16b), the
+#: authors' fallback, ``QpBalancing.m``: -inv(H) g).
+QP_FALLBACKS = ("keep_last", "unconstrained")
 
 
 def pinv_with_tolerance(A: np.ndarray, tolerance: float) -> np.ndarray:
@@ -121,6 +129,9 @@ class ContactLimits:
     # infeasible for a while (100 N for 0.1 s on two feet: 291 ticks) and holding the
     # last wrenches recovers, hence 0.5 s at 1 kHz.
     max_qp_failure_ticks: int = 500
+    # what a failed solve's tick uses (``QP_FALLBACKS``): the previous wrenches, or the
+    # QP's minimiser without (16b) (the authors')
+    qp_fallback: str = "keep_last"
 
 
 def sole_rows(
@@ -185,9 +196,13 @@ class BalancingLaw:
         J_G_omega_d: ArrayLike,
         pseudo_inverse: str = "least_acceleration",
         pseudo_inverse_damping: float = 0.0,
+        one_foot_wrench: str = "closed_form",
     ) -> None:
         if pseudo_inverse not in PSEUDO_INVERSES:
             raise ValueError(f"pseudo_inverse must be one of {PSEUDO_INVERSES}")
+        if one_foot_wrench not in ONE_FOOT_WRENCHES:
+            raise ValueError(f"one_foot_wrench must be one of {ONE_FOOT_WRENCHES}")
+        self.one_foot_wrench = one_foot_wrench
         if gains.classical_posture not in CLASSICAL_POSTURES:
             raise ValueError(f"classical_posture must be one of {CLASSICAL_POSTURES}")
         if gains.stable_posture not in STABLE_POSTURES:
@@ -275,7 +290,7 @@ class BalancingLaw:
         return dict(a=a, T_f=T_f, H_tilde=H_tilde, H_star=H_star, A_eq=J_bar[:, 0:6].T, b_eq=b_eq)
 
     @staticmethod
-    def one_foot_wrench(q: Any, b_eq: np.ndarray) -> np.ndarray:
+    def closed_form_wrench(q: Any, b_eq: np.ndarray) -> np.ndarray:
         """(13): f = J_bar_b^-T b_eq, J_bar_b^-T = [[1, 0], [-S(p_C - x_c), 1]] (Lemma 1)."""
         f = b_eq.copy()
         f[3:6] -= skew(q.sole_positions[0] - q.com) @ b_eq[0:3]
@@ -288,14 +303,19 @@ class BalancingLaw:
         sole_rotations: Sequence[np.ndarray],
         regularisation: float,
     ) -> tuple[np.ndarray, ...]:
-        """QP (16) as (H, g, A_eq, b_eq, C, d): min 1/2 f^T H f + g^T f, A_eq f = b_eq,
-        C f <= d, for |tau*(f)|^2 + regularisation |f|^2 (``rows``: each foot's
-        ``sole_rows``)."""
+        """The contact QP as (H, g, A_eq, b_eq, C, d): min 1/2 f^T H f + g^T f, A_eq f =
+        b_eq, C f <= d (``rows``: each foot's ``sole_rows``). Two feet, (16):
+        |tau*(f)|^2 + regularisation |f|^2 under (16c); one foot (``one_foot_wrench``
+        "qp", the authors'): |A_eq f - b_eq|^2 + regularisation |f|^2, no equality."""
+        C, d = wrench_constraints(rows, sole_rotations)
+        A, b = terms["A_eq"], terms["b_eq"]
+        if len(rows) == 1:
+            H = 2 * (A.T @ A + regularisation * np.eye(6))
+            return H, -2 * A.T @ b, np.zeros((0, 6)), np.zeros(0), C, d
         T_f, k = terms["T_f"], terms["T_f"].shape[1]
         H = 2 * (T_f.T @ T_f + regularisation * np.eye(k))
         g = 2 * T_f.T @ terms["a"]
-        C, d = wrench_constraints(rows, sole_rotations)
-        return H, g, terms["A_eq"], terms["b_eq"], C, d
+        return H, g, A, b, C, d
 
     def control(
         self,
@@ -305,14 +325,15 @@ class BalancingLaw:
         variant: str,
         solve_qp: Callable[[dict], tuple[np.ndarray, float]] | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-        """(tau, f, H~, H_dot*, status) at the model's quantities ``q``: one foot by (13),
-        two feet by QP (16) through ``solve_qp(terms) -> (f, status)`` (the caller's
-        solver of ``qp``: it knows the feet's rows; status 1 solved, 0 failed)."""
+        """(tau, f, H~, H_dot*, status) at the model's quantities ``q``: one foot by (13)
+        (``one_foot_wrench`` "closed_form"), else by the contact QP (``qp``) through
+        ``solve_qp(terms) -> (f, status)`` (the caller's solver: it knows the feet's rows;
+        status 1 solved, 0 failed)."""
         t = self.terms(q, ref, integral_omega, variant)
-        if len(q.J) == 6:
-            f, status = self.one_foot_wrench(q, t["b_eq"]), 1.0
+        if len(q.J) == 6 and self.one_foot_wrench == "closed_form":
+            f, status = self.closed_form_wrench(q, t["b_eq"]), 1.0
         elif solve_qp is None:
-            raise ValueError("two feet: control needs a solve_qp for QP (16)")
+            raise ValueError("the contact QP needs a solve_qp")
         else:
             f, status = solve_qp(t)
         return t["a"] + t["T_f"] @ f, f, t["H_tilde"], t["H_star"], status

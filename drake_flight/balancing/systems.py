@@ -2,10 +2,12 @@
 law (``law.BalancingLaw``) through its compiled kernels (``balancing.kernels``) on the
 measured state, one foot in closed form (13)-(15), two feet through QP (16)-(19).
 
-On two feet each tick first tries QP (16)'s exact KKT solution (the previous tick's
-active set, or none active; ``core.osqp``), else OSQP on the program built once per
-context and updated in place (warm-started, status checked); if a solve fails, the
-previous wrenches are kept for that tick and ``qp_status`` reads 0.
+On two feet (and on one foot with ``one_foot_wrench="qp"``, the authors' wrench) each
+tick first tries the contact QP's exact KKT solution (the previous tick's active set, or
+none active; ``core.osqp``), else OSQP on the program built once per context and updated
+in place (warm-started, status checked); if a solve fails, ``qp_status`` reads 0 and the
+tick takes the previous wrenches, or with ``contact.qp_fallback: unconstrained`` the
+QP's minimiser without its inequalities (the authors').
 """
 
 import math
@@ -24,6 +26,7 @@ from drake_flight.balancing.law import (
     DEFAULT_PERIOD_S,
     DEFAULT_PSEUDO_INVERSE,
     PSEUDO_INVERSES,
+    QP_FALLBACKS,
     STABLE_POSTURES,
     VARIANTS,
     BalancingGains,
@@ -35,7 +38,13 @@ from drake_flight.balancing.law import (
 from drake_flight.balancing.model import BalancingModel
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.errors import qp_failure_cause
-from drake_flight.core.osqp import active_rows, exact_qp_solution, osqp, qp_failure_policy
+from drake_flight.core.osqp import (
+    active_rows,
+    equality_constrained_minimum,
+    exact_qp_solution,
+    osqp,
+    qp_failure_policy,
+)
 from drake_flight.core.outputs import declare_output_group
 from drake_flight.core.scratch import declare_scratch
 
@@ -57,8 +66,9 @@ class MomentumBalancer(LeafSystem):
     ``BalancingGains`` (postural gains filled in); ``variant``: "classical" or "stable";
     ``feet``: names of the contact feet (1 or 2); ``initial_state``: the plant state at
     q_j^d (for J_bar_G^omega(q_j^d) of (22)); ``period_s``: the tick (s); ``contact``:
-    ``ContactLimits`` of the two-feet QP; ``pseudo_inverse``, ``pseudo_inverse_damping``:
-    Lambda^+ of (14) (``law``).
+    ``ContactLimits`` of the contact QP; ``pseudo_inverse``, ``pseudo_inverse_damping``:
+    Lambda^+ of (14) (``law``); ``one_foot_wrench``: (13)'s "closed_form" (the paper's)
+    or the authors' "qp" (``law.ONE_FOOT_WRENCHES``).
     """
 
     OUTPUTS = (("momentum_error", 6), ("joint_error_norm", 1), ("qp_status", 1), ("qp_failures", 2))
@@ -75,6 +85,7 @@ class MomentumBalancer(LeafSystem):
         contact: ContactLimits | None = None,
         pseudo_inverse: str = DEFAULT_PSEUDO_INVERSE,
         pseudo_inverse_damping: float = 0.0,
+        one_foot_wrench: str = "closed_form",
     ) -> None:
         super().__init__()
         if variant not in VARIANTS:
@@ -106,7 +117,10 @@ class MomentumBalancer(LeafSystem):
             J_G_omega_d=J_G[3:6],
             pseudo_inverse=pseudo_inverse,
             pseudo_inverse_damping=pseudo_inverse_damping,
+            one_foot_wrench=one_foot_wrench,
         )
+        # the wrenches come from a QP: two feet (16), or one foot by the authors' QP
+        self.uses_qp = len(self.feet) == 2 or one_foot_wrench == "qp"
         self.q_d = law.q_d
         self.dims = {"n": self.n, "nv": model.nv}
         self._law_constants = {
@@ -153,6 +167,8 @@ class MomentumBalancer(LeafSystem):
             internal=(("integral", 3),),
         )
         self.contact = contact or ContactLimits()
+        if self.contact.qp_fallback not in QP_FALLBACKS:
+            raise ValueError(f"contact.qp_fallback must be one of {QP_FALLBACKS}")
         sizes = [
             (f.length_m, f.width_m)
             for name in self.feet
@@ -160,7 +176,7 @@ class MomentumBalancer(LeafSystem):
             if f.name == name
         ]
         self.sole_rows = [sole_rows(self.contact, *size) for size in sizes]
-        if len(self.feet) == 2:
+        if self.uses_qp:
             rows = np.vstack([C_k for C_k, _ in self.sole_rows])
             self.sole_bounds = np.concatenate([d for _, d in self.sole_rows])
             self.contact_constants = kernels.CONTACT.pack(
@@ -182,19 +198,25 @@ class MomentumBalancer(LeafSystem):
         self.tick(x0, np.concatenate([q0.com, np.zeros(6)]), np.zeros(3))
 
     def new_workspace(self) -> SimpleNamespace:
-        """Scratch of one context: the model's plant scratch and, on two feet, the QP (16)
-        over the 12 contact-wrench components (built once, updated in place)."""
+        """Scratch of one context: the model's plant scratch and, when the wrenches come
+        from a QP, its program over the 6 per foot contact-wrench components (built once,
+        updated in place; two feet: with (16c) as its equality)."""
         ws = SimpleNamespace(
             plant=self.model.new_scratch(), prog=None, failure_cause="", active=None
         )
-        if len(self.feet) == 2:
+        if self.uses_qp:
+            k = 6 * len(self.feet)
             ws.prog = MathematicalProgram()
-            ws.f = ws.prog.NewContinuousVariables(12, "f")
-            ws.cost = ws.prog.AddQuadraticCost(np.eye(12), np.zeros(12), ws.f, is_convex=True)
-            ws.equality = ws.prog.AddLinearEqualityConstraint(np.zeros((6, 12)), np.zeros(6), ws.f)
+            ws.f = ws.prog.NewContinuousVariables(k, "f")
+            ws.cost = ws.prog.AddQuadraticCost(np.eye(k), np.zeros(k), ws.f, is_convex=True)
+            ws.equality = None
+            if len(self.feet) == 2:
+                ws.equality = ws.prog.AddLinearEqualityConstraint(
+                    np.zeros((6, k)), np.zeros(6), ws.f
+                )
             rows = len(self.sole_bounds)
             ws.inequality = ws.prog.AddLinearConstraint(
-                np.zeros((rows, 12)), self.no_lower_bounds, np.zeros(rows), ws.f
+                np.zeros((rows, k)), self.no_lower_bounds, np.zeros(rows), ws.f
             )
         return ws
 
@@ -215,7 +237,7 @@ class MomentumBalancer(LeafSystem):
         balancer's)."""
         ws = workspace or self._offline
         q = self.model.compute(x, self.feet, scratch=ws.plant)
-        warm = np.zeros(12) if warm_start is None else warm_start
+        warm = np.zeros(6 * len(self.feet)) if warm_start is None else warm_start
 
         def solve_qp(terms):
             H, g, A_eq, b_eq, C, d = self.law.qp(
@@ -239,8 +261,8 @@ class MomentumBalancer(LeafSystem):
         warm_start: np.ndarray,
         workspace: SimpleNamespace | None = None,
     ) -> tuple[np.ndarray, float]:
-        """(f, status) of QP (16) in the form min 1/2 f^T H f + g^T f, A_eq f = b_eq,
-        C f <= d: exactly by its KKT system when no inequality is active, or when the
+        """(f, status) of the contact QP in the form min 1/2 f^T H f + g^T f, A_eq f =
+        b_eq, C f <= d: exactly by its KKT system when no inequality is active, or when the
         previous tick's active set (kept in the workspace) is still the active set
         (``core.osqp.exact_qp_solution``); else OSQP, whose active rows are kept for the
         next tick."""
@@ -255,14 +277,18 @@ class MomentumBalancer(LeafSystem):
 
     def _solve_with_osqp(self, H, g, A_eq, b_eq, C, d, warm_start, ws):
         """(f, status) by OSQP on the workspace's program (updated in place,
-        warm-started); a failure keeps ``warm_start`` (status 0, cause in
-        ``ws.failure_cause``)."""
+        warm-started); a failure (status 0, cause in ``ws.failure_cause``) gives
+        ``warm_start`` (the previous wrenches) or, with ``contact.qp_fallback:
+        unconstrained``, the minimiser without the inequalities."""
         ws.cost.evaluator().UpdateCoefficients(H, g, 0.0, True)
-        ws.equality.evaluator().UpdateCoefficients(A_eq, b_eq)
+        if ws.equality is not None:
+            ws.equality.evaluator().UpdateCoefficients(A_eq, b_eq)
         ws.inequality.evaluator().UpdateCoefficients(C, self.no_lower_bounds, d)
         result = self.osqp.Solve(ws.prog, warm_start, self.options)
         if not result.is_success():
             ws.failure_cause = qp_failure_cause(result.get_solution_result())
+            if self.contact.qp_fallback == "unconstrained":
+                return equality_constrained_minimum(H, g, A_eq, b_eq), 0.0
             return warm_start, 0.0
         return result.GetSolution(ws.f), 1.0
 
@@ -283,9 +309,17 @@ class MomentumBalancer(LeafSystem):
         ws = workspace or self._offline
         plant = self.model.plant_terms(x, self.feet, scratch=ws.plant)
         law = self._law_constants[variant or self.variant]
-        if len(self.feet) == 1:
+        warm = np.zeros(6 * len(self.feet)) if warm_start is None else warm_start
+        if len(self.feet) == 1 and not self.uses_qp:
             tau, f, H_tilde = kernels.one_foot_tick(plant, law, ref, integral_omega)
             return tau, f, H_tilde, 1.0
+        if len(self.feet) == 1:  # the authors' QP: small, posed in numpy (law.qp)
+            a, T_f, H_tilde, b_eq, A_eq, _ = kernels.tick_terms(plant, law, ref, integral_omega)
+            terms = {"a": a, "T_f": T_f, "A_eq": A_eq, "b_eq": b_eq}
+            rotation = plant[0]["sole_poses"][0, :, 0:3]
+            problem = self.law.qp(terms, self.sole_rows, [rotation], self.contact.regularisation)
+            f, status = self.qp_wrenches(*problem, warm, ws)
+            return a + T_f @ f, f, H_tilde, status
         hint = self._no_active if ws.active is None else ws.active
         tau, f, H_tilde, active, exact = kernels.two_feet_tick(
             plant, law, self.contact_constants, ref, integral_omega, hint
@@ -296,7 +330,6 @@ class MomentumBalancer(LeafSystem):
         a, T_f, _, H, g, A_eq, b_eq, C = kernels.two_feet_qp(
             plant, law, self.contact_constants, ref, integral_omega
         )
-        warm = np.zeros(12) if warm_start is None else warm_start
         f, status = self._solve_with_osqp(H, g, A_eq, b_eq, C, self.sole_bounds, warm, ws)
         ws.active = active_rows(C, self.sole_bounds, f) if status else None
         return a + T_f @ f, f, H_tilde, status

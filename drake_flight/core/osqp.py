@@ -74,6 +74,16 @@ def active_set_minimum(H, g, A, b, C, d, active, tol=1e-9):
     return None
 
 
+def equality_constrained_minimum(H, g, A, b):
+    """argmin 1/2 x^T H x + g^T x s.t. A x = b (the QP without its inequalities; the
+    authors' fallback for a failed solve) by its KKT system."""
+    n, m = len(g), len(b)
+    kkt = np.zeros((n + m, n + m))
+    kkt[:n, :n] = H
+    kkt[:n, n:], kkt[n:, :n] = A.T, A
+    return np.linalg.solve(kkt, np.concatenate([-g, b]))[:n]
+
+
 def exact_qp_solution(H, g, A, b, C, d, hint=None):
     """(x, active set) of min 1/2 x^T H x + g^T x s.t. A x = b, C x <= d when it follows
     exactly from a KKT solve with the ``hint`` (a previous tick's active set, bool per

@@ -362,7 +362,11 @@ def slsqp_solve(a, T_f, reg, A_eq, b_eq, C, d, start):
         jac=lambda g: 2 * T_f.T @ (a + T_f @ g) + 2 * reg * g,
         method="SLSQP",
         constraints=[
-            {"type": "eq", "fun": lambda g: A_eq @ g - b_eq, "jac": lambda g: A_eq},
+            *(
+                [{"type": "eq", "fun": lambda g: A_eq @ g - b_eq, "jac": lambda g: A_eq}]
+                if len(A_eq)
+                else []
+            ),
             {"type": "ineq", "fun": lambda g: d - C @ g, "jac": lambda g: -C},
         ],
         options={"ftol": 1e-12, "maxiter": 1000},
@@ -449,6 +453,138 @@ def test_two_feet_qp_short_cut_equals_osqp(rng, monkeypatch):
     assert cost(f) <= cost(f_osqp) + 1e-9 * abs(cost(f))  # the exact answer is optimal
     assert cost(f_osqp) - cost(f) <= 1e-7 * abs(cost(f))
     assert np.abs(A @ f_osqp - b).max() <= 1e-4 * (1 + np.abs(b).max())
+
+
+def one_foot_qp_balancer(box_m):
+    """The one-foot Lemma 2 balancer with the authors' wrench: the QP under the sole's
+    limits with a centre-of-pressure box of half extents ``box_m``."""
+    from drake_flight.balancing.diagram import build_balancing_diagram
+    from drake_flight.core.config import load_scenario
+
+    scenario = load_scenario(
+        "balancing_one_foot_stable",
+        [
+            "balancing.one_foot_wrench=qp",
+            f"balancing.contact.center_of_pressure_box_m={list(box_m)}",
+        ],
+    )
+    return scenario, build_balancing_diagram(scenario)
+
+
+def one_foot_limits(contact, box_m, R):
+    """(C, d) over one foot's world-axis wrench, written here: in the sole frame f_z >=
+    f_min, |f_x|, |f_y| <= mu / sqrt 2 f_z, |tau_x| <= box_y f_z, |tau_y| <= box_x f_z,
+    |tau_z| <= t f_z."""
+    mu = contact.friction_coefficient / np.sqrt(2)
+    sole_rows = [([0, 0, -1], [0, 0, 0])]
+    for axis in (0, 1):
+        for sign in (1, -1):
+            force = np.zeros(3)
+            force[axis], force[2] = sign, -mu
+            sole_rows.append((force, [0, 0, 0]))
+    for axis, half in ((0, box_m[1]), (1, box_m[0]), (2, contact.torsional_friction_m)):
+        for sign in (1, -1):
+            torque = np.zeros(3)
+            torque[axis] = sign
+            sole_rows.append(([0, 0, -half], torque))
+    C = np.array([np.concatenate([R @ np.asarray(f, float), R @ np.asarray(t, float)])
+                  for f, t in sole_rows])
+    d = np.zeros(len(C))
+    d[0] = -contact.min_normal_force_N
+    return C, d
+
+
+def test_one_foot_qp_wrench_is_13_when_no_limit_binds(rng):
+    """The authors' one-foot wrench, min |J_bar_b^T f - b|^2 + reg |f|^2 under the sole's
+    limits, equals (13)'s closed form (to the regularisation's 1e-6) when no limit binds
+    (a box as large as the robot), and its torques the closed-form balancer's."""
+    _, qp_built = one_foot_qp_balancer([1.0, 1.0])
+    scenario, built = balancer("stable")
+    m = built.model
+    x = built.model_state.copy()
+    x[m.joint_q] += rng.normal(size=built.controller.n) * 0.01
+    ref = np.concatenate([m.compute(built.model_state, []).com, np.zeros(6)])
+    tau, f, *_ = built.controller.control(x, ref, np.zeros(3))
+    tau_qp, f_qp, _, _, _, status = qp_built.controller.control(x, ref, np.zeros(3))
+    assert status == 1.0
+    assert_allclose(f_qp, f, rtol=0, atol=1e-4 * np.abs(f).max())
+    assert_allclose(tau_qp, tau, rtol=0, atol=1e-4 * np.abs(tau).max())
+    tau_c, f_c, _, status_c = qp_built.controller.tick(x, ref, np.zeros(3))
+    assert status_c == 1.0
+    assert_allclose(f_c, f_qp, rtol=0, atol=1e-9 * np.abs(f).max())
+
+
+def test_one_foot_qp_wrench_with_the_authors_box_matches_an_independent_solve(rng):
+    """With the authors' ±7 x ±3 cm centre-of-pressure box and a lateral CoM demand the
+    box binds: the wrench meets every limit (written here), equals scipy's SLSQP solve of
+    the least squares posed here from the sole's Jacobian (to 1e-2 N), differs from (13)
+    (which leaves the box), and its torques are (17)-(18)'s map of it (from the paper)."""
+    from drake_flight.core.constants import E3_WRENCH as E3
+    from drake_flight.core.constants import GRAVITY
+
+    box = [0.07, 0.03]
+    scenario, built = one_foot_qp_balancer(box)
+    c, m = built.controller, built.model
+    contact, gains = scenario.section.contact, scenario.resolve().gains
+    x = built.model_state.copy()
+    x[m.joint_q] += rng.normal(size=c.n) * 0.01
+    com = m.compute(built.model_state, []).com
+    ref = np.concatenate([com + [0, 0.03, 0], [0, 0.1, 0], np.zeros(3)])
+    tau, f, _, H_star, q, status = c.control(x, ref, np.zeros(3))
+    assert status == 1.0
+    A = contact_jacobian_base(q.sole_positions[0], q.com).T
+    b = H_star + q.mass * GRAVITY * E3
+    C, d = one_foot_limits(contact, box, q.sole_rotations[0])
+    tol = 1e-4
+    assert np.all(C @ f <= d + tol)
+    f_13 = np.linalg.solve(A, b)
+    assert np.any(C @ f_13 > d + 1.0)  # (13) leaves the box: the QP's limits bind
+    scale = np.linalg.norm(b)  # the least squares scaled to ~1 (SLSQP's ftol is absolute)
+    objective, solution = slsqp_solve(
+        -b / scale,
+        A / scale,
+        contact.regularisation / scale**2,
+        np.zeros((0, 6)),
+        np.zeros(0),
+        C,
+        d,
+        np.array([0, 0, b[2], 0, 0, 0]),  # from the weight on the sole's centre
+    )
+    assert solution.success
+    assert objective(f) <= objective(solution.x) * (1 + 1e-6) + 1e-9
+    assert_allclose(f, solution.x, rtol=0, atol=1e-2)
+    a, T_f = torque_map_from_the_paper(q, gains, c.q_d)
+    assert_allclose(a + T_f @ f, tau, atol=1e-8 * np.abs(tau).max())
+    tau_c, f_c, _, status_c = c.tick(x, ref, np.zeros(3), workspace=c.new_workspace())
+    assert status_c == 1.0
+    assert_allclose(f_c, f, rtol=0, atol=1e-3)
+
+
+def test_two_feet_qp_failure_can_take_the_unconstrained_minimiser():
+    """The authors' fallback (``contact.qp_fallback: unconstrained``): on an infeasible
+    demand the tick's wrenches are the QP's minimiser under (16c) alone, which meets
+    (16c) and leaves a centre-of-pressure limit (status 0)."""
+    from drake_flight.balancing.diagram import build_balancing_diagram
+    from drake_flight.core.config import load_scenario
+
+    scenario = load_scenario(
+        "balancing_two_feet_stable", ["balancing.contact.qp_fallback=unconstrained"]
+    )
+    built = build_balancing_diagram(scenario)
+    c, m = built.controller, built.model
+    x = built.model_state
+    com = m.compute(x, []).com
+    ref = np.concatenate([com + [0, 0.03, 0], [0, 0.1, 0], np.zeros(3)])
+    previous = np.concatenate([[0, 0, 140.0, 0, 0, 0]] * 2)
+    _, f, _, _, q, status = c.control(x, ref, np.zeros(3), warm_start=previous)
+    assert status == 0.0
+    H, g, A, b, C, d = c.qp_problem(x, ref, np.zeros(3))
+    assert_allclose(A @ f, b, atol=1e-6 * np.abs(b).max())  # (16c)
+    assert np.any(C @ f > d + 1e-3)  # an inequality is left
+    # stationary under (16c): H f + g lies in the range of A^T
+    residual = H @ f + g
+    multipliers = np.linalg.lstsq(A.T, residual, rcond=None)[0]
+    assert_allclose(A.T @ multipliers, residual, atol=1e-6 * np.abs(residual).max())
 
 
 def test_two_feet_qp_failure_keeps_the_previous_wrenches():
