@@ -29,4 +29,5 @@ balancing:
     center_of_pressure_box_m: [0.07, 0.03]  # gain.footSize: x in +-0.07, y in +-0.03 m
     min_normal_force_N: 10.0   # fZmin
     regularisation: 1.0e-5     # reg.HessianQP
+    qp_fallback: unconstrained # QpBalancing.m: a failed qpOASES solve gives -inv(H) g
   initial_joint_positions_rad: {l_knee: 0.2, l_hip_pitch: -0.1, l_ankle_pitch: -0.1, r_knee: 0.2, r_hip_pitch: -0.1, r_ankle_pitch: -0.1, l_shoulder_roll: 0.3, r_shoulder_roll: -0.3, l_elbow: -0.5, r_elbow: -0.5}

@@ -43,6 +43,30 @@ def balancing_metrics(logs):
     }
 
 
+def period_peaks(t: np.ndarray, e: np.ndarray, period_s: float) -> np.ndarray:
+    """The peak of ``e`` over each whole reference period [k T, (k + 1) T) of the log."""
+    whole = int(np.floor(t[-1] / period_s + 1e-9))
+    return np.array(
+        [e[(t >= k * period_s) & (t < (k + 1) * period_s)].max() for k in range(whole)]
+    )
+
+
+def swing_metrics(logs, reference) -> dict:
+    """The paper's measure of the zero dynamics under the CoM sinusoid: the per-period peak
+    of |q_j - q_j^d| (``joint_error_period_peaks_rad``) and its growth from the second
+    period to the last (``joint_error_peak_growth``; Figs. 2-5); empty for a still CoM or
+    a run shorter than three periods."""
+    if reference.amplitude_m == 0:
+        return {}
+    peaks = period_peaks(logs["time"], logs["joint_error_norm"][:, 0], 1 / reference.frequency_hz)
+    if len(peaks) < 3:
+        return {}
+    return {
+        "joint_error_period_peaks_rad": [round(float(p), 6) for p in peaks],
+        "joint_error_peak_growth": float(peaks[-1] / peaks[1]),
+    }
+
+
 def loop_name(feet: int) -> str:
     """What the linearised loop of a scenario on ``feet`` feet stands on."""
     return "on one foot" if feet == 1 else "on two feet (closed chain)"
@@ -243,7 +267,12 @@ def report(result, scenario, out_dir, figures=True, analysed=None):
     counts, _, _ = limit_counts(
         result.logs, result.built.plant, result.built.model_instance, result.built.robot
     )
-    return {**balancing_metrics(result.logs), **counts, "stability": stability}
+    return {
+        **balancing_metrics(result.logs),
+        **swing_metrics(result.logs, section.reference),
+        **counts,
+        "stability": stability,
+    }
 
 
 #: The interactive run's live.png: joint-error norm, momentum error, CoM error.

@@ -15,6 +15,7 @@ ICUB_MODELS = Path(
     os.environ.get("DRAKE_FLIGHT_ICUB_MODELS") or ROOT.parent / "shared" / "models" / "icub"
 )
 GENOVA04 = ICUB_MODELS / "iCubGenova04.urdf"
+GAZEBO_V2_5 = ICUB_MODELS / "iCubGazeboV2_5.urdf"
 IRONCUB_MK1 = ICUB_MODELS / "iRonCub-Mk1.urdf"
 
 
