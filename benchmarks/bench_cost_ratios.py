@@ -12,13 +12,16 @@ is an all-C++ Drake workload (a free body with six Propellers under a constant c
 discrete plant at 1 kHz, 30 simulated s, best of 3), rebuilt here. Each run is the
 command a user types, ``drake-flight run <scenario> [--duration S] --quiet``, in its own
 process, its times from its ``summary.json``. Each figure is the best of ``--repeats``
-rounds (calibration, run) with the rounds' range. ``--markdown`` writes the table that
+rounds (calibration, run) with the rounds' range. Before the rounds each run is made
+once with an empty kernel cache (a fresh ``NUMBA_CACHE_DIR``: the first run after
+installing), and its wall seconds are printed beside the rounds' best. ``--markdown`` writes the table that
 the manual's performance page includes; ``--all`` then runs the other benchmarks, each
 with the calibration beside it; ``--quick`` is a smoke test (tiny horizons, one round).
 """
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -109,9 +112,9 @@ def calibration_wall_s(duration_s=30.0, repeats=3):
     )
 
 
-def run_summary(scenario, duration_s):
+def run_summary(scenario, duration_s, env=None):
     """summary.json of ``drake-flight run scenario [--duration S] --quiet`` in a fresh
-    folder."""
+    folder (``env``: the process's environment, default this one's)."""
     exe = Path(sys.executable).with_name("drake-flight")
     extra = [] if duration_s is None else ["--duration", str(duration_s)]
     with tempfile.TemporaryDirectory() as out:
@@ -119,8 +122,17 @@ def run_summary(scenario, duration_s):
             [str(exe), "run", scenario, *extra, "--quiet", "--out", out],
             check=False,
             capture_output=True,
+            env=env,
         )
         return json.loads((Path(out) / "summary.json").read_text())
+
+
+def cold_run_s(scenario, duration_s):
+    """Wall seconds of the run with an empty kernel cache (a fresh ``NUMBA_CACHE_DIR``:
+    the first run after installing, when its kernels compile)."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        return run_summary(scenario, duration_s, env)["wall_time_s"]
 
 
 def simulation_s(summary):
@@ -159,7 +171,9 @@ def floor_wall_per_s(name, duration_s):
 
 
 def measure(name, duration_s, repeats):
-    """The row of one scenario: best-of-rounds costs and the rounds' ranges."""
+    """The row of one scenario: the first run's wall seconds with an empty kernel cache,
+    then best-of-rounds costs and the rounds' ranges (and their warm wall seconds)."""
+    cold = cold_run_s(name, duration_s)
     rounds = []  # (calibration s per 30 s, summary, floor s per s)
     for _ in range(repeats):
         calibration = calibration_wall_s()
@@ -179,6 +193,8 @@ def measure(name, duration_s, repeats):
         "fixed": fixed,
         "floor": floor,
         "over_floor": [a / b for a, b in zip(sim, floor)],
+        "cold_s": cold,
+        "warm_s": min(s["wall_time_s"] for _, s, _ in rounds),
     }
 
 
@@ -205,6 +221,10 @@ def main():
         "| plant floor | simulation / floor |"
     )
     lines = [header, "|---|---|---|---|---|---|---|"]
+    first_runs = [
+        "| run | first run, empty kernel cache (s) | warm run (s) | first over warm (s) |",
+        "|---|---|---|---|",
+    ]
     print(header)
     for name, duration_s, target_sim, target_fixed in RUNS:
         if args.only not in name:
@@ -218,13 +238,19 @@ def main():
         )
         lines.append(line)
         print(line, flush=True)
+        first_runs.append(
+            f"| `{label}` | {row['cold_s']:.1f} | {row['warm_s']:.1f} "
+            f"| {row['cold_s'] - row['warm_s']:.1f} |"
+        )
     calibration = calibration_wall_s()
     note = (
         f"\nCalibration: {calibration:.3f} s per 30 s on this machine in this run "
         f"(real-time factor {30 / calibration:.0f}); best of {repeats} rounds, the rounds' "
-        "range in brackets."
+        "range in brackets. The first run (before the rounds) has an empty kernel cache, as the "
+        "first run after installing; warm: the rounds' best whole run."
     )
     print(note)
+    print("\n" + "\n".join(first_runs))
     if args.markdown is not None:
         args.markdown.parent.mkdir(parents=True, exist_ok=True)
         args.markdown.write_text(
@@ -232,6 +258,8 @@ def main():
             + "\n".join(lines)
             + "\n"
             + note
+            + "\n\n"
+            + "\n".join(first_runs)
             + "\n"
         )
     if args.all:

@@ -34,7 +34,6 @@ from drake_flight.core.kernels import (
     kernel,
     skew,
 )
-from drake_flight.core.osqp import compiled_exact_qp_solution
 
 PLANT_TERMS = KernelLayout(
     "BalancerPlantTerms",
@@ -257,22 +256,11 @@ def tick_terms(plant, law, ref, integral_omega):
 
 
 @kernel
-def one_foot_tick(plant, law, ref, integral_omega):
-    """(tau, f, H_tilde) on one foot: f = (13)'s wrench and tau = a + T_f f (arguments
-    as ``tick_terms``)."""
-    a, T_f, H_tilde, b_eq, _, com = tick_terms(plant, law, ref, integral_omega)
-    f = b_eq.copy()
-    f[3:6] -= skew(plant[0].sole_poses[0, :, 3] - com) @ b_eq[0:3]
-    return a + T_f @ f, f, H_tilde
-
-
-@kernel
-def two_feet_qp(plant, law, contact, ref, integral_omega):
-    """QP (16) of a two-feet tick, min 1/2 f^T H f + g^T f s.t. A_eq f = b_eq, C f <= d:
-    (a, T_f, H_tilde, H, g, A_eq, b_eq, C) with tau*(f) = a + T_f f; C f <= d is (16b) in
-    world axes (``CONTACT``'s sole-frame rows rotated; d is their bounds); the other
-    arguments as ``tick_terms``."""
-    a, T_f, H_tilde, b_eq, A_eq, _ = tick_terms(plant, law, ref, integral_omega)
+def contact_qp(plant, contact, a, T_f):
+    """QP (16)'s cost and inequalities from a tick's ``tick_terms``: (H, g, C) of min
+    1/2 f^T H f + g^T f s.t. (A_eq f = b_eq, ``tick_terms``'), C f <= d, the cost
+    |a + T_f f|^2 + regularisation |f|^2; C is (16b) in world axes (``CONTACT``'s
+    sole-frame rows rotated by ``PLANT_TERMS``' sole poses; d is their bounds)."""
     sole_rows, sole_poses = contact[0].sole_rows, plant[0].sole_poses
     k = T_f.shape[1]
     Hqp = 2.0 * (T_f.T @ T_f + contact[0].regularisation * np.eye(k))
@@ -289,17 +277,4 @@ def two_feet_qp(plant, law, contact, ref, integral_omega):
         C[foot * per_foot : (foot + 1) * per_foot, 6 * foot + 3 : 6 * foot + 6] = (
             np.ascontiguousarray(rows[:, 3:6]) @ R_t
         )
-    return a, T_f, H_tilde, Hqp, gqp, A_eq, b_eq, C
-
-
-@kernel
-def two_feet_tick(plant, law, contact, ref, integral_omega, hint):
-    """(tau, f, H_tilde, active, exact) on two feet: f is QP (16)'s optimum (tau = a +
-    T_f f) by ``core.osqp.compiled_exact_qp_solution`` from the active set ``hint`` when
-    ``exact``, else the caller's OSQP must answer (``two_feet_qp``); ``active``: the
-    short-cut's active set, the next tick's hint. Arguments as ``two_feet_qp``."""
-    a, T_f, H_tilde, Hqp, gqp, A_eq, b_eq, C = two_feet_qp(plant, law, contact, ref, integral_omega)
-    f, active, exact = compiled_exact_qp_solution(
-        Hqp, gqp, A_eq, b_eq, C, contact[0].sole_bounds, hint
-    )
-    return a + T_f @ f, f, H_tilde, active, exact
+    return Hqp, gqp, C

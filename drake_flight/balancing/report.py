@@ -46,9 +46,7 @@ def balancing_metrics(logs):
 def period_peaks(t: np.ndarray, e: np.ndarray, period_s: float) -> np.ndarray:
     """The peak of ``e`` over each whole reference period [k T, (k + 1) T) of the log."""
     whole = int(np.floor(t[-1] / period_s + 1e-9))
-    return np.array(
-        [e[(t >= k * period_s) & (t < (k + 1) * period_s)].max() for k in range(whole)]
-    )
+    return np.array([e[(t >= k * period_s) & (t < (k + 1) * period_s)].max() for k in range(whole)])
 
 
 def swing_metrics(logs, reference) -> dict:

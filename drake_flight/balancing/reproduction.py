@@ -53,7 +53,7 @@ GAZEBO = (
     "balancing.robot_model_file={models}/iCubGazeboV2_5.urdf",
 )
 #: The two-feet posture of the shipped scenarios in the iCub URDFs' signs.
-GAZEBO_TWO_FEET_POSTURE = (
+ICUB_TWO_FEET_POSTURE = (
     "balancing.initial_joint_positions_rad={l_knee: -0.2, l_hip_pitch: 0.1, "
     "l_ankle_pitch: -0.1, r_knee: -0.2, r_hip_pitch: 0.1, r_ankle_pitch: -0.1, "
     "l_shoulder_roll: 0.3, r_shoulder_roll: 0.3, l_elbow: 0.5, r_elbow: 0.5}"
@@ -85,15 +85,6 @@ ROWS = (
         "balancing_one_foot_classical_continuous",
         (),
         "as Fig. 1",
-    ),
-    Reproduction(
-        "fig2_undamped",
-        "Fig. 2",
-        "custom setup (ode15s), one foot, classical law (15)",
-        "grows",
-        "balancing_one_foot_classical_continuous",
-        ("balancing.gains.posture_kd=[0.0]",),
-        "as Fig. 1 with K_d^j = 0 (gains.m: dampings 0)",
     ),
     Reproduction(
         "fig2_drives",
@@ -148,7 +139,7 @@ ROWS = (
         "Gazebo, two feet, classical law (16)-(19)",
         "grows",
         "balancing_two_feet_classical",
-        (*GAZEBO, GAZEBO_TWO_FEET_POSTURE),
+        (*GAZEBO, ICUB_TWO_FEET_POSTURE),
         f"iCubGazeboV2_5 (joint damping 1.0, raised link inertias, no drives); {OURS}; "
         "Moore-Penrose; 5 ms; soles welded",
         needs="iCubGazeboV2_5.urdf",
@@ -178,7 +169,7 @@ ROWS = (
         "Gazebo, two feet, Lemma 2",
         "bounded",
         "balancing_two_feet_stable",
-        (*GAZEBO, GAZEBO_TWO_FEET_POSTURE),
+        (*GAZEBO, ICUB_TWO_FEET_POSTURE),
         "as Fig. 3's iCubGazeboV2_5 row, Lemma 2",
         needs="iCubGazeboV2_5.urdf",
     ),
@@ -191,6 +182,7 @@ ROWS = (
         (
             "balancing.robot=icub_genova04",
             "balancing.robot_model_file={models}/iCubGenova04.urdf",
+            ICUB_TWO_FEET_POSTURE,
         ),
         f"iCubGenova04 (CAD inertias) with the iCub 2.5's drives; {OURS}; Moore-Penrose; "
         "5 ms; feet on the ground (a simulation, not the robot)",
@@ -263,13 +255,13 @@ AUTHORS = (
     _authors(
         "authors_two_feet_gazebo",
         "balancing_two_feet_contact_authors",
-        (*ON_GAZEBO, GAZEBO_TWO_FEET_POSTURE),
+        (*ON_GAZEBO, ICUB_TWO_FEET_POSTURE),
         GAZEBO_MODEL,
     ),
     _authors(
         "authors_two_feet_classical_gazebo",
         "balancing_two_feet_contact_authors_classical",
-        (*ON_GAZEBO, GAZEBO_TWO_FEET_POSTURE),
+        (*ON_GAZEBO, ICUB_TWO_FEET_POSTURE),
         GAZEBO_MODEL,
     ),
 )
@@ -361,6 +353,7 @@ def resolved_overrides(row: Reproduction, models: Path) -> list[str]:
 def run_row(row: Reproduction, out_root: Path, models: Path) -> dict:
     """Run ``row`` into ``out_root/<key>`` (log and summary) and return its measurements."""
     from drake_flight.core.config import load_scenario
+    from drake_flight.core.errors import interruption_from
     from drake_flight.core.logs import load_log
     from drake_flight.core.run import run
 
@@ -369,6 +362,8 @@ def run_row(row: Reproduction, out_root: Path, models: Path) -> dict:
     summary = run(
         scenario=scenario, out_dir=out, progress=False, log=lambda *a, **k: None, outputs=("log",)
     )
+    if summary["status"] == "interrupted":  # a signal: the batch stops here, as a sweep
+        raise interruption_from((summary.get("failure") or {}).get("cause", ""))
     return measure(load_log(out / "log.npz"), summary, scenario.section)
 
 
@@ -483,6 +478,7 @@ def main(argv: list[str] | None = None) -> int:
     models = Path(args.models).resolve() if args.models else None
     stored_file = Path(args.json) if args.json else None
     stored = json.loads(stored_file.read_text()) if stored_file and stored_file.exists() else {}
+    by_command: dict[str, dict] = {}
     for row in (*ROWS, *AUTHORS):
         if args.only is not None and row.key not in args.only:
             continue
@@ -490,8 +486,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{row.key}: skipped (needs {row.needs} in --models)")
             stored.setdefault(row.key, None)
             continue
-        m = run_row(row, Path(args.out), models or Path("."))
-        stored[row.key] = m
+        command = row.command()  # rows that share a run (Figs. 1 and 2) run it once
+        m = by_command.get(command) or run_row(row, Path(args.out), models or Path("."))
+        by_command[command] = stored[row.key] = m
         print(f"{row.key}: {describe(row, m)} -> {verdict(row, m)}", flush=True)
         if stored_file:  # after each row: a long batch keeps what it measured
             stored_file.write_text(json.dumps(stored, indent=1) + "\n")

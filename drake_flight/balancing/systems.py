@@ -40,6 +40,7 @@ from drake_flight.core.constants import GRAVITY
 from drake_flight.core.errors import qp_failure_cause
 from drake_flight.core.osqp import (
     active_rows,
+    compiled_exact_qp_solution,
     equality_constrained_minimum,
     exact_qp_solution,
     osqp,
@@ -310,26 +311,26 @@ class MomentumBalancer(LeafSystem):
         plant = self.model.plant_terms(x, self.feet, scratch=ws.plant)
         law = self._law_constants[variant or self.variant]
         warm = np.zeros(6 * len(self.feet)) if warm_start is None else warm_start
-        if len(self.feet) == 1 and not self.uses_qp:
-            tau, f, H_tilde = kernels.one_foot_tick(plant, law, ref, integral_omega)
-            return tau, f, H_tilde, 1.0
+        a, T_f, H_tilde, b_eq, A_eq, com = kernels.tick_terms(plant, law, ref, integral_omega)
+        if not self.uses_qp:  # (13): f = J_bar_b^-T b_eq, the moment moved to the sole
+            r, F = plant[0]["sole_poses"][0, :, 3] - com, b_eq[0:3]
+            f = b_eq.copy()
+            f[3] -= r[1] * F[2] - r[2] * F[1]
+            f[4] -= r[2] * F[0] - r[0] * F[2]
+            f[5] -= r[0] * F[1] - r[1] * F[0]
+            return a + T_f @ f, f, H_tilde, 1.0
         if len(self.feet) == 1:  # the authors' QP: small, posed in numpy (law.qp)
-            a, T_f, H_tilde, b_eq, A_eq, _ = kernels.tick_terms(plant, law, ref, integral_omega)
             terms = {"a": a, "T_f": T_f, "A_eq": A_eq, "b_eq": b_eq}
             rotation = plant[0]["sole_poses"][0, :, 0:3]
             problem = self.law.qp(terms, self.sole_rows, [rotation], self.contact.regularisation)
             f, status = self.qp_wrenches(*problem, warm, ws)
             return a + T_f @ f, f, H_tilde, status
+        H, g, C = kernels.contact_qp(plant, self.contact_constants, a, T_f)
         hint = self._no_active if ws.active is None else ws.active
-        tau, f, H_tilde, active, exact = kernels.two_feet_tick(
-            plant, law, self.contact_constants, ref, integral_omega, hint
-        )
+        f, active, exact = compiled_exact_qp_solution(H, g, A_eq, b_eq, C, self.sole_bounds, hint)
         if exact:
             ws.active = active
-            return tau, f, H_tilde, 1.0
-        a, T_f, _, H, g, A_eq, b_eq, C = kernels.two_feet_qp(
-            plant, law, self.contact_constants, ref, integral_omega
-        )
+            return a + T_f @ f, f, H_tilde, 1.0
         f, status = self._solve_with_osqp(H, g, A_eq, b_eq, C, self.sole_bounds, warm, ws)
         ws.active = active_rows(C, self.sole_bounds, f) if status else None
         return a + T_f @ f, f, H_tilde, status
@@ -340,13 +341,9 @@ class MomentumBalancer(LeafSystem):
         """QP (16) as a two-feet tick poses it at state ``x``: (H, g, A_eq, b_eq, C, d)
         of min 1/2 f^T H f + g^T f s.t. A_eq f = b_eq, C f <= d (the compiled path)."""
         plant = self.model.plant_terms(x, self.feet, scratch=self._offline.plant)
-        _, _, _, H, g, A_eq, b_eq, C = kernels.two_feet_qp(
-            plant,
-            self._law_constants[variant or self.variant],
-            self.contact_constants,
-            ref,
-            integral_omega,
-        )
+        law = self._law_constants[variant or self.variant]
+        a, T_f, _, b_eq, A_eq, _ = kernels.tick_terms(plant, law, ref, integral_omega)
+        H, g, C = kernels.contact_qp(plant, self.contact_constants, a, T_f)
         return H, g, A_eq, b_eq, C, self.sole_bounds
 
     def _update(self, context, state, advance=True):

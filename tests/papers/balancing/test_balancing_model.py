@@ -487,8 +487,9 @@ def one_foot_limits(contact, box_m, R):
             torque = np.zeros(3)
             torque[axis] = sign
             sole_rows.append(([0, 0, -half], torque))
-    C = np.array([np.concatenate([R @ np.asarray(f, float), R @ np.asarray(t, float)])
-                  for f, t in sole_rows])
+    C = np.array(
+        [np.concatenate([R @ np.asarray(f, float), R @ np.asarray(t, float)]) for f, t in sole_rows]
+    )
     d = np.zeros(len(C))
     d[0] = -contact.min_normal_force_N
     return C, d
