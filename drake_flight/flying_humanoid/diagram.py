@@ -143,6 +143,7 @@ def add_controllers(
             period_s=section.torque_loop.period_s,
             k_i=section.torque_loop.k_i,
             model_error_factor=c.model_error_factor,
+            shared_period_s=c.period_s,  # the controller's ticks evaluate the model anyway
         ),
     )
     integrator = wiring.add(
@@ -170,9 +171,10 @@ def add_controllers(
     for system in (loop, quantities):
         wiring.connect(measured, system.GetInputPort("state"))
         wiring.connect(thrust, system.GetInputPort("thrust"))
-    wiring.connect(quantities.get_output_port(), loop.GetInputPort("quantities"))
     sources = {"state": measured, "thrust": thrust, "quantities": quantities.get_output_port()}
     connect_present(wiring.builder, controller, sources, required=("state",))
+    if controller.HasInputPort("quantities"):  # else the loop evaluates its own terms
+        wiring.connect(quantities.get_output_port(), loop.GetInputPort("quantities"))
     wiring.connect(controller.GetOutputPort("thrust_rate"), integrator.GetInputPort("thrust_rate"))
     wiring.connect(
         controller.GetOutputPort("joint_velocity_reference"),

@@ -144,6 +144,7 @@ class ZeroMomentController(_ZeroMomentPorts):
         diagnostics0[kernels.Q_DELTA] = 1.0  # q_delta = identity before the first tick
         self._diag = self.DeclareDiscreteState(diagnostics0)
         self._constants: dict = {}  # (d*, health) as bytes -> kernels.CONSTANTS
+        self._default_constants = self.constants(self.d_star)
         self._scratch = declare_scratch(self, self._new_scratch)
         # compile (first use on this machine) or load the kernel now, not in the run
         hover = np.concatenate([IDENTITY, np.zeros(9)])
@@ -215,10 +216,14 @@ class ZeroMomentController(_ZeroMomentPorts):
         if scratch.connected is None:
             scratch.connected = self.connected(context)
         d, q_r, k_q, health = self._references(context, scratch.connected)
-        try:
-            constants = self.constants(d, health)
-        except ConfigError as e:  # the known rotor set cannot produce the allocation
-            raise self._allocation_failure(context, health, e) from e
+        has_d, _, _, has_health = scratch.connected
+        if has_d or has_health:
+            try:
+                constants = self.constants(d, health)
+            except ConfigError as e:  # the known rotor set cannot produce the allocation
+                raise self._allocation_failure(context, health, e) from e
+        else:  # d* and the health are the defaults: the constants never change
+            constants = self._default_constants
         kernels.zero_moment_tick(
             constants,
             x_c,
