@@ -44,7 +44,10 @@ class Reproduction:
     needs: str = ""
 
     def command(self) -> str:
-        sets = " ".join(f"--set {o!r}" if " " in o else f"--set {o}" for o in self.overrides)
+        """The command line, as the manual shows it: ``DIR`` for the models' folder, a
+        posture in the iCub URDFs' signs by its name in this module."""
+        shown = [POSTURE_NAMES.get(o, o).replace("{models}", "DIR") for o in self.overrides]
+        sets = " ".join(f"--set {o!r}" if " " in o else f"--set {o}" for o in shown)
         return f"drake-flight run {self.scenario} {sets}".strip()
 
 
@@ -176,7 +179,7 @@ ROWS = (
     Reproduction(
         "fig6_7",
         "Figs. 6, 7",
-        "the real iCub, two feet, Lemma 2 (1 kHz torque loop): bounded joint and CoM errors",
+        "the real iCub, two feet, Lemma 2 (1 kHz torque loop), joint and CoM errors",
         "bounded",
         "balancing_two_feet_contact_stable",
         (
@@ -201,6 +204,11 @@ GAZEBO_ONE_FOOT_POSTURE = (
     "l_ankle_roll: 0.163, r_hip_pitch: 0.0005, r_hip_roll: 0.0793, r_hip_yaw: -0.0014, "
     "r_knee: -0.0051, r_ankle_pitch: 0.0073, r_ankle_roll: -0.1151}"
 )
+#: How ``Reproduction.command`` shows the postures (the values are these constants).
+POSTURE_NAMES = {
+    ICUB_TWO_FEET_POSTURE: "balancing.initial_joint_positions_rad=ICUB_TWO_FEET_POSTURE",
+    GAZEBO_ONE_FOOT_POSTURE: "balancing.initial_joint_positions_rad=GAZEBO_ONE_FOOT_POSTURE",
+}
 #: On iCubGazeboV2_5 (no drives: Gazebo's links alone).
 ON_GAZEBO = (*GAZEBO, "balancing.drive_inertia=none")
 
@@ -240,6 +248,11 @@ AUTHORS = (
     ),
     _authors("authors_two_feet", "balancing_two_feet_contact_authors"),
     _authors("authors_two_feet_classical", "balancing_two_feet_contact_authors_classical"),
+    _authors(
+        "authors_two_feet_keep_last",
+        "balancing_two_feet_contact_authors",
+        ("balancing.contact.qp_fallback=keep_last",),
+    ),
     _authors(
         "authors_one_foot_gazebo",
         "balancing_one_foot_authors",
@@ -312,9 +325,11 @@ def measure(logs: dict, summary: dict, section: Any = None) -> dict:
     peaks = results.get("joint_error_period_peaks_rad", [])
     com_error = np.linalg.norm(logs["com_position"] - logs["com_reference"][:, 0:3], axis=1)
     late = t > 5.0
+    failure = summary.get("failure") or {}
     return {
         "status": summary["status"],
         "simulated_s": round(float(summary["simulated_s"]), 3),
+        "ended_at_s": round(float(failure["time_s"]), 3) if "time_s" in failure else None,
         "first_peak_rad": round(peaks[1], 4) if len(peaks) > 1 else None,
         "last_peak_rad": round(peaks[-1], 4) if peaks else None,
         "peak_growth": round(results["joint_error_peak_growth"], 4)
@@ -333,14 +348,18 @@ def measure(logs: dict, summary: dict, section: Any = None) -> dict:
 
 
 def verdict(row: Reproduction, m: dict) -> str:
-    """ "reproduces" or "does not reproduce" the row's claim: the momentum error under
-    0.1 after 2 s; the peak growing by ``GROWING`` (or the run ending, the growth
-    unbounded); bounded within ``BOUNDED`` over a run that ended ``ok``."""
+    """Whether the run "reproduces" the row's claim or "does not reproduce" it: the
+    momentum error under 0.1 after 2 s; the peak growing by ``GROWING``, or the run ending
+    after 10 s (the growth unbounded; a run lost sooner failed at once, it did not grow);
+    bounded within ``BOUNDED`` over a run that ended ``ok``."""
     judged: dict[str, Callable[[dict], bool]] = {
         "momentum converges": lambda m: (
             m["max_momentum_error_after_2s"] is not None and m["max_momentum_error_after_2s"] < 0.1
         ),
-        "grows": lambda m: m["status"] != "ok" or (m["peak_growth"] or 0) >= GROWING,
+        "grows": lambda m: (
+            (m["peak_growth"] or 0) >= GROWING
+            or (m["status"] != "ok" and (m["ended_at_s"] or 0) >= 10.0)
+        ),
         "bounded": lambda m: m["status"] == "ok" and (m["peak_growth"] or math.inf) <= BOUNDED,
     }
     return "reproduces" if judged[row.claim](m) else "does not reproduce"
@@ -350,11 +369,18 @@ def resolved_overrides(row: Reproduction, models: Path) -> list[str]:
     return [o.replace("{models}", str(models)) for o in row.overrides]
 
 
+def measure_folder(run_dir: Path) -> dict:
+    """The measurements of a finished run's folder (``core.run.load_run``)."""
+    from drake_flight.core.run import load_run
+
+    scenario, summary, logs, _ = load_run(run_dir)
+    return measure(logs, summary, scenario.section)
+
+
 def run_row(row: Reproduction, out_root: Path, models: Path) -> dict:
     """Run ``row`` into ``out_root/<key>`` (log and summary) and return its measurements."""
     from drake_flight.core.config import load_scenario
     from drake_flight.core.errors import interruption_from
-    from drake_flight.core.logs import load_log
     from drake_flight.core.run import run
 
     scenario = load_scenario(row.scenario, resolved_overrides(row, models))
@@ -364,7 +390,7 @@ def run_row(row: Reproduction, out_root: Path, models: Path) -> dict:
     )
     if summary["status"] == "interrupted":  # a signal: the batch stops here, as a sweep
         raise interruption_from((summary.get("failure") or {}).get("cause", ""))
-    return measure(load_log(out / "log.npz"), summary, scenario.section)
+    return measure_folder(out)
 
 
 def _cell(value: Any, unit: str = "") -> str:
@@ -376,17 +402,17 @@ def describe(row: Reproduction, m: dict | None) -> str:
     and growth, and the counts; or why the row was not run."""
     if m is None:
         return f"not run here (needs `{row.needs}`)"
-    ended = "" if m["status"] == "ok" else f" at {m['simulated_s']:g} s"
+    ended = "" if m["status"] == "ok" else f" at {m['ended_at_s']:g} s"
     parts = [f"`{m['status']}`{ended}"]
     if row.claim == "momentum converges":
-        parts.append(f"max |H̃| after 2 s {_cell(m['max_momentum_error_after_2s'])}")
+        parts.append(f"max \\|H̃\\| after 2 s {_cell(m['max_momentum_error_after_2s'])}")
     if m["peak_growth"] is not None:
         parts.append(
             f"peak {_cell(m['first_peak_rad'])} → {_cell(m['last_peak_rad'])} rad "
             f"(×{m['peak_growth']:.3f})"
         )
     else:
-        parts.append(f"max |q̃| {_cell(m['max_joint_error_rad'])} rad")
+        parts.append(f"max \\|q̃\\| {_cell(m['max_joint_error_rad'])} rad")
     if row.key.startswith("fig6"):
         parts.append(f"max CoM error after 5 s {_cell(m['max_com_error_after_5s_m'])} m")
     parts.append(
@@ -425,7 +451,7 @@ def authors_markdown(measurements: dict) -> str:
         if m is None:
             cells = [f"not run here (needs `{row.needs}`)"] + ["—"] * 4
         else:
-            ended = "" if m["status"] == "ok" else f" at {m['simulated_s']:g} s"
+            ended = "" if m["status"] == "ok" else f" at {m['ended_at_s']:g} s"
             slip = (
                 "—"
                 if m.get("sole_slip_m") is None
@@ -474,6 +500,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", nargs="*", default=None, help="row keys to run")
     parser.add_argument("--json", default="", help="measurements file to update")
     parser.add_argument("--page", default="", help="markdown page whose table to rewrite")
+    parser.add_argument(
+        "--measure-only", action="store_true", help="measure the run folders in --out again"
+    )
     args = parser.parse_args(argv)
     models = Path(args.models).resolve() if args.models else None
     stored_file = Path(args.json) if args.json else None
@@ -487,7 +516,10 @@ def main(argv: list[str] | None = None) -> int:
             stored.setdefault(row.key, None)
             continue
         command = row.command()  # rows that share a run (Figs. 1 and 2) run it once
-        m = by_command.get(command) or run_row(row, Path(args.out), models or Path("."))
+        if args.measure_only:
+            m = measure_folder(Path(args.out) / row.key)
+        else:
+            m = by_command.get(command) or run_row(row, Path(args.out), models or Path("."))
         by_command[command] = stored[row.key] = m
         print(f"{row.key}: {describe(row, m)} -> {verdict(row, m)}", flush=True)
         if stored_file:  # after each row: a long batch keeps what it measured
