@@ -1,0 +1,59 @@
+"""A re-run of each row of the manual's reproduction tables (``balancing.reproduction``)
+measures what is stored in ``docs/generated/balancing_reproduction.json`` (slow: 30 s
+runs; a module of its own, so it runs beside the rest of the suite)."""
+
+import json
+
+import pytest
+from paths import ICUB_MODELS, ROOT, needs
+
+from drake_flight.balancing import reproduction
+
+MEASUREMENTS = ROOT / "docs" / "generated" / "balancing_reproduction.json"
+ALL_ROWS = (*reproduction.ROWS, *reproduction.AUTHORS)
+
+
+def stored():
+    return json.loads(MEASUREMENTS.read_text())
+
+
+def close(measured, expected, key, rtol):
+    a, b = measured[key], expected[key]
+    if a is None or b is None:
+        return a == b
+    return abs(a - b) <= rtol * max(abs(b), 1e-3)
+
+
+def runs():
+    """The rows grouped by the run they share (Figs. 1 and 2 read one run)."""
+    groups: dict[str, list] = {}
+    for row in ALL_ROWS:
+        groups.setdefault(row.command(), []).append(row)
+    return [
+        pytest.param(
+            rows,
+            id="+".join(r.key for r in rows),
+            marks=[needs(ICUB_MODELS / rows[0].needs)] if rows[0].needs else [],
+        )
+        for rows in groups.values()
+    ]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rows", runs())
+def test_a_rerun_measures_what_the_manual_says(rows, tmp_path):
+    """Each run re-run gives its rows' stored status, end time, verdicts and figures (to
+    2 %: across machines the floating-point sums may differ; the runs are deterministic)."""
+    measured = reproduction.run_row(rows[0], tmp_path, ICUB_MODELS)
+    for row in rows:
+        expected = stored()[row.key]
+        assert expected is not None, f"{row.key}: not measured (run reproduction --models)"
+        assert measured["status"] == expected["status"], row.key
+        assert reproduction.verdict(row, measured) == reproduction.verdict(row, expected)
+        for key in ("simulated_s", "peak_growth", "max_joint_error_rad", "last_peak_rad"):
+            assert close(measured, expected, key, 0.02), (
+                row.key,
+                key,
+                measured[key],
+                expected[key],
+            )
