@@ -14,8 +14,8 @@ command a user types, ``drake-flight run <scenario> [--duration S] --quiet``, in
 process, its times from its ``summary.json``. Each figure is the best of ``--repeats``
 rounds (calibration, run) with the rounds' range. Before the rounds each run is made
 once with an empty kernel cache (a fresh ``NUMBA_CACHE_DIR``: the first run after
-installing), and its wall seconds are printed beside the rounds' best. ``--markdown`` writes the table that
-the manual's performance page includes; ``--all`` then runs the other benchmarks, each
+installing), and its wall seconds are printed beside the rounds' best. ``--markdown``
+writes both tables for the manual's performance page; ``--all`` then runs the other benchmarks, each
 with the calibration beside it; ``--quick`` is a smoke test (tiny horizons, one round).
 """
 

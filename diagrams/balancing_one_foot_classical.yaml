@@ -1,5 +1,9 @@
 # Nava et al. 2016: balancing on the left foot, rigid setup (the left sole welded to the
 # world), CoM reference 0.05 m sinusoid along y at 0.3 Hz, q_j^d = q_j(0); the classical law.
+# What to expect: the per-period peak of |q_j - q_j^d| is the joints' forced swing under
+# the CoM sinusoid, flat under both laws; the classical law's zero dynamics grows beside
+# it, at whole periods (the manual's balancing page, "What the runs show"); the kick
+# scenarios show the contrast directly.
 description: "Balancer on one foot (rigid), classical law: CoM sinusoid 5 cm along y at 0.3 Hz, 30 s"
 run:
   duration_s: 30.0

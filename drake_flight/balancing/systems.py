@@ -322,8 +322,10 @@ class MomentumBalancer(LeafSystem):
         if len(self.feet) == 1:  # the authors' QP: small, posed in numpy (law.qp)
             terms = {"a": a, "T_f": T_f, "A_eq": A_eq, "b_eq": b_eq}
             rotation = plant[0]["sole_poses"][0, :, 0:3]
-            problem = self.law.qp(terms, self.sole_rows, [rotation], self.contact.regularisation)
-            f, status = self.qp_wrenches(*problem, warm, ws)
+            H, g, A, b, C, d = self.law.qp(
+                terms, self.sole_rows, [rotation], self.contact.regularisation
+            )
+            f, status = self.qp_wrenches(H, g, A, b, C, d, warm, ws)
             return a + T_f @ f, f, H_tilde, status
         H, g, C = kernels.contact_qp(plant, self.contact_constants, a, T_f)
         hint = self._no_active if ws.active is None else ws.active
