@@ -10,8 +10,8 @@ Python is what a kernel call costs most): ``one_foot_tick`` adds (13) and tau;
 whether it is the optimum; ``two_feet_qp`` the QP's matrices (for OSQP when it is not).
 Tests check them against the readable law to 1e-10 on random states.
 
-Layouts (``core.kernels.KernelLayout``; dimensions ``nq``, ``nv``, ``n`` joints, ``r``
-contact rows = 6 per foot, ``feet``, ``c`` constraint rows of QP (16b)):
+Layouts (``core.kernels.KernelLayout``; dimensions ``nq``, ``nv``, ``n`` joints, ``c``
+constraint rows of QP (16b)):
 
 - ``PLANT_TERMS``: the Drake evaluations of one tick (Drake's order: v = [w_B, v_B,
   joints], spatial vectors [angular; linear]).
@@ -32,8 +32,13 @@ from drake_flight.core.kernels import (
     cholesky_solve,
     cholesky_solve_many,
     kernel,
+    put,
+    put_block,
     skew,
 )
+
+#: The most feet a tick stands on (the paper's two).
+MAX_FEET = 2
 
 PLANT_TERMS = KernelLayout(
     "BalancerPlantTerms",
@@ -44,11 +49,15 @@ PLANT_TERMS = KernelLayout(
         ("M_ahead", ("nv", "nv")),  # ... and eps seconds ahead
         ("eps", ()),  # s
         ("h", ("nv",)),  # C v + G
-        ("J", ("r", "nv")),  # the contact feet's spatial Jacobians, stacked ([w; v] per foot)
-        ("J_dot_v", ("r",)),  # their bias spatial accelerations, stacked
-        ("sole_poses", ("feet", 3, 4)),
+        # the contact feet's spatial Jacobians, stacked ([w; v] per foot), their bias
+        # spatial accelerations and [R | p] of each sole in world: room for MAX_FEET (one
+        # compiled tick for one foot and two), the first n_feet used
+        ("J", (6 * MAX_FEET, "nv")),
+        ("J_dot_v", (6 * MAX_FEET,)),
+        ("sole_poses", (MAX_FEET, 3, 4)),
+        ("n_feet", (), int),
     ),
-)  # [R | p] of each sole in world
+)
 
 LAW = KernelLayout(
     "BalancerLaw",
@@ -92,7 +101,8 @@ def positions_ahead(x, nq, joint_q, joint_v, eps):
     q[2] += eps * 0.5 * (w1 * qw + w2 * qx - w0 * qz)
     q[3] += eps * 0.5 * (w2 * qw + w0 * qy - w1 * qx)
     norm = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    q[0:4] /= norm
+    for i in range(4):
+        q[i] /= norm
     for i in range(3):
         q[4 + i] += eps * x[nq + 3 + i]
     for i in range(len(joint_q)):
@@ -125,7 +135,7 @@ def _com(M, p_B, mass):
 def _centroidal_velocity(M, com, p_B, nu):
     """First six rows of T(q) nu (Lemma 1): X M_b^-1 (M nu)_b."""
     v = cholesky_solve(cholesky(np.ascontiguousarray(M[0:6, 0:6])), M[0:6] @ nu)
-    v[0:3] -= skew(com - p_B) @ v[3:6]
+    put(v, 0, skew(com - p_B) @ v[3:6], -1.0)
     return v
 
 
@@ -150,7 +160,7 @@ def tick_terms(plant, law, ref, integral_omega):
     nu, h = np.empty(nv), np.empty(nv)
     for i in range(nv):
         nu[i], h[i] = v[order[i]], p.h[order[i]]
-    k = p.J.shape[0]
+    k = 6 * p.n_feet
     J, J_dot_nu = np.empty((k, nv)), np.empty(k)
     for row in range(k):  # spatial [w; v] rows to the paper's (v; w), columns to nu
         source = row - row % 6 + (row % 6 + 3) % 6
@@ -168,48 +178,49 @@ def tick_terms(plant, law, ref, integral_omega):
     # T_dot nu (its first six rows; the rest is 0), h_bar = T^-T (h - M T^-1 T_dot nu), H
     T_nu = M[0:6] @ nu  # = M_b (T nu)_b before X: (T nu)_b = X M_b^-1 (M nu)_b
     v_b = cholesky_solve(L_b, T_nu)
-    v_b[0:3] -= S @ v_b[3:6]
+    put(v_b, 0, S @ v_b[3:6], -1.0)
     t6 = (_centroidal_velocity(M_ahead, com_ahead, p_B_ahead, nu) - v_b) / p.eps
     w = np.zeros(nv)  # T^-1 T_dot nu = [X^-1 t6; 0]
-    w[0:6] = t6
-    w[0:3] += S @ t6[3:6]
+    put(w, 0, t6)
+    put(w, 0, S @ t6[3:6], 1.0)
     r = h - np.ascontiguousarray(M[:, 0:6]) @ w[0:6]
     h_bar_j = r[6:] - A.T @ r[0:6]  # the joint rows of T^-T r
     H = T_nu.copy()
-    H[3:6] -= S @ H[0:3]
+    put(H, 3, S @ H[0:3], -1.0)
     # (11a)
     H_tilde = H.copy()
-    H_tilde[0:3] -= mass * ref[3:6]
+    put(H_tilde, 0, mass * ref[3:6], -1.0)
     e_q = q_j - c.q_d
     I = np.zeros(6)
-    I[0:3] = mass * (com - ref[0:3])
+    put(I, 0, mass * (com - ref[0:3]))
     if c.law == 1:
-        I[3:6] = c.J_G_omega_d @ e_q
+        put(I, 3, c.J_G_omega_d @ e_q)
     else:
-        I[3:6] = integral_omega
+        put(I, 3, integral_omega)
     H_star = -c.k_p * H_tilde - c.k_i * I  # k_i: the law's, (12) for the classical one
-    H_star[0:3] += mass * ref[6:9]
+    put(H_star, 0, mass * ref[6:9], 1.0)
     # J_bar = J T^-1 by blocks, Lambda, its pseudo-inverse; N_Lambda = 1 - Lam^+ Lam is
     # applied as v - Lam^+ (Lam v), never formed
     J_b = np.ascontiguousarray(J[:, 0:6])
     J_bar_b = J_b.copy()
-    J_bar_b[:, 3:6] += np.ascontiguousarray(J_b[:, 0:3]) @ S
+    put_block(J_bar_b, 0, 3, np.ascontiguousarray(J_b[:, 0:3]) @ S, 1.0)
     J_bar_j = np.ascontiguousarray(J[:, 6:]) - J_b @ A
     # One solve with M_j serves Lambda and J M^-1 [h, J^T]: M^-1 = T^-1 M_bar^-1 T^-T
     # (Lemma 1, M_bar = blkdiag(M_bar_b, M_j)), so J M^-1 x = J_bar_b M_bar_b^-1 y_b +
     # J_bar_j M_j^-1 y_j with y = T^-T x: y_b = X^-T x_b, y_j = x_j - A^T x_b.
     x_rhs = np.empty((nv, 1 + k))
-    x_rhs[:, 0] = h
-    x_rhs[:, 1:] = J.T
+    for i in range(nv):
+        x_rhs[i, 0] = h[i]
+    put_block(x_rhs, 0, 1, J.T)
     y_b = x_rhs[0:6].copy()
-    y_b[3:6] += S.T @ x_rhs[0:3]
+    put_block(y_b, 3, 0, S.T @ np.ascontiguousarray(x_rhs[0:3]), 1.0)
     rhs_j = np.empty((n, 1 + 2 * k))
-    rhs_j[:, 0:k] = J_bar_j.T
-    rhs_j[:, k:] = x_rhs[6:] - A.T @ x_rhs[0:6]
+    put_block(rhs_j, 0, 0, J_bar_j.T)
+    put_block(rhs_j, 0, k, x_rhs[6:] - A.T @ np.ascontiguousarray(x_rhs[0:6]))
     sol_j = cholesky_solve_many(cholesky(M_j), rhs_j)
     Lam = np.ascontiguousarray(sol_j[:, 0:k].T)  # J_bar_j M_j^-1
     X_inv = np.eye(6)
-    X_inv[0:3, 3:6] = S
+    put_block(X_inv, 0, 3, S)
     M_bar_b = X_inv.T @ M_b @ X_inv
     J_M_inv = J_bar_b @ cholesky_solve_many(
         cholesky(M_bar_b), y_b
@@ -271,10 +282,6 @@ def contact_qp(plant, contact, a, T_f):
     for foot in range(n_feet):  # each foot's sole-frame rows, force and torque rotated
         R_t = np.ascontiguousarray(sole_poses[foot, :, 0:3].T)
         rows = np.ascontiguousarray(sole_rows[foot * per_foot : (foot + 1) * per_foot])
-        C[foot * per_foot : (foot + 1) * per_foot, 6 * foot : 6 * foot + 3] = (
-            np.ascontiguousarray(rows[:, 0:3]) @ R_t
-        )
-        C[foot * per_foot : (foot + 1) * per_foot, 6 * foot + 3 : 6 * foot + 6] = (
-            np.ascontiguousarray(rows[:, 3:6]) @ R_t
-        )
+        put_block(C, foot * per_foot, 6 * foot, np.ascontiguousarray(rows[:, 0:3]) @ R_t)
+        put_block(C, foot * per_foot, 6 * foot + 3, np.ascontiguousarray(rows[:, 3:6]) @ R_t)
     return Hqp, gqp, C

@@ -56,6 +56,8 @@ class BalancingModel:
         self.plant, self.model, self.robot = plant, model, robot
         self.context = plant.CreateDefaultContext()
         self.nq, self.nv = plant.num_positions(), plant.num_velocities()
+        # the dimensions of a tick's PLANT_TERMS group (the same for one foot and two)
+        self.plant_terms_dims = {"x": self.nq + self.nv, "nq": self.nq, "nv": self.nv}
         self.base = plant.GetBodyByName(robot.base_link, model)
         assert self.base.floating_velocities_start_in_v() == 0
         assert self.base.floating_positions_start() == 0  # q = [quaternion, position, ...]
@@ -116,17 +118,9 @@ class BalancingModel:
             (self.context, self.forces) if scratch is None else (scratch.context, scratch.forces)
         )
         plant, W, origin = self.plant, self.world, self._origin
-        terms = PLANT_TERMS.zeros(
-            {
-                "x": self.nq + self.nv,
-                "nq": self.nq,
-                "nv": self.nv,
-                "r": 6 * len(feet),
-                "feet": len(feet),
-            }
-        )
+        terms = PLANT_TERMS.zeros(self.plant_terms_dims)
         t = terms[0]
-        t["x"], t["eps"] = x, eps
+        t["x"], t["eps"], t["n_feet"] = x, eps, len(feet)
         t["q_ahead"] = q_ahead = positions_ahead(x, self.nq, self.joint_q, self.joint_v, eps)
         plant.SetPositions(ctx, q_ahead)  # ahead first: the context ends at x
         t["M_ahead"] = plant.CalcMassMatrix(ctx)
@@ -198,8 +192,8 @@ class BalancingModel:
             H=H,
             J=J,
             J_dot_nu=J_dot_nu,
-            sole_positions=t["sole_poses"][:, :, 3].copy(),
-            sole_rotations=t["sole_poses"][:, :, 0:3].copy(),
+            sole_positions=t["sole_poses"][: len(feet), :, 3].copy(),
+            sole_rotations=t["sole_poses"][: len(feet), :, 0:3].copy(),
             q_j=x[self.joint_q],
             q_j_dot=x[self.nq :][self.joint_v],
         )

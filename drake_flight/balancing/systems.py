@@ -21,6 +21,7 @@ from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
 from drake_flight.balancing import kernels
+from drake_flight.balancing.kernels import positions_ahead
 from drake_flight.balancing.law import (
     CLASSICAL_POSTURES,
     DEFAULT_PERIOD_S,
@@ -38,6 +39,7 @@ from drake_flight.balancing.law import (
 from drake_flight.balancing.model import BalancingModel
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.errors import qp_failure_cause
+from drake_flight.core.kernels import argument_types, compile_side_by_side
 from drake_flight.core.osqp import (
     active_rows,
     compiled_exact_qp_solution,
@@ -102,11 +104,40 @@ class MomentumBalancer(LeafSystem):
                     f"feet: {foot!r} is not a foot of the robot YAML{hint}; its feet are "
                     + ", ".join(f"{name!r} (frame {frame!r})" for name, frame in known.items())
                 )
+        if (contact or ContactLimits()).qp_fallback not in QP_FALLBACKS:
+            raise ValueError(f"contact.qp_fallback must be one of {QP_FALLBACKS}")
         gains = with_posture_gains(gains, model.robot)
         self.model, self.gains, self.variant, self.feet = model, gains, variant, list(feet)
         self.period_s = float(period_s)
         self.n = len(model.joint_v)
+        self.dims = {"n": self.n, "nv": model.nv}
         x0 = np.asarray(initial_state, float)
+        self.contact = contact or ContactLimits()
+        self.uses_qp = len(self.feet) == 2 or one_foot_wrench == "qp"
+        sizes = [
+            (f.length_m, f.width_m)
+            for name in self.feet
+            for f in model.robot.feet
+            if f.name == name
+        ]
+        self.sole_rows = [sole_rows(self.contact, *size) for size in sizes]
+        if self.uses_qp:
+            rows = np.vstack([C_k for C_k, _ in self.sole_rows])
+            self.sole_bounds = np.concatenate([d for _, d in self.sole_rows])
+            self.contact_constants = kernels.CONTACT.pack(
+                {"c": len(rows)},
+                regularisation=self.contact.regularisation,
+                sole_rows=rows,
+                sole_bounds=self.sole_bounds,
+            )
+            self.no_lower_bounds = np.full(len(self.sole_bounds), -np.inf)
+            # 1e-6: the wrenches to ~1e-4 N; the active CoP limits make ADMM slow to
+            # settle, re-tuning rho every 5 iterations halves the iterations (~450 -> ~125)
+            self.osqp, self.options = osqp(eps=1e-6, adaptive_rho_interval=5)
+            self._no_active = np.zeros(len(self.sole_bounds), bool)  # the first hint
+        # compile (first use on this machine) or load the kernels now, before the model
+        # is first evaluated, for a simulation's argument types
+        self.compile_kernels(x0)
         q0 = model.compute(x0, self.feet)
         J_bar = q0.lemma1.jacobian(q0.J)
         J_G = -q0.lemma1.M_b @ np.linalg.solve(J_bar[0:6, 0:6], J_bar[0:6, 6:])  # (20)
@@ -120,10 +151,7 @@ class MomentumBalancer(LeafSystem):
             pseudo_inverse_damping=pseudo_inverse_damping,
             one_foot_wrench=one_foot_wrench,
         )
-        # the wrenches come from a QP: two feet (16), or one foot by the authors' QP
-        self.uses_qp = len(self.feet) == 2 or one_foot_wrench == "qp"
         self.q_d = law.q_d
-        self.dims = {"n": self.n, "nv": model.nv}
         self._law_constants = {
             variant: kernels.LAW.pack(
                 self.dims,
@@ -167,36 +195,46 @@ class MomentumBalancer(LeafSystem):
             (("contact_wrench", 6 * len(self.feet)), *self.OUTPUTS),
             internal=(("integral", 3),),
         )
-        self.contact = contact or ContactLimits()
-        if self.contact.qp_fallback not in QP_FALLBACKS:
-            raise ValueError(f"contact.qp_fallback must be one of {QP_FALLBACKS}")
-        sizes = [
-            (f.length_m, f.width_m)
-            for name in self.feet
-            for f in model.robot.feet
-            if f.name == name
-        ]
-        self.sole_rows = [sole_rows(self.contact, *size) for size in sizes]
-        if self.uses_qp:
-            rows = np.vstack([C_k for C_k, _ in self.sole_rows])
-            self.sole_bounds = np.concatenate([d for _, d in self.sole_rows])
-            self.contact_constants = kernels.CONTACT.pack(
-                {"c": len(rows)},
-                regularisation=self.contact.regularisation,
-                sole_rows=rows,
-                sole_bounds=self.sole_bounds,
-            )
-            self.no_lower_bounds = np.full(len(self.sole_bounds), -np.inf)
-            # 1e-6: the wrenches to ~1e-4 N; the active CoP limits make ADMM slow to
-            # settle, re-tuning rho every 5 iterations halves the iterations (~450 -> ~125)
-            self.osqp, self.options = osqp(eps=1e-6, adaptive_rho_interval=5)
-            self._no_active = np.zeros(len(self.sole_bounds), bool)  # the first hint
         self._scratch = declare_scratch(self, self.new_workspace)
         self._offline = self.new_workspace()  # for calls outside a simulation
-        # compile (first use on this machine) or load the kernel now, not in the run, for
-        # the argument types of a simulation (the integral: a slice of the state group's
-        # writeable copy)
+        # one tick now (its kernels compiled or loaded), for the argument types of a
+        # simulation (the integral: a slice of the state group's writeable copy)
         self.tick(x0, np.concatenate([q0.com, np.zeros(6)]), np.zeros(3))
+
+    def compile_kernels(self, x: np.ndarray) -> None:
+        """Compile (or load) the tick's kernels for a simulation's argument types (the
+        model's state ``x``): ``tick_terms`` here, the others side by side
+        (``core.kernels.compile_side_by_side``)."""
+        m, k = self.model, 6 * len(self.feet)
+        plant = kernels.PLANT_TERMS.zeros(m.plant_terms_dims)
+        law = kernels.LAW.zeros(self.dims)
+        here = [(kernels.tick_terms, argument_types(plant, law, np.zeros(9), np.zeros(3)))]
+        there = [
+            (positions_ahead, argument_types(x, m.nq, m.joint_q, m.joint_v, 1e-7)),
+        ]
+        if len(self.feet) == 2:
+            rows = len(self.sole_bounds)
+            there += [
+                (
+                    kernels.contact_qp,
+                    argument_types(
+                        plant, self.contact_constants, np.zeros(self.n), np.zeros((self.n, k))
+                    ),
+                ),
+                (
+                    compiled_exact_qp_solution,
+                    argument_types(
+                        np.zeros((k, k)),
+                        np.zeros(k),
+                        np.zeros((6, k)),
+                        np.zeros(6),
+                        np.zeros((rows, k)),
+                        self.sole_bounds,
+                        self._no_active,
+                    ),
+                ),
+            ]
+        compile_side_by_side(here, there)
 
     def new_workspace(self) -> SimpleNamespace:
         """Scratch of one context: the model's plant scratch and, when the wrenches come

@@ -112,6 +112,48 @@ def announce_compiling(packages: Iterable[str] = ()) -> None:
             )
 
 
+def argument_types(*args: Any) -> tuple:
+    """The numba signature of a call with ``args`` (what the call would compile)."""
+    return tuple(numba.typeof(a) for a in args)
+
+
+def compile_side_by_side(here: list, there: list) -> None:
+    """Compile kernels for given signatures without running them: ``here`` and
+    ``there`` are lists of (kernel, ``argument_types(...)``). On a machine with a second
+    core, those of ``there`` not yet in the on-disk cache compile in a forked child (into
+    the cache, ignoring Ctrl-C) while this process compiles ``here``; this process then
+    loads the child's machine code. Elsewhere, or when ``there`` is cached, one after the
+    other. A first run's compile time is then the longer list's, not the sum."""
+    import signal
+
+    from drake_flight.core.background import second_core
+
+    cached = {path.name.split(".", 1)[1].rsplit("-", 1)[0] for path in cache_dir().rglob("*.nbi")}
+    pending = [(k, sig) for k, sig in there if k.py_func.__name__ not in cached]
+    child = 0
+    if pending and second_core():
+        child = os.fork()
+        if child == 0:  # compile into the cache, then leave without the parent's exit hooks
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                for k, sig in pending:
+                    k.compile(sig)
+            finally:
+                os._exit(0)
+    try:
+        for k, sig in here:
+            k.compile(sig)
+    except BaseException:  # Ctrl-C or an error: no child left behind
+        if child:
+            os.kill(child, signal.SIGKILL)
+            os.waitpid(child, 0)
+        raise
+    if child:
+        os.waitpid(child, 0)
+    for k, sig in there:  # the child's, from the cache (or compiled here without a child)
+        k.compile(sig)
+
+
 def readonly(array: Any) -> np.ndarray:
     """A read-only copy of ``array``: what Drake's ``get_value()`` hands a callback, for
     warming a kernel up with the very argument types it will see in a simulation (numba
@@ -281,6 +323,30 @@ def skew(v: Vec3) -> np.ndarray:
     S[0, 1], S[0, 2], S[1, 2] = -v[2], v[1], -v[0]
     S[1, 0], S[2, 0], S[2, 1] = v[2], -v[1], v[0]
     return S
+
+
+# -- writing into parts of arrays, in loops ------------------------------------------------
+# (numba compiles a slice assignment, ``a[i:j] = b``, with an error message that formats
+# the shapes: some 4 s of string code in a first run; these loops need none)
+@kernel
+def put(dst: np.ndarray, start: int, src: np.ndarray, sign: float = 0.0) -> None:
+    """dst[start:start + len(src)] = src, or with ``sign`` +-1: += sign * src (1-D)."""
+    for i in range(len(src)):
+        if sign == 0.0:
+            dst[start + i] = src[i]
+        else:
+            dst[start + i] += sign * src[i]
+
+
+@kernel
+def put_block(dst: np.ndarray, row: int, col: int, src: np.ndarray, sign: float = 0.0) -> None:
+    """dst[row:, col:] (src's shape) = src, or with ``sign`` +-1: += sign * src (2-D)."""
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            if sign == 0.0:
+                dst[row + i, col + j] = src[i, j]
+            else:
+                dst[row + i, col + j] += sign * src[i, j]
 
 
 # -- symmetric positive-definite systems -------------------------------------------------

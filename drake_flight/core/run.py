@@ -121,29 +121,45 @@ def write_single_run(
     (a ``Paper.report``: figures and scalar results) and the status (``tracking``: a
     ``Paper.tracking``, checked against ``scenario.run.limits``); ``outputs`` as ``run``'s.
     When ``background`` and a second core allow (``core.background``), ``analyses`` (a
-    ``Paper.analyses``) runs beside the simulation in a forked process (one that names
-    ``on_result`` hands its result over before it draws its own figures), and the figures
-    are drawn by a process forked once the diagram is built (it imports matplotlib while
-    the simulation runs), while this one saves the log and calls ``finish`` (the replay);
+    ``Paper.analyses``) runs beside the simulation in a process forked once the diagram is
+    built (its kernels compiled; one that names ``on_result`` hands its result over
+    before it draws its own figures), and the figures are drawn by another (it imports
+    matplotlib while the simulation runs), while this one saves the log and calls
+    ``finish`` (the replay);
     otherwise ``report`` does both here. ``interactive``: ``operator``,
     ``session_buttons``, ``live_panel`` of an interactive run."""
     figures = "figures" in outputs
     beside = background and second_core()
     pending = None
-    if analyses and beside:
+    built_hook = beside and takes(simulate, "on_built")
+
+    def start_analyses() -> None:
+        nonlocal pending
         early = "on_result" if takes(analyses, "on_result") else None
         pending = in_background(analyses, scenario, out, figures, early=early)
+
+    if analyses and beside and not built_hook:
+        start_analyses()
     drawers: list[InBackgroundLater] = []
 
-    def draw_beside(built: Any) -> None:  # the figures (and results) of the logs sent
-        drawers.append(
-            InBackgroundLater(
-                lambda logs, extra: report(
-                    SimpleNamespace(logs=logs, built=built), scenario, out, figures=True, **extra
-                ),
-                warm_up=lambda: __import__("matplotlib.pyplot"),
+    def on_built(built: Any) -> None:
+        # the analyses start once the diagram is built: its kernels are then compiled (a
+        # first run compiles them once, not once here and once in the child)
+        if analyses:
+            start_analyses()
+        if figures:  # the figures (and results) of the logs sent
+            drawers.append(
+                InBackgroundLater(
+                    lambda logs, extra: report(
+                        SimpleNamespace(logs=logs, built=built),
+                        scenario,
+                        out,
+                        figures=True,
+                        **extra,
+                    ),
+                    warm_up=lambda: __import__("matplotlib.pyplot"),
+                )
             )
-        )
 
     try:
         result = simulate(
@@ -152,11 +168,7 @@ def write_single_run(
             meshcat=meshcat,
             progress=progress,
             realtime_rate=realtime_rate,
-            **(
-                {"on_built": draw_beside}
-                if figures and beside and takes(simulate, "on_built")
-                else {}
-            ),
+            **({"on_built": on_built} if built_hook and (figures or analyses) else {}),
             **interactive,
         )
         extra = {} if pending is None else {"analysed": pending()}

@@ -44,6 +44,7 @@ from drake_flight.flying_humanoid.systems import (
     ModelQuantities,
     MomentumFlightController,
     ThrustRateIntegrator,
+    compile_flight_kernels,
 )
 from drake_flight.humanoid.faults import add_base_force
 from drake_flight.humanoid.plant import (
@@ -280,6 +281,7 @@ def build_flying_humanoid_diagram(
     model = setup.robot.add_to(wiring.plant, "flying_humanoid.robot")
     wiring.plant.Finalize()
     sim_model = FlyingHumanoidModel(wiring.plant, model, robot)
+    compile_flight_kernels(sim_model)  # a first run: its kernels side by side
     x0, T0, q0 = initial_conditions(sim_model, section, robot)
     known = any(f.controller_knows for f in of_kind(scenario.faults, *JET_FAULTS))
     system, loop, integrator = add_controllers(

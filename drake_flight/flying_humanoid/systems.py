@@ -35,7 +35,7 @@ from pydrake.systems.primitives import Multiplexer, SymbolicVectorSystem
 from drake_flight.core.constants import GRAVITY
 from drake_flight.core.errors import qp_failure_cause
 from drake_flight.core.faults import FaultKind
-from drake_flight.core.kernels import readonly
+from drake_flight.core.kernels import argument_types, compile_side_by_side, readonly
 from drake_flight.core.osqp import (
     active_rows,
     box_active,
@@ -600,6 +600,48 @@ class JointVelocityTorqueLoop(LeafSystem):
             return True
         ticks = round(t / self.shared_period_s)
         return abs(ticks * self.shared_period_s - t) < 1e-9 * max(1.0, t)
+
+
+def compile_flight_kernels(model: FlyingHumanoidModel) -> None:
+    """Compile (or load) the flyer's kernels for a simulation's argument types before
+    their first use: the model's ``model_terms`` here, the momentum controller's
+    ``flight_tick`` and the torque loop's kernel (on its own terms and on the shared
+    quantities) side by side (``core.kernels.compile_side_by_side``)."""
+    k, n, nv, plant = len(model.jets), len(model.joint_v), model.nv, model.plant
+    x = plant.GetPositionsAndVelocities(model.context)
+    T, dims = np.zeros(k), {"k": k, "n": n, "u": k + n}
+    record = kernels.QUANTITIES.zeros(model.dims)
+    shared = HumanoidQuantities(record)
+    own = (plant.CalcMassMatrix(model.context), np.zeros(nv), np.zeros(nv))
+    loop = kernels.TORQUE_LOOP.zeros({"n": n})
+    integral = readonly(np.zeros(n))
+    here = [
+        (
+            kernels.model_terms,
+            argument_types(
+                record, x, np.zeros((k, 6, nv)), np.zeros((k, 3, 4)), model.jet_constants, T
+            ),
+        )
+    ]
+    tick = argument_types(
+        kernels.FLIGHT.zeros(dims),
+        record,
+        x,
+        T,
+        T,
+        np.zeros(12),
+        np.zeros(4),
+        np.zeros(6),
+        kernels.FLIGHT_WORKSPACE.zeros(dims),
+    )
+    there = [(kernels.flight_tick, tick)] + [
+        (
+            kernels.torque_loop_kernel,
+            argument_types(loop, M, b, f, x[model.nq :], np.zeros(n), integral),
+        )
+        for M, b, f in (own, (shared.M, shared.b, shared.f))
+    ]
+    compile_side_by_side(here, there)
 
 
 #: The flying humanoid's jet fault kinds (targets are jet numbers, in the robot YAML's order).
