@@ -1,6 +1,6 @@
 """The flying humanoid's compiled kernels: the model's algebra after the Drake calls
 (``model_terms``, ``jet_terms``), the momentum controller's tick (``flight_tick``:
-``law.FlightLaw.terms`` + ``qp`` and QP (23)'s exact short-cut) and the torque loop
+``law.FlightLaw.terms`` + ``qp``; QP (23)'s exact short-cut is the caller's) and the torque loop
 (``torque_loop_kernel``: ``law.torque_loop``). Tests check each against its readable
 form to 1e-10.
 
@@ -25,10 +25,11 @@ from drake_flight.core.kernels import (
     cholesky_solve_many,
     cross,
     kernel,
+    put,
+    put_block,
     rotation_matrix,
     skew,
 )
-from drake_flight.core.osqp import exact_box_qp_solution
 
 QUANTITIES = KernelLayout(
     "FlightModelQuantities",
@@ -174,15 +175,17 @@ def model_terms(quantities, x, jacobians, poses, jets, T):
     com[2] += M[1, 3] / mass
     S_r = skew(p_B - com)
     J_h = q.J_h
-    J_h[0:3] = M[3:6]
-    J_h[3:6] = M[0:3] + S_r @ np.ascontiguousarray(M[3:6])
+    put_block(J_h, 0, 0, M[3:6])
+    put_block(J_h, 3, 0, M[0:3] + S_r @ np.ascontiguousarray(M[3:6]))
     locked = np.ascontiguousarray(J_h[3:6, 0:3]) - np.ascontiguousarray(J_h[3:6, 3:6]) @ S_r
-    q.locked_inertia[:, :] = 0.5 * (locked + locked.T)
+    put_block(q.locked_inertia, 0, 0, 0.5 * (locked + locked.T))
     k = len(T)
     rotations, points = np.empty((k, 3, 3)), np.empty((k, 3))
     for i in range(k):
-        rotations[i] = poses[i, :, 0:3]
-        points[i] = poses[i, :, 3]
+        for r in range(3):
+            points[i, r] = poses[i, r, 3]
+            for col in range(3):
+                rotations[i, r, col] = poses[i, r, col]
     axes, A, Lambda, f = jet_terms(
         jacobians,
         rotations,
@@ -194,13 +197,13 @@ def model_terms(quantities, x, jacobians, poses, jets, T):
         mass,
     )
     q.mass = mass
-    q.com[:] = com
-    q.A[:, :] = A
-    q.Lambda[:, :] = Lambda
-    q.f[:] = f
-    q.R_B[:, :] = rotation_matrix(x[0:4])
-    q.thrust_axes[:, :] = axes
-    q.thrust_points[:, :] = points
+    put(q.com, 0, com)
+    put_block(q.A, 0, 0, A)
+    put_block(q.Lambda, 0, 0, Lambda)
+    put(q.f, 0, f)
+    put_block(q.R_B, 0, 0, rotation_matrix(x[0:4]))
+    put_block(q.thrust_axes, 0, 0, axes)
+    put_block(q.thrust_points, 0, 0, points)
 
 
 @kernel
@@ -208,10 +211,9 @@ def flight_tick(flight, quantities, x, T, T_hi, ref, q_Rd, integral, workspace):
     """One tick of the momentum controller (``FLIGHT`` constants ``flight``, the model's
     ``QUANTITIES``) at plant state ``x`` with thrusts T, upper thrust limits ``T_hi`` (k,
     N: a known fault lowers them), the CoM reference (12), R_d (quaternion) and the
-    integral of h~: fills ``FLIGHT_WORKSPACE`` (u, the diagnostics, QP (23)'s H, c, lo,
-    hi); returns whether u is QP (23)'s optimum from the exact short-cut (else the
-    caller runs OSQP on H, c, lo, hi). The hint (``core.osqp.exact_box_qp_solution``) is
-    updated to the short-cut's active set when it answers."""
+    integral of h~: fills ``FLIGHT_WORKSPACE``'s diagnostics and QP (23)'s H, c, lo, hi
+    (the caller then tries ``core.osqp.exact_box_qp_solution`` from the hint, else
+    OSQP: called from Python, neither kernel compiles the other into itself)."""
     c, q, ws = flight[0], quantities[0], workspace[0]
     k, n = len(T), len(c.joint_v)
     v = x[c.nq :]
@@ -222,15 +224,17 @@ def flight_tick(flight, quantities, x, T, T_hi, ref, q_Rd, integral, workspace):
     J = c.factor * q.J_h
     h = J @ v
     h_d, h_d_dot, h_d_ddot = np.zeros(6), np.zeros(6), np.zeros(6)
-    h_d[0:3], h_d_dot[0:3], h_d_ddot[0:3] = m * ref[3:6], m * ref[6:9], m * ref[9:12]
+    put(h_d, 0, m * ref[3:6])
+    put(h_d_dot, 0, m * ref[6:9])
+    put(h_d_ddot, 0, m * ref[9:12])
     h_tilde = h - h_d  # (6)
     I = integral.copy()
     if c.form != 1:  # (18), (21)
-        I[0:3] = m * (q.com - ref[0:3])
+        put(I, 0, m * (q.com - ref[0:3]))
     if c.form != 0:  # (20), (21): (skew(R_d^T R_B))^vee
         E = rotation_matrix(q_Rd).T @ q.R_B
         vee = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]]) * 0.5
-        I[3:6] = c.factor * (q.locked_inertia @ vee)
+        put(I, 3, c.factor * (q.locked_inertia @ vee))
     AT = q.A @ T
     weight = np.zeros(6)
     weight[2] = m * c.gravity
@@ -247,7 +251,7 @@ def flight_tick(flight, quantities, x, T, T_hi, ref, q_Rd, integral, workspace):
         - c.K_tilde @ h_d
     )  # (14a)
     G = np.empty((6, k + n))  # [A, B], B of (14b)
-    G[:, 0:k] = q.A
+    put_block(G, 0, 0, q.A)
     J_s = np.empty((6, n))
     for col in range(n):
         for r in range(6):
@@ -258,8 +262,8 @@ def flight_tick(flight, quantities, x, T, T_hi, ref, q_Rd, integral, workspace):
             G[r, k + col] = q.Lambda[r, c.joint_v[col]] + B[r, col]
     p = -c.posture_gains * (s - c.s_r)  # (22)
     # QP (23): min lambda_m |G u + delta|^2 + u^T Q u - 2 lambda_p p^T u2 over the box
-    ws.H[:, :] = 2.0 * (c.lambda_m * (G.T @ G) + c.Q)
-    ws.c[:] = 2.0 * c.lambda_m * (G.T @ delta)
+    put_block(ws.H, 0, 0, 2.0 * (c.lambda_m * (G.T @ G) + c.Q))
+    put(ws.c, 0, 2.0 * c.lambda_m * (G.T @ delta))
     for j in range(n):
         ws.c[k + j] -= 2.0 * c.lambda_p * p[j]
     for i in range(k):
@@ -274,11 +278,6 @@ def flight_tick(flight, quantities, x, T, T_hi, ref, q_Rd, integral, workspace):
     for i in range(6):
         d[H + i], d[H_D + i], d[H_TILDE + i] = h[i], h_d[i], h_tilde[i]
         d[XI + i], d[I_TERM + i] = xi[i], I[i]
-    u, active, exact = exact_box_qp_solution(ws.H, ws.c, ws.lo, ws.hi, ws.hint)
-    if exact:
-        ws.u[:] = u
-        ws.hint[:] = active
-    return exact
 
 
 @kernel

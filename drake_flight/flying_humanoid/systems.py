@@ -39,6 +39,7 @@ from drake_flight.core.kernels import argument_types, compile_side_by_side, read
 from drake_flight.core.osqp import (
     active_rows,
     box_active,
+    exact_box_qp_solution,
     exact_qp_solution,
     osqp,
     qp_failure_policy,
@@ -357,7 +358,7 @@ class MomentumFlightController(LeafSystem):
         good (u1, u2). ``diagnostics``: {name of ``kernels.DIAGNOSTICS``: value}."""
         ws, k = workspace, self.k
         f = ws.fields
-        exact = kernels.flight_tick(
+        kernels.flight_tick(
             self.constants,
             quantities.record,
             x,
@@ -368,10 +369,12 @@ class MomentumFlightController(LeafSystem):
             integral,
             ws.tick,
         )
+        u, active, exact = exact_box_qp_solution(f["H"], f["c"], f["lo"], f["hi"], f["hint"])
         d = f["diagnostics"].copy()
         diagnostics = {name: d[rows] for name, rows in kernels.DIAGNOSTICS.slices().items()}
         if exact:
-            return f["u"][:k].copy(), f["u"][k:].copy(), 0, "", diagnostics
+            f["u"][:], f["hint"][:] = u, active
+            return u[:k].copy(), u[k:].copy(), 0, "", diagnostics
         ws.cost.evaluator().UpdateCoefficients(f["H"], f["c"], 0.0, True)  # convex
         ws.bounds.evaluator().set_bounds(f["lo"], f["hi"])
         result = self.osqp.Solve(ws.prog, ws.last_u, self.options)
@@ -634,13 +637,16 @@ def compile_flight_kernels(model: FlyingHumanoidModel) -> None:
         np.zeros(6),
         kernels.FLIGHT_WORKSPACE.zeros(dims),
     )
-    there = [(kernels.flight_tick, tick)] + [
+    workspace = kernels.FLIGHT_WORKSPACE.zeros(dims)
+    box = [workspace[name][0] for name in ("H", "c", "lo", "hi", "hint")]
+    here += [(exact_box_qp_solution, argument_types(*box))] + [
         (
             kernels.torque_loop_kernel,
             argument_types(loop, M, b, f, x[model.nq :], np.zeros(n), integral),
         )
         for M, b, f in (own, (shared.M, shared.b, shared.f))
     ]
+    there = [(kernels.flight_tick, tick)]
     compile_side_by_side(here, there)
 
 
