@@ -133,20 +133,20 @@ def write_single_run(
     pending = None
     built_hook = beside and takes(simulate, "on_built")
 
-    def start_analyses() -> None:
+    def start_analyses(fn: Callable) -> None:
         nonlocal pending
-        early = "on_result" if takes(analyses, "on_result") else None
-        pending = in_background(analyses, scenario, out, figures, early=early)
+        early = "on_result" if takes(fn, "on_result") else None
+        pending = in_background(fn, scenario, out, figures, early=early)
 
     if analyses and beside and not built_hook:
-        start_analyses()
+        start_analyses(analyses)
     drawers: list[InBackgroundLater] = []
 
     def on_built(built: Any) -> None:
         # the analyses start once the diagram is built: its kernels are then compiled (a
         # first run compiles them once, not once here and once in the child)
         if analyses:
-            start_analyses()
+            start_analyses(analyses)
         if figures:  # the figures (and results) of the logs sent
             drawers.append(
                 InBackgroundLater(
