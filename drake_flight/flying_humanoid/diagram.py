@@ -144,7 +144,6 @@ def add_controllers(
             period_s=section.torque_loop.period_s,
             k_i=section.torque_loop.k_i,
             model_error_factor=c.model_error_factor,
-            shared_period_s=c.period_s,  # the controller's ticks evaluate the model anyway
         ),
     )
     integrator = wiring.add(

@@ -488,10 +488,7 @@ class JointVelocityTorqueLoop(LeafSystem):
     Ports: inputs ``state``, ``thrust`` (k), ``joint_velocity_reference`` (n), optional
     ``quantities`` (``ModelQuantities``' output; unconnected: the loop evaluates its
     model); output ``joint_torque`` (n, N m, held). Defaults K_I^s = 1e3,
-    K_P^s = 2 sqrt(K_I^s). ``shared_period_s``: the period of the system that evaluates
-    ``quantities`` anyway (the momentum controller); the loop reads them at its ticks
-    only and evaluates its own M, b, f (cheaper than the whole model) at the others (0:
-    read them at every tick when connected).
+    K_P^s = 2 sqrt(K_I^s).
     """
 
     def __init__(
@@ -502,11 +499,9 @@ class JointVelocityTorqueLoop(LeafSystem):
         k_i: float = 1e3,
         k_p: float | None = None,
         model_error_factor: float = 1.0,
-        shared_period_s: float = 0.0,
     ) -> None:
         super().__init__()
         self.model, self.period_s, self.factor = model, float(period_s), float(model_error_factor)
-        self.shared_period_s = float(shared_period_s)
         self.k_i, self.k_p = float(k_i), 2 * np.sqrt(k_i) if k_p is None else float(k_p)
         self.constants = kernels.TORQUE_LOOP.pack(
             {"n": len(model.joint_v)},
@@ -582,9 +577,7 @@ class JointVelocityTorqueLoop(LeafSystem):
 
     def _update(self, context, state, advance=True):
         integral = context.get_discrete_state(self._integral).get_value()
-        shared = None
-        if self._quantities.HasValue(context) and self._shared_now(context.get_time()):
-            shared = self._quantities.Eval(context)
+        shared = self._quantities.Eval(context) if self._quantities.HasValue(context) else None
         tau, error = self.torque(
             self._state.Eval(context),
             self._thrust.Eval(context),
@@ -596,13 +589,6 @@ class JointVelocityTorqueLoop(LeafSystem):
         if advance:
             state.set_value(self._integral, integral + self.period_s * error)
         state.set_value(self._tau, tau)
-
-    def _shared_now(self, t: float) -> bool:
-        """Whether the shared ``quantities`` are evaluated at time ``t`` anyway."""
-        if self.shared_period_s <= 0:
-            return True
-        ticks = round(t / self.shared_period_s)
-        return abs(ticks * self.shared_period_s - t) < 1e-9 * max(1.0, t)
 
 
 def compile_flight_kernels(model: FlyingHumanoidModel) -> None:
