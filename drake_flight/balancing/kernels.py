@@ -1,7 +1,8 @@
 """The balancer's law (``balancing.law.BalancingLaw``) as compiled kernels.
 
 ``tick_terms`` takes what the plant gives (``BalancingModel.plant_terms``) and does the
-rest of a tick in compiled code: the CoM and base origin from M and x, Lemma 1 (T, T^-1,
+rest of a tick in compiled code, in two kernels (``momentum_terms``, ``torque_map``: a
+first run compiles them side by side): the CoM and base origin from M and x, Lemma 1 (T, T^-1,
 M_bar), T_dot nu by the forward difference, h_bar, the centroidal momentum, (11a), J_bar,
 Lambda and its pseudo-inverse, N_Lambda, the postural torque (15c)/(23) and tau*(f) = a +
 T_f f. Its callers, one per use (each returns only what it needs: handing arrays back to
@@ -140,11 +141,11 @@ def _centroidal_velocity(M, com, p_B, nu):
 
 
 @kernel
-def tick_terms(plant, law, ref, integral_omega):
-    """(a, T_f, H_tilde, b_eq, A_eq, com) of a tick: tau*(f) = a + T_f f, the momentum
-    error, (16c)'s A_eq f = b_eq (on one foot (13) solves it) and the CoM, from the
-    ``PLANT_TERMS`` and ``LAW`` groups, the CoM reference (9) and the classical law's
-    integral of H~^omega (3)."""
+def momentum_terms(plant, law, ref, integral_omega):
+    """The first half of a tick (``tick_terms``) from the ``PLANT_TERMS`` and ``LAW``
+    groups, the CoM reference (9) and the classical law's integral of H~^omega (3):
+    (H_tilde, b_eq, A_eq, com) and what ``torque_map`` takes (Lambda, M_j, J M^-1 [h,
+    J^T], J_bar_j, h_bar_j, q_j - q_j^d, q_dot_j, J_dot nu)."""
     p, c = plant[0], law[0]
     nq, joint_q, joint_v, order, mass = c.nq, c.joint_q, c.joint_v, c.order, c.mass
     x = p.x
@@ -225,6 +226,31 @@ def tick_terms(plant, law, ref, integral_omega):
     J_M_inv = J_bar_b @ cholesky_solve_many(
         cholesky(M_bar_b), y_b
     ) + J_bar_j @ np.ascontiguousarray(sol_j[:, k:])
+    b_eq = H_star.copy()
+    b_eq[2] += mass * c.gravity
+    return (
+        H_tilde,
+        b_eq,
+        np.ascontiguousarray(J_bar_b.T),
+        com,
+        Lam,
+        M_j,
+        J_M_inv,
+        J_bar_j,
+        h_bar_j,
+        e_q,
+        q_j_dot,
+        J_dot_nu,
+    )
+
+
+@kernel
+def torque_map(law, Lam, M_j, J_M_inv, J_bar_j, h_bar_j, e_q, q_j_dot, J_dot_nu):
+    """The second half of a tick (``tick_terms``): Lambda^+ of (14), the postural torque
+    (15c) / (23) and tau*(f) = a + T_f f, as (a, T_f), from ``momentum_terms``'
+    results."""
+    c = law[0]
+    k = Lam.shape[0]
     if c.inverse == 0:  # Moore-Penrose, damped
         L = cholesky(Lam @ Lam.T + c.damping * np.eye(k))
         Lam_pinv = cholesky_solve_many(L, Lam).T.copy()
@@ -261,9 +287,18 @@ def tick_terms(plant, law, ref, integral_omega):
     T_f = -Lam_pinv @ np.ascontiguousarray(J_M_inv[:, 1:]) - (
         J_bar_j_t - Lam_pinv @ (Lam @ J_bar_j_t)
     )
-    b_eq = H_star.copy()
-    b_eq[2] += mass * c.gravity
-    return a, T_f, H_tilde, b_eq, np.ascontiguousarray(J_bar_b.T), com
+    return a, T_f
+
+
+def tick_terms(plant, law, ref, integral_omega):
+    """(a, T_f, H_tilde, b_eq, A_eq, com) of a tick: tau*(f) = a + T_f f, the momentum
+    error, (16c)'s A_eq f = b_eq (on one foot (13) solves it) and the CoM, from the
+    ``PLANT_TERMS`` and ``LAW`` groups, the CoM reference (9) and the classical law's
+    integral of H~^omega (3): ``momentum_terms`` then ``torque_map`` (two kernels, so that
+    a first run compiles them side by side)."""
+    H_tilde, b_eq, A_eq, com, *rest = momentum_terms(plant, law, ref, integral_omega)
+    a, T_f = torque_map(law, *rest)
+    return a, T_f, H_tilde, b_eq, A_eq, com
 
 
 @kernel

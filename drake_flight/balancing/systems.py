@@ -203,13 +203,16 @@ class MomentumBalancer(LeafSystem):
 
     def compile_kernels(self, x: np.ndarray) -> None:
         """Compile (or load) the tick's kernels for a simulation's argument types (the
-        model's state ``x``): ``tick_terms`` here, the others side by side
-        (``core.kernels.compile_side_by_side``)."""
+        model's state ``x``): ``kernels.momentum_terms`` here, the tick's other half and
+        the rest side by side (``core.kernels.compile_side_by_side``)."""
         m, k = self.model, 6 * len(self.feet)
         plant = kernels.PLANT_TERMS.zeros(m.plant_terms_dims)
         law = kernels.LAW.zeros(self.dims)
-        here = [(kernels.tick_terms, argument_types(plant, law, np.zeros(9), np.zeros(3)))]
+        n, row, square = self.n, np.zeros(self.n), np.zeros((self.n, self.n))
+        here = [(kernels.momentum_terms, argument_types(plant, law, np.zeros(9), np.zeros(3)))]
+        halves = (law, np.zeros((k, n)), square, np.zeros((k, 1 + k)), np.zeros((k, n)))
         there = [
+            (kernels.torque_map, argument_types(*halves, row, row, row, np.zeros(k))),
             (positions_ahead, argument_types(x, m.nq, m.joint_q, m.joint_v, 1e-7)),
         ]
         if len(self.feet) == 2:

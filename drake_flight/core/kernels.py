@@ -349,6 +349,39 @@ def put_block(dst: np.ndarray, row: int, col: int, src: np.ndarray, sign: float 
                 dst[row + i, col + j] += sign * src[i, j]
 
 
+# -- general square systems --------------------------------------------------------------
+@kernel
+def lu_solve(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, bool]:
+    """(x, solved) with A x = b by Gaussian elimination with partial pivoting, in loops
+    (numba's LAPACK-backed solve compiles several seconds of wrappers); ``solved`` False
+    when a pivot is exactly zero (A singular), where LAPACK's solve raises."""
+    n = len(b)
+    M, x = A.copy(), b.copy()
+    for col in range(n):
+        pivot, best = col, abs(M[col, col])
+        for r in range(col + 1, n):
+            if abs(M[r, col]) > best:
+                pivot, best = r, abs(M[r, col])
+        if best == 0.0:
+            return x, False
+        if pivot != col:
+            for j in range(n):
+                M[col, j], M[pivot, j] = M[pivot, j], M[col, j]
+            x[col], x[pivot] = x[pivot], x[col]
+        for r in range(col + 1, n):
+            factor = M[r, col] / M[col, col]
+            if factor != 0.0:
+                for j in range(col, n):
+                    M[r, j] -= factor * M[col, j]
+                x[r] -= factor * x[col]
+    for r in range(n - 1, -1, -1):
+        s = x[r]
+        for j in range(r + 1, n):
+            s -= M[r, j] * x[j]
+        x[r] = s / M[r, r]
+    return x, True
+
+
 # -- symmetric positive-definite systems -------------------------------------------------
 @kernel
 def cholesky(A: np.ndarray) -> np.ndarray:

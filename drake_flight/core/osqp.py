@@ -11,7 +11,7 @@ import numpy as np
 from pydrake.solvers import OsqpSolver, SolverOptions
 
 from drake_flight.core.errors import QpFailure
-from drake_flight.core.kernels import kernel, solve_spd_by_cholesky
+from drake_flight.core.kernels import kernel, lu_solve, solve_spd_by_cholesky
 
 
 def osqp(*, eps, max_iter=20000, **settings):
@@ -176,23 +176,28 @@ def box_active(lo, hi, x, tol=1e-6):
 @kernel
 def kkt_minimum(H, g, A, b, C, d, active, tol=1e-9):
     """Compiled ``active_set_minimum``: (x, accepted) for ``active`` (bool per row of
-    C); accepted False also when the KKT matrix is singular (dependent active rows)."""
+    C); accepted False also when the KKT matrix is singular (dependent active rows).
+    Built and solved in loops (``core.kernels.lu_solve``)."""
     n, m = len(g), len(b)
     rows = np.nonzero(active)[0]
     size = n + m + len(rows)
     kkt, rhs = np.zeros((size, size)), np.empty(size)
-    kkt[:n, :n] = H
-    kkt[:n, n : n + m] = A.T
-    kkt[n : n + m, :n] = A
-    rhs[:n] = -g
-    rhs[n : n + m] = b
+    for i in range(n):
+        rhs[i] = -g[i]
+        for j in range(n):
+            kkt[i, j] = H[i, j]
+        for r in range(m):
+            kkt[i, n + r] = A[r, i]
+            kkt[n + r, i] = A[r, i]
+    for r in range(m):
+        rhs[n + r] = b[r]
     for a in range(len(rows)):
-        kkt[:n, n + m + a] = C[rows[a]]
-        kkt[n + m + a, :n] = C[rows[a]]
+        for i in range(n):
+            kkt[i, n + m + a] = C[rows[a], i]
+            kkt[n + m + a, i] = C[rows[a], i]
         rhs[n + m + a] = d[rows[a]]
-    try:
-        z = np.linalg.solve(kkt, rhs)
-    except Exception:  # singular: dependent active rows
+    z, solved = lu_solve(kkt, rhs)
+    if not solved:  # singular: dependent active rows
         return np.zeros(n), False
     x = z[:n].copy()
     margin = tol * (1.0 + np.abs(d).max()) if len(d) else tol
