@@ -42,15 +42,20 @@ def runs():
 @pytest.mark.slow
 @pytest.mark.parametrize("rows", runs())
 def test_a_rerun_measures_what_the_manual_says(rows, tmp_path):
-    """Each run re-run gives its rows' stored status, end time, verdicts and figures (to
-    2 %: across machines the floating-point sums may differ; the runs are deterministic)."""
+    """Each run re-run gives its rows' stored status and verdicts and, to 2 % (across
+    machines and versions the floating-point sums may differ; the runs are deterministic),
+    the time a lost run ended, or an ok run's growth and peaks."""
     measured = reproduction.run_row(rows[0], tmp_path, ICUB_MODELS)
     for row in rows:
         expected = stored()[row.key]
         assert expected is not None, f"{row.key}: not measured (run reproduction --models)"
         assert measured["status"] == expected["status"], row.key
         assert reproduction.verdict(row, measured) == reproduction.verdict(row, expected)
-        for key in ("simulated_s", "peak_growth", "max_joint_error_rad", "last_peak_rad"):
+        # a lost run is measured by when it was lost (how far it swung by then depends on
+        # the last ticks of a fall, chaotic in the rounding); one that ended ok by its swing
+        lost = expected["status"] != "ok"
+        keys = ("ended_at_s",) if lost else ("peak_growth", "max_joint_error_rad", "last_peak_rad")
+        for key in keys:
             assert close(measured, expected, key, 0.02), (
                 row.key,
                 key,
