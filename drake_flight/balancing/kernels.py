@@ -1,15 +1,15 @@
 """The balancer's law (``balancing.law.BalancingLaw``) as compiled kernels.
 
 ``tick_terms`` takes what the plant gives (``BalancingModel.plant_terms``) and does the
-rest of a tick in compiled code, in two kernels (``momentum_terms``, ``torque_map``: a
-first run compiles them side by side): the CoM and base origin from M and x, Lemma 1 (T, T^-1,
-M_bar), T_dot nu by the forward difference, h_bar, the centroidal momentum, (11a), J_bar,
-Lambda and its pseudo-inverse, N_Lambda, the postural torque (15c)/(23) and tau*(f) = a +
-T_f f. Its callers, one per use (each returns only what it needs: handing arrays back to
-Python is what a kernel call costs most): ``one_foot_tick`` adds (13) and tau;
-``two_feet_tick`` QP (16)'s equality-constrained minimiser from an active-set hint and
-whether it is the optimum; ``two_feet_qp`` the QP's matrices (for OSQP when it is not).
-Tests check them against the readable law to 1e-10 on random states.
+rest of a tick in compiled code, in two kernels (a first run compiles them side by side):
+``momentum_terms`` the CoM and base origin from M and x, Lemma 1 (T, T^-1, M_bar), T_dot nu
+by the forward difference, h_bar, the centroidal momentum, (11a), J_bar and Lambda;
+``torque_map`` Lambda's pseudo-inverse, N_Lambda, the postural torque (15c)/(23) and
+tau*(f) = a + T_f f. On one foot the balancer adds (13) in numpy; on two feet
+``contact_qp`` poses QP (16) and ``core.osqp.compiled_exact_qp_solution`` tries its exact
+optimum. Each is called from Python, none from another (a kernel that calls another
+compiles that one into itself again). Tests check them against the readable law to 1e-10
+on random states.
 
 Layouts (``core.kernels.KernelLayout``; dimensions ``nq``, ``nv``, ``n`` joints, ``c``
 constraint rows of QP (16b)):
@@ -20,7 +20,7 @@ constraint rows of QP (16b)):
   M_j(q_j^d), J_G^omega(q_j^d), the codes of ``law.VARIANTS``, ``CLASSICAL_POSTURES``,
   ``STABLE_POSTURES``, ``PSEUDO_INVERSES``; the Moore-Penrose regularisation), packed
   once per law.
-- ``CONTACT``: QP (16)'s constants on two feet (the regularisation, the feet's sole-frame
+- ``CONTACT``: the contact QP's constants (the regularisation, the feet's sole-frame
   rows and bounds).
 """
 

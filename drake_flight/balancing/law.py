@@ -290,10 +290,13 @@ class BalancingLaw:
         return dict(a=a, T_f=T_f, H_tilde=H_tilde, H_star=H_star, A_eq=J_bar[:, 0:6].T, b_eq=b_eq)
 
     @staticmethod
-    def closed_form_wrench(q: Any, b_eq: np.ndarray) -> np.ndarray:
-        """(13): f = J_bar_b^-T b_eq, J_bar_b^-T = [[1, 0], [-S(p_C - x_c), 1]] (Lemma 1)."""
+    def closed_form_wrench(
+        sole_position: np.ndarray, com: np.ndarray, b_eq: np.ndarray
+    ) -> np.ndarray:
+        """(13): f = J_bar_b^-T b_eq, J_bar_b^-T = [[1, 0], [-S(p_C - x_c), 1]] (Lemma 1),
+        p_C the stance sole's position and x_c the CoM (world)."""
         f = b_eq.copy()
-        f[3:6] -= skew(q.sole_positions[0] - q.com) @ b_eq[0:3]
+        f[3:6] -= skew(sole_position - com) @ b_eq[0:3]
         return f
 
     def qp(
@@ -331,7 +334,7 @@ class BalancingLaw:
         status 1 solved, 0 failed)."""
         t = self.terms(q, ref, integral_omega, variant)
         if len(q.J) == 6 and self.one_foot_wrench == "closed_form":
-            f, status = self.closed_form_wrench(q, t["b_eq"]), 1.0
+            f, status = self.closed_form_wrench(q.sole_positions[0], q.com, t["b_eq"]), 1.0
         elif solve_qp is None:
             raise ValueError("the contact QP needs a solve_qp")
         else:

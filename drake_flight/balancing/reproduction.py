@@ -280,6 +280,10 @@ AUTHORS = (
 )
 
 
+#: Every row of both tables.
+ALL_ROWS = (*ROWS, *AUTHORS)
+
+
 def loop_eigenvalue(results: dict, variant: str, feet: int) -> float | None:
     """The largest real part of the scenario's linearised loop (1/s): on one foot, or the
     closed chain of two."""
@@ -508,7 +512,7 @@ def main(argv: list[str] | None = None) -> int:
     stored_file = Path(args.json) if args.json else None
     stored = json.loads(stored_file.read_text()) if stored_file and stored_file.exists() else {}
     by_command: dict[str, dict] = {}
-    for row in (*ROWS, *AUTHORS):
+    for row in ALL_ROWS:
         if args.only is not None and row.key not in args.only:
             continue
         if row.needs and (models is None or not (models / row.needs).exists()):

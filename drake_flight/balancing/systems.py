@@ -104,7 +104,8 @@ class MomentumBalancer(LeafSystem):
                     f"feet: {foot!r} is not a foot of the robot YAML{hint}; its feet are "
                     + ", ".join(f"{name!r} (frame {frame!r})" for name, frame in known.items())
                 )
-        if (contact or ContactLimits()).qp_fallback not in QP_FALLBACKS:
+        self.contact = contact or ContactLimits()
+        if self.contact.qp_fallback not in QP_FALLBACKS:
             raise ValueError(f"contact.qp_fallback must be one of {QP_FALLBACKS}")
         gains = with_posture_gains(gains, model.robot)
         self.model, self.gains, self.variant, self.feet = model, gains, variant, list(feet)
@@ -112,7 +113,6 @@ class MomentumBalancer(LeafSystem):
         self.n = len(model.joint_v)
         self.dims = {"n": self.n, "nv": model.nv}
         x0 = np.asarray(initial_state, float)
-        self.contact = contact or ContactLimits()
         self.uses_qp = len(self.feet) == 2 or one_foot_wrench == "qp"
         sizes = [
             (f.length_m, f.width_m)
@@ -351,15 +351,11 @@ class MomentumBalancer(LeafSystem):
         ws = workspace or self._offline
         plant = self.model.plant_terms(x, self.feet, scratch=ws.plant)
         law = self._law_constants[variant or self.variant]
-        warm = np.zeros(6 * len(self.feet)) if warm_start is None else warm_start
         a, T_f, H_tilde, b_eq, A_eq, com = kernels.tick_terms(plant, law, ref, integral_omega)
-        if not self.uses_qp:  # (13): f = J_bar_b^-T b_eq, the moment moved to the sole
-            r, F = plant[0]["sole_poses"][0, :, 3] - com, b_eq[0:3]
-            f = b_eq.copy()
-            f[3] -= r[1] * F[2] - r[2] * F[1]
-            f[4] -= r[2] * F[0] - r[0] * F[2]
-            f[5] -= r[0] * F[1] - r[1] * F[0]
+        if not self.uses_qp:  # (13)
+            f = self.law.closed_form_wrench(plant[0]["sole_poses"][0, :, 3], com, b_eq)
             return a + T_f @ f, f, H_tilde, 1.0
+        warm = np.zeros(6 * len(self.feet)) if warm_start is None else warm_start
         if len(self.feet) == 1:  # the authors' QP: small, posed in numpy (law.qp)
             terms = {"a": a, "T_f": T_f, "A_eq": A_eq, "b_eq": b_eq}
             rotation = plant[0]["sole_poses"][0, :, 0:3]

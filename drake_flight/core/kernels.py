@@ -82,10 +82,16 @@ def kernel(fn: Callable) -> Any:
     return numba.njit(cache=True, nogil=True)(fn)
 
 
+def cached_kernel_names() -> set[str]:
+    """The names of the kernels with machine code in the on-disk cache (for some
+    argument types): numba's index files are ``<module>.<function>-<line>.nbi``."""
+    return {path.name.split(".", 1)[1].rsplit("-", 1)[0] for path in cache_dir().rglob("*.nbi")}
+
+
 def uncompiled_kernels(package: str) -> list[str]:
     """The kernels of ``package`` (``multirotor``, ``core``, ...) with no machine code in
     the on-disk cache yet (their first call compiles them)."""
-    cached = {path.name.split(".", 1)[1].rsplit("-", 1)[0] for path in cache_dir().rglob("*.nbi")}
+    cached = cached_kernel_names()
     return [name for name in KERNELS.get(package, []) if name not in cached]
 
 
@@ -128,7 +134,7 @@ def compile_side_by_side(here: list, there: list) -> None:
 
     from drake_flight.core.background import second_core
 
-    cached = {path.name.split(".", 1)[1].rsplit("-", 1)[0] for path in cache_dir().rglob("*.nbi")}
+    cached = cached_kernel_names()
     pending = [(k, sig) for k, sig in there if k.py_func.__name__ not in cached]
     child = 0
     if pending and second_core():

@@ -16,6 +16,8 @@ ICUB_MODELS = Path(
 )
 GENOVA04 = ICUB_MODELS / "iCubGenova04.urdf"
 GAZEBO_V2_5 = ICUB_MODELS / "iCubGazeboV2_5.urdf"
+#: The manual's stored measurements of the balancing reproduction (``balancing.reproduction``).
+REPRODUCTION = ROOT / "docs" / "generated" / "balancing_reproduction.json"
 IRONCUB_MK1 = ICUB_MODELS / "iRonCub-Mk1.urdf"
 
 

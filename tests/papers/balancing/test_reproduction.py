@@ -9,25 +9,23 @@ import json
 import numpy as np
 import pytest
 from joint_axes import joints_in_the_sole_frame, raw_joints_in_the_sole_frame
-from paths import GAZEBO_V2_5, GENOVA04, ICUB_MODELS, ROOT, needs
+from paths import GAZEBO_V2_5, GENOVA04, ICUB_MODELS, REPRODUCTION, ROOT, needs
 
 from drake_flight.balancing import reproduction
 from drake_flight.core.config import load_scenario
 
-MEASUREMENTS = ROOT / "docs" / "generated" / "balancing_reproduction.json"
 PAGE = ROOT / "docs" / "papers" / "balancing.md"
-ALL_ROWS = (*reproduction.ROWS, *reproduction.AUTHORS)
 
 
 def stored():
-    return json.loads(MEASUREMENTS.read_text())
+    return json.loads(REPRODUCTION.read_text())
 
 
 def test_the_page_shows_the_stored_measurements():
     """The manual's two tables are what ``reproduction`` writes from the stored file, and
     the file holds every row (measured, or None for a model that was not there)."""
     measurements = stored()
-    assert set(measurements) == {row.key for row in ALL_ROWS}
+    assert set(measurements) == {row.key for row in reproduction.ALL_ROWS}
     page = PAGE.read_text()
     assert reproduction.with_tables(page, measurements) == page
 
@@ -35,7 +33,7 @@ def test_the_page_shows_the_stored_measurements():
 def row_params():
     return [
         pytest.param(row, id=row.key, marks=[needs(ICUB_MODELS / row.needs)] if row.needs else [])
-        for row in ALL_ROWS
+        for row in reproduction.ALL_ROWS
     ]
 
 
@@ -87,10 +85,9 @@ def test_the_authors_one_foot_posture_is_their_state_machines_in_our_signs():
     for name in ("balancing_one_foot_authors", "balancing_one_foot_authors_classical"):
         offset = com_over_stance_sole(load_scenario(name))
         assert np.hypot(*offset[0:2]) < 3e-3
-    gazebo = load_scenario(
-        "balancing_one_foot_authors",
-        reproduction.resolved_overrides(reproduction.AUTHORS[6], ICUB_MODELS),
-    )
+    (row,) = [r for r in reproduction.AUTHORS if r.key == "authors_one_foot_gazebo"]
+    gazebo = load_scenario(row.scenario, reproduction.resolved_overrides(row, ICUB_MODELS))
+    assert gazebo.section.robot == "icub_gazebo_v2_5"
     assert np.hypot(*com_over_stance_sole(gazebo)[0:2]) < 3e-3
     assert abs(com_over_stance_sole(load_scenario("balancing_one_foot_stable"))[1]) > 0.06
 

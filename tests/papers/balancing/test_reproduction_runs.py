@@ -5,16 +5,13 @@ runs; a module of its own, so it runs beside the rest of the suite)."""
 import json
 
 import pytest
-from paths import ICUB_MODELS, ROOT, needs
+from paths import ICUB_MODELS, REPRODUCTION, needs
 
 from drake_flight.balancing import reproduction
 
-MEASUREMENTS = ROOT / "docs" / "generated" / "balancing_reproduction.json"
-ALL_ROWS = (*reproduction.ROWS, *reproduction.AUTHORS)
-
 
 def stored():
-    return json.loads(MEASUREMENTS.read_text())
+    return json.loads(REPRODUCTION.read_text())
 
 
 def close(measured, expected, key, rtol):
@@ -27,7 +24,7 @@ def close(measured, expected, key, rtol):
 def runs():
     """The rows grouped by the run they share (Figs. 1 and 2 read one run)."""
     groups: dict[str, list] = {}
-    for row in ALL_ROWS:
+    for row in reproduction.ALL_ROWS:
         groups.setdefault(row.command(), []).append(row)
     return [
         pytest.param(
