@@ -51,23 +51,32 @@ def qp_failure_policy(t, solved, counts, *, max_ticks, what, cause=""):
     return float(consecutive), float(total)
 
 
+def kkt_solution(H, g, A, b, C_w=None, d_w=None):
+    """z = (x, the equalities' multipliers, the working rows' multipliers) of the KKT
+    system of min 1/2 x^T H x + g^T x s.t. A x = b and the working rows C_w x = d_w (none
+    by default); ``np.linalg.LinAlgError`` when it is singular."""
+    n, m = len(g), len(b)
+    C_w = np.zeros((0, n)) if C_w is None else C_w
+    d_w = np.zeros(0) if d_w is None else d_w
+    w = len(d_w)
+    kkt = np.zeros((n + m + w, n + m + w))
+    kkt[:n, :n] = H
+    kkt[:n, n : n + m], kkt[n : n + m, :n] = A.T, A
+    kkt[:n, n + m :], kkt[n + m :, :n] = C_w.T, C_w
+    return np.linalg.solve(kkt, np.concatenate([-g, b, d_w]))
+
+
 def active_set_minimum(H, g, A, b, C, d, active, tol=1e-9):
     """argmin 1/2 f^T H f + g^T f s.t. A f = b, C f <= d, if ``active`` (bool per row of
     C) is its active set, else None: the KKT system with the active rows as equalities,
     accepted when the solution satisfies every row of C (to ``tol``, relative) and the
     active rows' multipliers are >= 0 -- then it is the optimum exactly (a convex QP's
     KKT conditions). An empty ``active`` is the equality-constrained minimiser."""
-    C_w, d_w = C[active], d[active]
-    n, m, w = len(g), len(b), len(d_w)
-    kkt = np.zeros((n + m + w, n + m + w))
-    kkt[:n, :n] = H
-    kkt[:n, n : n + m], kkt[n : n + m, :n] = A.T, A
-    kkt[:n, n + m :], kkt[n + m :, :n] = C_w.T, C_w
     try:
-        z = np.linalg.solve(kkt, np.concatenate([-g, b, d_w]))
+        z = kkt_solution(H, g, A, b, C[active], d[active])
     except np.linalg.LinAlgError:  # dependent active rows
         return None
-    f, multipliers = z[:n], z[n + m :]
+    f, multipliers = z[: len(g)], z[len(g) + len(b) :]
     scale = 1.0 + np.abs(d).max()
     if np.all(C @ f <= d + tol * scale) and np.all(multipliers >= -tol * scale):
         return f
@@ -76,12 +85,8 @@ def active_set_minimum(H, g, A, b, C, d, active, tol=1e-9):
 
 def equality_constrained_minimum(H, g, A, b):
     """argmin 1/2 x^T H x + g^T x s.t. A x = b (the QP without its inequalities; the
-    authors' fallback for a failed solve) by its KKT system."""
-    n, m = len(g), len(b)
-    kkt = np.zeros((n + m, n + m))
-    kkt[:n, :n] = H
-    kkt[:n, n:], kkt[n:, :n] = A.T, A
-    return np.linalg.solve(kkt, np.concatenate([-g, b]))[:n]
+    authors' fallback for a failed solve)."""
+    return kkt_solution(H, g, A, b)[: len(g)]
 
 
 def exact_qp_solution(H, g, A, b, C, d, hint=None):
