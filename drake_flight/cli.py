@@ -258,10 +258,12 @@ def main(argv=None):
         import yaml
 
         try:
-            for name, path in builtin_scenarios().items():
+            scenarios = builtin_scenarios()
+            width = max(map(len, scenarios), default=0)
+            for name, path in scenarios.items():
                 tree = yaml.safe_load(path.read_text()) or {}
                 paper = next((k for k in tree if k not in TOP_LEVEL_KEYS), "")
-                print(f"{name:38s} {paper:16s} {tree.get('description', '')}")
+                print(f"{name:{width}s} {paper:16s} {tree.get('description', '')}")
         except BrokenPipeError:  # e.g. piped into head
             sys.stderr.close()
         return 0
