@@ -2,8 +2,8 @@
 
 ``tick_terms`` takes what the plant gives (``BalancingModel.plant_terms``) and does the
 rest of a tick in compiled code, in two kernels (a first run compiles them side by side):
-``momentum_terms`` the CoM and base origin from M and x, Lemma 1 (T, T^-1, M_bar), T_dot nu
-by the forward difference, h_bar, the centroidal momentum, (11a), J_bar and Lambda;
+``momentum_terms`` the CoM and base origin from M and x, Lemma 1 (T, T^-1, M_bar), h_bar's
+joint rows, the centroidal momentum, (11a), J_bar and Lambda;
 ``torque_map`` Lambda's pseudo-inverse, N_Lambda, the postural torque (15c)/(23) and
 tau*(f) = a + T_f f. On one foot the balancer adds (13) in numpy; on two feet
 ``contact_qp`` poses QP (16) and ``core.osqp.compiled_exact_qp_solution`` tries its exact
@@ -30,7 +30,6 @@ from drake_flight.balancing.law import AUTHORS_IMPEDANCE_REGULARISATION, AUTHORS
 from drake_flight.core.kernels import (
     KernelLayout,
     cholesky,
-    cholesky_solve,
     cholesky_solve_many,
     kernel,
     put,
@@ -45,10 +44,7 @@ PLANT_TERMS = KernelLayout(
     "BalancerPlantTerms",
     (
         ("x", ("x",)),  # the plant state (nq + nv)
-        ("M", ("nv", "nv")),  # the mass matrix at x ...
-        ("q_ahead", ("nq",)),
-        ("M_ahead", ("nv", "nv")),  # ... and eps seconds ahead
-        ("eps", ()),  # s
+        ("M", ("nv", "nv")),  # the mass matrix at x
         ("h", ("nv",)),  # C v + G
         # the contact feet's spatial Jacobians, stacked ([w; v] per foot), their bias
         # spatial accelerations and [R | p] of each sole in world: room for MAX_FEET (one
@@ -90,28 +86,6 @@ CONTACT = KernelLayout(
 
 
 @kernel
-def positions_ahead(x, nq, joint_q, joint_v, eps):
-    """q + eps q_dot of Drake state x (q_dot = N(q) v: ``humanoid.centroidal.
-    floating_base_qdot``), the base quaternion renormalised: the positions where
-    ``plant_terms`` evaluates M ahead."""
-    q = x[0:nq].copy()
-    w0, w1, w2 = x[nq], x[nq + 1], x[nq + 2]
-    qw, qx, qy, qz = x[0], x[1], x[2], x[3]
-    q[0] += eps * 0.5 * (-w0 * qx - w1 * qy - w2 * qz)
-    q[1] += eps * 0.5 * (w0 * qw + w1 * qz - w2 * qy)
-    q[2] += eps * 0.5 * (w1 * qw + w2 * qx - w0 * qz)
-    q[3] += eps * 0.5 * (w2 * qw + w0 * qy - w1 * qx)
-    norm = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    for i in range(4):
-        q[i] /= norm
-    for i in range(3):
-        q[4 + i] += eps * x[nq + 3 + i]
-    for i in range(len(joint_q)):
-        q[joint_q[i]] += eps * x[nq + joint_v[i]]
-    return q
-
-
-@kernel
 def _in_paper_order(M, order):
     """M[order][:, order] (a Drake-order mass matrix in the paper's order)."""
     n = len(order)
@@ -133,14 +107,6 @@ def _com(M, p_B, mass):
 
 
 @kernel
-def _centroidal_velocity(M, com, p_B, nu):
-    """First six rows of T(q) nu (Lemma 1): X M_b^-1 (M nu)_b."""
-    v = cholesky_solve(cholesky(np.ascontiguousarray(M[0:6, 0:6])), M[0:6] @ nu)
-    put(v, 0, skew(com - p_B) @ v[3:6], -1.0)
-    return v
-
-
-@kernel
 def momentum_terms(plant, law, ref, integral_omega):
     """The first half of a tick (``tick_terms``) from the ``PLANT_TERMS`` and ``LAW``
     groups, the CoM reference (9) and the classical law's integral of H~^omega (3):
@@ -154,10 +120,10 @@ def momentum_terms(plant, law, ref, integral_omega):
     q_j, q_j_dot = np.empty(len(joint_q)), np.empty(len(joint_q))
     for i in range(len(joint_q)):
         q_j[i], q_j_dot[i] = x[joint_q[i]], v[joint_v[i]]
-    p_B, p_B_ahead = x[4:7].copy(), p.q_ahead[4:7].copy()
-    com, com_ahead = _com(p.M, p_B, mass), _com(p.M_ahead, p_B_ahead, mass)
+    p_B = x[4:7].copy()
+    com = _com(p.M, p_B, mass)
     n = nv - 6
-    M, M_ahead = _in_paper_order(p.M, order), _in_paper_order(p.M_ahead, order)
+    M = _in_paper_order(p.M, order)
     nu, h = np.empty(nv), np.empty(nv)
     for i in range(nv):
         nu[i], h[i] = v[order[i]], p.h[order[i]]
@@ -176,17 +142,10 @@ def momentum_terms(plant, law, ref, integral_omega):
     A = cholesky_solve_many(L_b, np.ascontiguousarray(M[0:6, 6:]))
     M_j = M[6:, 6:] - np.ascontiguousarray(M[6:, 0:6]) @ A
     M_j = 0.5 * (M_j + M_j.T)
-    # T_dot nu (its first six rows; the rest is 0), h_bar = T^-T (h - M T^-1 T_dot nu), H
-    T_nu = M[0:6] @ nu  # = M_b (T nu)_b before X: (T nu)_b = X M_b^-1 (M nu)_b
-    v_b = cholesky_solve(L_b, T_nu)
-    put(v_b, 0, S @ v_b[3:6], -1.0)
-    t6 = (_centroidal_velocity(M_ahead, com_ahead, p_B_ahead, nu) - v_b) / p.eps
-    w = np.zeros(nv)  # T^-1 T_dot nu = [X^-1 t6; 0]
-    put(w, 0, t6)
-    put(w, 0, S @ t6[3:6], 1.0)
-    r = h - np.ascontiguousarray(M[:, 0:6]) @ w[0:6]
-    h_bar_j = r[6:] - A.T @ r[0:6]  # the joint rows of T^-T r
-    H = T_nu.copy()
+    # h_bar's joint rows: T^-T h's. (h_bar = T^-T h - M_bar T_dot nu, and M_bar is
+    # block diagonal while T_dot nu has no joint rows: T_dot nu leaves them alone.)
+    h_bar_j = h[6:] - A.T @ h[0:6]
+    H = M[0:6] @ nu  # spatial momentum about the base origin, shifted to the CoM
     put(H, 3, S @ H[0:3], -1.0)
     # (11a)
     H_tilde = H.copy()

@@ -5,6 +5,11 @@ q_dot_j), wrenches (force, torque)), the mass matrix M and h = C nu + G, Lemma 1
 block diagonalisation with h_bar = T^-T (h - M T^-1 T_dot nu) (T_dot nu by a forward
 difference of T(q) nu along q_dot), and per contact foot its Jacobian J (rows: sole
 velocity, angular velocity), J_dot nu and sole pose.
+
+The torques need h_bar's joint rows alone, and those are T^-T h's: M_bar = T^-T M T^-1 is
+block diagonal and T_dot nu has no joint rows, so M_bar T_dot nu has none either. A tick
+(``plant_terms``) therefore evaluates no mass matrix ahead; ``compute`` keeps the whole
+h_bar, its base rows included, for (5) and for users.
 """
 
 from dataclasses import dataclass
@@ -14,7 +19,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
-from drake_flight.balancing.kernels import PLANT_TERMS, positions_ahead
+from drake_flight.balancing.kernels import PLANT_TERMS
 from drake_flight.core.linalg import solve_spd
 from drake_flight.core.quaternion import skew
 from drake_flight.core.state import paper_order, spatial_jacobian_to_paper
@@ -24,6 +29,7 @@ from drake_flight.humanoid.centroidal import (
     block_diagonalize,
     check_com_from_mass_matrix,
     com_from_mass_matrix,
+    floating_base_qdot,
 )
 from drake_flight.humanoid.plant import PlantScratch
 from drake_flight.humanoid.robot import RobotConfig
@@ -99,6 +105,13 @@ class BalancingModel:
         """A ``PlantScratch`` of its own for ``compute``."""
         return PlantScratch(self.plant.CreateDefaultContext(), MultibodyForces(self.plant))
 
+    def positions_ahead(self, x: np.ndarray, eps: float) -> np.ndarray:
+        """q + eps q_dot at Drake state ``x`` (q_dot = N(q) v), the base quaternion
+        renormalised: where ``compute`` evaluates M for T_dot nu."""
+        q = x[: self.nq] + eps * floating_base_qdot(x, self.nq, self.joint_q, self.joint_v)
+        q[0:4] /= np.linalg.norm(q[0:4])
+        return q
+
     @staticmethod
     def _centroidal_velocity(M, com, p_B, nu):
         """(c_dot, omega_c), the first six rows of T(q) nu (Lemma 1): X M_b^-1 (M nu)_b."""
@@ -106,24 +119,18 @@ class BalancingModel:
         v[0:3] -= skew(com - p_B) @ v[3:6]  # X of (4b)
         return v
 
-    def plant_terms(
-        self, x: np.ndarray, feet: list[str], eps: float = 1e-7, scratch: Any = None
-    ) -> np.ndarray:
+    def plant_terms(self, x: np.ndarray, feet: list[str], scratch: Any = None) -> np.ndarray:
         """The Drake evaluations a tick needs at state ``x``, nothing else, as the
-        ``kernels.PLANT_TERMS`` group (Drake's order): the mass matrix at x and at the
-        positions ``eps`` seconds ahead along q_dot = N(q) v (for T_dot nu), h, and per
-        foot in ``feet`` its Jacobian, bias acceleration and sole pose (``scratch``: a
-        ``new_scratch()``)."""
+        ``kernels.PLANT_TERMS`` group (Drake's order): the mass matrix, h, and per foot in
+        ``feet`` its Jacobian, bias acceleration and sole pose (``scratch``: a
+        ``new_scratch()``; its context is left at ``x``)."""
         ctx, forces = (
             (self.context, self.forces) if scratch is None else (scratch.context, scratch.forces)
         )
         plant, W, origin = self.plant, self.world, self._origin
         terms = PLANT_TERMS.zeros(self.plant_terms_dims)
         t = terms[0]
-        t["x"], t["eps"], t["n_feet"] = x, eps, len(feet)
-        t["q_ahead"] = q_ahead = positions_ahead(x, self.nq, self.joint_q, self.joint_v, eps)
-        plant.SetPositions(ctx, q_ahead)  # ahead first: the context ends at x
-        t["M_ahead"] = plant.CalcMassMatrix(ctx)
+        t["x"], t["n_feet"] = x, len(feet)
         plant.SetPositionsAndVelocities(ctx, x)
         t["M"] = plant.CalcMassMatrix(ctx)
         t["h"] = bias_and_gravity(plant, ctx, forces)
@@ -143,12 +150,17 @@ class BalancingModel:
         self, x: np.ndarray, feet: list[str], eps: float = 1e-7, scratch: Any = None
     ) -> BalancingQuantities:
         """Quantities at Drake state ``x`` for the contact feet named in ``feet``
-        (``scratch``: a ``new_scratch()`` to evaluate on; default the model's own)."""
-        t = self.plant_terms(x, feet, eps, scratch)[0]
+        (``scratch``: a ``new_scratch()`` to evaluate on; default the model's own; ``eps``:
+        the step of T_dot nu's forward difference, s)."""
+        ctx = self.context if scratch is None else scratch.context
+        q_ahead = self.positions_ahead(x, eps)
+        self.plant.SetPositions(ctx, q_ahead)
+        M_ahead = self.plant.CalcMassMatrix(ctx)
+        t = self.plant_terms(x, feet, scratch)[0]
         order, paper = self.order, self._paper_rows_cols
-        p_B, p_B_ahead = x[4:7], t["q_ahead"][4:7]
+        p_B, p_B_ahead = x[4:7], q_ahead[4:7]
         com = com_from_mass_matrix(t["M"], p_B, self.mass)
-        com_ahead = com_from_mass_matrix(t["M_ahead"], p_B_ahead, self.mass)
+        com_ahead = com_from_mass_matrix(M_ahead, p_B_ahead, self.mass)
         M, nu, h = t["M"][paper], x[self.nq :][order], t["h"][order]
         J = (
             np.vstack(
@@ -174,7 +186,7 @@ class BalancingModel:
         )
         # T_dot nu by a forward difference of T(q) nu along q_dot (only T's first six
         # rows depend on q); ``eps`` is the step in seconds.
-        ahead = self._centroidal_velocity(t["M_ahead"][paper], com_ahead, p_B_ahead, nu)
+        ahead = self._centroidal_velocity(M_ahead[paper], com_ahead, p_B_ahead, nu)
         T_dot_nu = np.zeros(self.nv)
         lemma1 = block_diagonalize(M, p_B, com)
         T_dot_nu[0:6] = (ahead - lemma1.T[0:6] @ nu) / eps

@@ -21,7 +21,6 @@ from pydrake.solvers import MathematicalProgram
 from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 
 from drake_flight.balancing import kernels
-from drake_flight.balancing.kernels import positions_ahead
 from drake_flight.balancing.law import (
     CLASSICAL_POSTURES,
     DEFAULT_PERIOD_S,
@@ -137,7 +136,7 @@ class MomentumBalancer(LeafSystem):
             self._no_active = np.zeros(len(self.sole_bounds), bool)  # the first hint
         # compile (first use on this machine) or load the kernels now, before the model
         # is first evaluated, for a simulation's argument types
-        self.compile_kernels(x0)
+        self.compile_kernels()
         q0 = model.compute(x0, self.feet)
         J_bar = q0.lemma1.jacobian(q0.J)
         J_G = -q0.lemma1.M_b @ np.linalg.solve(J_bar[0:6, 0:6], J_bar[0:6, 6:])  # (20)
@@ -201,10 +200,10 @@ class MomentumBalancer(LeafSystem):
         # simulation (the integral: a slice of the state group's writeable copy)
         self.tick(x0, np.concatenate([q0.com, np.zeros(6)]), np.zeros(3))
 
-    def compile_kernels(self, x: np.ndarray) -> None:
-        """Compile (or load) the tick's kernels for a simulation's argument types (the
-        model's state ``x``): ``kernels.momentum_terms`` here, the tick's other half and
-        the rest side by side (``core.kernels.compile_side_by_side``)."""
+    def compile_kernels(self) -> None:
+        """Compile (or load) the tick's kernels for a simulation's argument types:
+        ``kernels.momentum_terms`` here, the tick's other half and the rest side by side
+        (``core.kernels.compile_side_by_side``)."""
         m, k = self.model, 6 * len(self.feet)
         plant = kernels.PLANT_TERMS.zeros(m.plant_terms_dims)
         law = kernels.LAW.zeros(self.dims)
@@ -213,7 +212,6 @@ class MomentumBalancer(LeafSystem):
         halves = (law, np.zeros((k, n)), square, np.zeros((k, 1 + k)), np.zeros((k, n)))
         there = [
             (kernels.torque_map, argument_types(*halves, row, row, row, np.zeros(k))),
-            (positions_ahead, argument_types(x, m.nq, m.joint_q, m.joint_v, 1e-7)),
         ]
         if len(self.feet) == 2:
             rows = len(self.sole_bounds)

@@ -63,7 +63,7 @@ def floating_base_qdot(
     (w, x, y, z), position], v = [w_W, v_W], world frame) and whose other positions are
     1-dof joints (q_dot_j = v_j): the quaternion's rate is (0, w_W) q / 2 (tested
     against Drake's MapVelocityToQDot); plain floats, no plant context. The readable
-    form of the balancer's compiled ``compiled_balancer.positions_ahead``."""
+    base of ``BalancingModel.positions_ahead``."""
     qdot = np.empty(nq)
     w0, w1, w2 = x[nq : nq + 3].tolist()
     qw, qx, qy, qz = x[0:4].tolist()

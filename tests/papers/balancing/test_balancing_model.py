@@ -79,7 +79,6 @@ def test_com_and_qdot_without_the_plant(name, model_file, rng):
     """What the ticks read off M and the state instead of asking the plant: the CoM from
     M's base block and q_dot = N(q) v of the floating base, against Drake's
     CalcCenterOfMassPositionInWorld and MapVelocityToQDot at random states."""
-    from drake_flight.balancing.kernels import positions_ahead
     from drake_flight.humanoid.centroidal import com_from_mass_matrix, floating_base_qdot
 
     plant, instance, robot, model = make(name, model_file)
@@ -94,13 +93,13 @@ def test_com_and_qdot_without_the_plant(name, model_file, rng):
         nq = plant.num_positions()
         qdot = floating_base_qdot(x, nq, model.joint_q, model.joint_v)
         assert_allclose(qdot, plant.MapVelocityToQDot(ctx, x[nq:]), rtol=0, atol=1e-12)
-        # the compiled step ahead (renormalised quaternion) the balancer's M_ahead uses
-        eps = 1e-3
-        expected = x[:nq] + eps * qdot
-        expected[0:4] /= np.linalg.norm(expected[0:4])
-        assert_allclose(
-            positions_ahead(x, nq, model.joint_q, model.joint_v, eps), expected, rtol=0, atol=1e-14
-        )
+        # the step ahead of T_dot nu's forward difference: Drake's own integration of
+        # q_dot = N(q) v over eps, to first order (the quaternion renormalised)
+        eps = 1e-6
+        plant.SetPositions(ctx, x[:nq])
+        drake_ahead = x[:nq] + eps * plant.MapVelocityToQDot(ctx, x[nq:])
+        drake_ahead[0:4] /= np.linalg.norm(drake_ahead[0:4])
+        assert_allclose(model.positions_ahead(x, eps), drake_ahead, rtol=0, atol=1e-14)
 
 
 @pytest.mark.parametrize("name,model_file", MODELS)
@@ -168,6 +167,12 @@ def test_transformed_equations_of_motion(name, model_file, rng):
     lhs = q.lemma1.M_bar @ v_bar_dot + q.h_bar
     rhs = B @ tau + q.lemma1.jacobian(q.J).T @ f
     assert_allclose(lhs, rhs, atol=1e-5 * np.abs(rhs).max())
+    # The joint rows of h_bar (all the torques use) are T^-T h's: M_bar is block
+    # diagonal and T_dot nu has no joint rows (what lets a tick skip T_dot nu); its base
+    # rows are not (T_dot nu is not zero here)
+    plain = q.lemma1.generalized_forces(q.h)
+    assert_allclose(q.h_bar[6:], plain[6:], rtol=0, atol=1e-9 * np.abs(q.h).max())
+    assert np.abs(q.h_bar[0:6] - plain[0:6]).max() > 1e-3 * np.abs(q.h).max()
     # Gravity enters the base rows as m g e3 only (6c).
     q_static = model.compute(
         np.concatenate([x[: plant.num_positions()], np.zeros(plant.num_velocities())]), []
