@@ -30,6 +30,7 @@ from drake_flight.balancing.support import (
 )
 from drake_flight.balancing.systems import MomentumBalancer
 from drake_flight.core.contract import ControllerSetup, connect_present, make_controller
+from drake_flight.core.kernels import CompileBeside
 from drake_flight.core.scenario import Scenario
 from drake_flight.core.simulation import SimulationResult, simulate_scenario
 from drake_flight.core.wiring import Wiring
@@ -175,17 +176,19 @@ def add_balancer(
 
 def add_floating_state(
     wiring: Wiring, setup: BalancingSetup, section: Any, model: Any, floating_model: BalancingModel
-) -> tuple[OutputPort, np.ndarray]:
+) -> tuple[OutputPort, np.ndarray, CompileBeside]:
     """(the port of the robot's state as the controller's floating-base model holds it,
-    the plant's initial state): the plant's own state port on the ground; in the rigid
-    setup (a sole welded in the tree: the joints alone) a ``FloatingStateOfWeldedRobot``."""
+    the plant's initial state, its kernels compiling beside the build: ``join()`` them
+    before a simulation): the plant's own state port on the ground; in the rigid setup (a
+    sole welded in the tree: the joints alone) a ``FloatingStateOfWeldedRobot``."""
     plant_state = wiring.plant.get_state_output_port(model)
     if section.setup != "rigid":
-        return plant_state, setup.initial_state
+        return plant_state, setup.initial_state, CompileBeside([])
     welded = WeldedSoleState(wiring.plant, model, setup.robot.config, floating_model)
     floating = wiring.add("floating_state", FloatingStateOfWeldedRobot(welded))
     wiring.connect(plant_state, floating.get_input_port())
-    return floating.get_output_port(), welded.welded_state(setup.initial_state)
+    compiling = CompileBeside(welded.kernel_signatures())
+    return floating.get_output_port(), welded.welded_state(setup.initial_state), compiling
 
 
 def build_balancing_diagram(
@@ -210,7 +213,7 @@ def build_balancing_diagram(
     wiring = Wiring(scenario, meshcat=meshcat)
     model = add_stance(wiring, setup, section)
     floating = BalancingModel(setup.robot.plant, setup.robot.instance, robot)
-    state, initial_state = add_floating_state(wiring, setup, section, model, floating)
+    state, initial_state, compiling = add_floating_state(wiring, setup, section, model, floating)
     initial = {
         "state": setup.standing_state,
         "joint_positions": setup.standing_state[floating.joint_q],
@@ -225,7 +228,12 @@ def build_balancing_diagram(
         initial,
     )
     slot = controller if controller is not None else scenario.controller
-    system = None if zero_torque else make_controller(slot, paper_controller, cs)
+    try:
+        system = None if zero_torque else make_controller(slot, paper_controller, cs)
+    except BaseException:
+        compiling.cancel()
+        raise
+    compiling.join()
     com0 = floating.compute(setup.standing_state, []).com
     reference, operator_block = add_reference(wiring, section, com0, operator)
     push = add_base_force(

@@ -84,6 +84,138 @@ CONTACT = KernelLayout(
     "BalancerContact", (("regularisation", ()), ("sole_rows", ("c", 6)), ("sole_bounds", ("c",)))
 )
 
+#: The joint chain from the base to a sole welded to the world (``support.WeldedSoleState``):
+#: per joint (``k`` of them, base first) its position index in the welded plant's state
+#: (-1: a weld), the axis in its parent-side frame F, the poses [R | p] of F in the parent
+#: body and of the child body in the child-side frame M; the sole in its body and in world.
+WELDED_CHAIN = KernelLayout(
+    "BalancerWeldedChain",
+    (
+        ("welded_q", ("n",), int),  # each robot joint's position index in the welded plant
+        ("welded_v", ("n",), int),
+        ("model_q", ("n",), int),  # ... and in the floating model's
+        ("model_v", ("n",), int),
+        ("model_nq", (), int),
+        ("joint", ("k",), int),
+        ("joint_v", ("k",), int),
+        ("axis", ("k", 3)),
+        ("X_PF", ("k", 3, 4)),
+        ("X_MC", ("k", 3, 4)),
+        ("X_body_sole", (3, 4)),
+        ("X_W_sole", (3, 4)),
+    ),
+)
+
+
+@kernel
+def _quaternion(R):
+    """The unit quaternion (w, x, y, z), w >= 0, of a rotation matrix (Shepperd's
+    method: the largest of 1 + trace and 1 + 2 R_ii - trace under the root)."""
+    t = R[0, 0] + R[1, 1] + R[2, 2]
+    q = np.empty(4)
+    if t >= R[0, 0] and t >= R[1, 1] and t >= R[2, 2]:
+        r = np.sqrt(1.0 + t)
+        q[0], s = 0.5 * r, 0.5 / r
+        q[1], q[2], q[3] = (R[2, 1] - R[1, 2]) * s, (R[0, 2] - R[2, 0]) * s, (R[1, 0] - R[0, 1]) * s
+    else:
+        i = 0
+        if R[1, 1] > R[i, i]:
+            i = 1
+        if R[2, 2] > R[i, i]:
+            i = 2
+        j, k = (i + 1) % 3, (i + 2) % 3
+        r = np.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
+        s = 0.5 / r
+        q[1 + i], q[0] = 0.5 * r, (R[k, j] - R[j, k]) * s
+        q[1 + j], q[1 + k] = (R[j, i] + R[i, j]) * s, (R[k, i] + R[i, k]) * s
+    if q[0] < 0:
+        q *= -1.0
+    return q
+
+
+@kernel
+def _rigid_step(R, p, X):
+    """(R X_R, R X_p + p): the pose [R | p] followed by the 3 x 4 pose X, by plain loops
+    (3 x 3 products through BLAS cost more than they compute)."""
+    R2, p2 = np.empty((3, 3)), np.empty(3)
+    for i in range(3):
+        for j in range(3):
+            R2[i, j] = R[i, 0] * X[0, j] + R[i, 1] * X[1, j] + R[i, 2] * X[2, j]
+        p2[i] = R[i, 0] * X[0, 3] + R[i, 1] * X[1, 3] + R[i, 2] * X[2, 3] + p[i]
+    return R2, p2
+
+
+@kernel
+def floating_state_of_welded(x_welded, chain):
+    """The floating model's state (base pose and twist, joints) of a robot whose sole is
+    welded to the world, from the welded plant's state ``x_welded`` and the
+    ``WELDED_CHAIN`` group: the base pose by the chain's forward kinematics from the
+    base to the sole, the base twist from the sole's zero twist."""
+    c = chain[0]
+    nw, n, k = len(x_welded) // 2, len(c.welded_q), len(c.joint)
+    R, p = np.eye(3), np.zeros(3)  # the current body in the base frame B
+    axes, points = np.zeros((k, 3)), np.zeros((k, 3))  # each joint's axis and origin in B
+    rates = np.zeros(k)
+    X = np.zeros((3, 4))  # a joint's rotation about its axis
+    for i in range(k):
+        R, p = _rigid_step(R, p, c.X_PF[i])
+        if c.joint[i] >= 0:  # a revolute joint: M is F rotated by q about the axis
+            a, angle = c.axis[i], x_welded[c.joint[i]]
+            for r in range(3):
+                axes[i, r] = R[r, 0] * a[0] + R[r, 1] * a[1] + R[r, 2] * a[2]
+                points[i, r] = p[r]
+            rates[i] = x_welded[nw + c.joint_v[i]]
+            sn, cs = np.sin(angle), np.cos(angle)
+            for r in range(3):  # Rodrigues: cos 1 + sin S(a) + (1 - cos) a a^T
+                for col in range(3):
+                    X[r, col] = (1.0 - cs) * a[r] * a[col] + (cs if r == col else 0.0)
+            X[0, 1] -= sn * a[2]
+            X[0, 2] += sn * a[1]
+            X[1, 0] += sn * a[2]
+            X[1, 2] -= sn * a[0]
+            X[2, 0] -= sn * a[1]
+            X[2, 1] += sn * a[0]
+            R, p = _rigid_step(R, p, X)
+        R, p = _rigid_step(R, p, c.X_MC[i])
+    R_BS, p_BS = _rigid_step(R, p, c.X_body_sole)
+    R_WB, p_WB = np.empty((3, 3)), np.empty(3)
+    for i in range(3):  # X_WB = X_WS X_BS^-1
+        for j in range(3):
+            R_WB[i, j] = (
+                c.X_W_sole[i, 0] * R_BS[j, 0]
+                + c.X_W_sole[i, 1] * R_BS[j, 1]
+                + c.X_W_sole[i, 2] * R_BS[j, 2]
+            )
+    for i in range(3):
+        p_WB[i] = c.X_W_sole[i, 3] - (
+            R_WB[i, 0] * p_BS[0] + R_WB[i, 1] * p_BS[1] + R_WB[i, 2] * p_BS[2]
+        )
+    w_BS, v_BS = np.zeros(3), np.zeros(3)  # the sole's twist in B (at its origin)
+    for i in range(k):
+        a, r = axes[i], p_BS - points[i]
+        w_BS += rates[i] * a
+        v_BS[0] += rates[i] * (a[1] * r[2] - a[2] * r[1])
+        v_BS[1] += rates[i] * (a[2] * r[0] - a[0] * r[2])
+        v_BS[2] += rates[i] * (a[0] * r[1] - a[1] * r[0])
+    w_WB, v_WB = np.empty(3), np.empty(3)  # the sole still: w_WB + w_BS = 0, v_WS = 0
+    for i in range(3):
+        w_WB[i] = -(R_WB[i, 0] * w_BS[0] + R_WB[i, 1] * w_BS[1] + R_WB[i, 2] * w_BS[2])
+        v_WB[i] = -(R_WB[i, 0] * v_BS[0] + R_WB[i, 1] * v_BS[1] + R_WB[i, 2] * v_BS[2])
+    d = p_WB - c.X_W_sole[:, 3]  # v_WB -= w_WB x (p_WS - p_WB)
+    v_WB[0] += w_WB[1] * d[2] - w_WB[2] * d[1]
+    v_WB[1] += w_WB[2] * d[0] - w_WB[0] * d[2]
+    v_WB[2] += w_WB[0] * d[1] - w_WB[1] * d[0]
+    nq = c.model_nq
+    x = np.zeros(nq + 6 + n)
+    put(x, 0, _quaternion(R_WB))
+    put(x, 4, p_WB)
+    put(x, nq, w_WB)
+    put(x, nq + 3, v_WB)
+    for i in range(n):
+        x[c.model_q[i]] = x_welded[c.welded_q[i]]
+        x[nq + c.model_v[i]] = x_welded[nw + c.welded_v[i]]
+    return x
+
 
 @kernel
 def _in_paper_order(M, order):

@@ -24,7 +24,9 @@ from pydrake.multibody.plant import ContactResults, CoulombFriction
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.framework import LeafSystem
 
+from drake_flight.balancing.kernels import WELDED_CHAIN, floating_state_of_welded
 from drake_flight.core.errors import ConfigError
+from drake_flight.core.kernels import argument_types
 from drake_flight.humanoid.plant import posed_context
 
 
@@ -184,6 +186,76 @@ class WeldedSoleState:
         if plant.num_positions() != len(joints) or plant.num_velocities() != len(joints):
             raise ValueError("the welded plant must hold the robot's controlled joints alone")
         self.base = plant.GetBodyByName(robot.base_link, instance)
+        self.chain = self._chain(instance, joints)
+
+    def _chain(self, instance: Any, joints: list) -> np.ndarray | None:
+        """The ``kernels.WELDED_CHAIN`` group of the joints from the base to the body
+        welded to the world (what ``compiled_floating_state`` walks), or None when a joint
+        on the way is neither revolute nor a weld (then only ``from_welded`` serves)."""
+        plant, m = self.plant, self.model
+        world = plant.world_body().index()
+        in_tree = [plant.get_joint(i) for i in plant.GetJointIndices(instance)]
+        welds = [j for j in in_tree if j.parent_body().index() == world]
+        if len(welds) != 1:
+            return None
+        by_child = {j.child_body().index(): j for j in in_tree if j not in welds}
+        body, path = welds[0].child_body(), []
+        while body.index() != self.base.index():
+            joint = by_child.get(body.index())
+            if joint is None:
+                return None
+            path.append(joint)
+            body = joint.parent_body()
+        path.reverse()
+        k = len(path)
+        index, rate = np.full(k, -1), np.full(k, -1)
+        axes, X_PF, X_MC = np.zeros((k, 3)), np.zeros((k, 3, 4)), np.zeros((k, 3, 4))
+        for i, joint in enumerate(path):
+            X = joint.frame_on_parent().GetFixedPoseInBodyFrame()
+            if joint.type_name() == "revolute":
+                axes[i], index[i], rate[i] = (
+                    joint.revolute_axis(),
+                    joint.position_start(),
+                    joint.velocity_start(),
+                )
+            elif joint.type_name() == "weld":
+                X = X @ joint.X_FM()
+            else:
+                return None
+            X_PF[i] = X.GetAsMatrix34()
+            X_MC[i] = joint.frame_on_child().GetFixedPoseInBodyFrame().inverse().GetAsMatrix34()
+        X_W_body = plant.EvalBodyPoseInWorld(self.context, welds[0].child_body())
+        return WELDED_CHAIN.pack(
+            {"n": len(joints), "k": k},
+            welded_q=self.jq,
+            welded_v=self.jv,
+            model_q=m.joint_q,
+            model_v=m.joint_v,
+            model_nq=m.nq,
+            joint=index,
+            joint_v=rate,
+            axis=axes,
+            X_PF=X_PF,
+            X_MC=X_MC,
+            X_body_sole=np.eye(4)[0:3],
+            X_W_sole=X_W_body.GetAsMatrix34(),
+        )
+
+    def kernel_signatures(self) -> list:
+        """What ``compiled_floating_state`` compiles, as ``core.kernels.CompileBeside``
+        takes it (none without a chain)."""
+        if self.chain is None:
+            return []
+        n = len(self.jq)
+        return [(floating_state_of_welded, argument_types(np.zeros(2 * n), self.chain))]
+
+    def compiled_floating_state(self, x_welded: np.ndarray) -> np.ndarray:
+        """``from_welded`` by the compiled forward kinematics of the base-to-sole chain
+        (``kernels.floating_state_of_welded``; tests hold the two to 1e-12), or by
+        ``from_welded`` when the chain has other joints."""
+        if self.chain is None:
+            return self.from_welded(x_welded)
+        return floating_state_of_welded(x_welded, self.chain)
 
     def floating_state(self, q_j: np.ndarray, q_j_dot: np.ndarray) -> np.ndarray:
         """The controller model's state at joint positions ``q_j`` and velocities
@@ -228,7 +300,9 @@ class FloatingStateOfWeldedRobot(LeafSystem):
         self.DeclareVectorOutputPort("state", m.nq + m.nv, self._calc)
 
     def _calc(self, context, output):
-        output.SetFromVector(self.welded.from_welded(self.get_input_port().Eval(context)))
+        output.SetFromVector(
+            self.welded.compiled_floating_state(self.get_input_port().Eval(context))
+        )
 
 
 class SoleNormalForces(LeafSystem):

@@ -123,41 +123,60 @@ def argument_types(*args: Any) -> tuple:
     return tuple(numba.typeof(a) for a in args)
 
 
+class CompileBeside:
+    """Kernels for given signatures (``there``: a list of (kernel, ``argument_types(...)``))
+    compiling, those not yet in the on-disk cache, in a forked child (into the cache,
+    ignoring Ctrl-C) while this process goes on, on a machine with a second core;
+    ``join()`` waits for the child and loads them (compiles them here without a child)."""
+
+    def __init__(self, there: list) -> None:
+        import signal
+
+        from drake_flight.core.background import second_core
+
+        self.there, self.child = there, 0
+        cached = cached_kernel_names()
+        pending = [(k, sig) for k, sig in there if k.py_func.__name__ not in cached]
+        if pending and second_core():
+            self.child = os.fork()
+            if self.child == 0:  # compile into the cache, leave without the exit hooks
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+                try:
+                    for k, sig in pending:
+                        k.compile(sig)
+                finally:
+                    os._exit(0)
+
+    def join(self) -> None:
+        """Wait for the child, then load (or compile) every kernel of ``there``."""
+        if self.child:
+            os.waitpid(self.child, 0)
+            self.child = 0
+        for k, sig in self.there:
+            k.compile(sig)
+
+    def cancel(self) -> None:
+        """Stop the child, if any (Ctrl-C or an error while this process went on)."""
+        import signal
+
+        if self.child:
+            os.kill(self.child, signal.SIGKILL)
+            os.waitpid(self.child, 0)
+            self.child = 0
+
+
 def compile_side_by_side(here: list, there: list) -> None:
-    """Compile kernels for given signatures without running them: ``here`` and
-    ``there`` are lists of (kernel, ``argument_types(...)``). On a machine with a second
-    core, those of ``there`` not yet in the on-disk cache compile in a forked child (into
-    the cache, ignoring Ctrl-C) while this process compiles ``here``; this process then
-    loads the child's machine code. Elsewhere, or when ``there`` is cached, one after the
-    other. A first run's compile time is then the longer list's, not the sum."""
-    import signal
-
-    from drake_flight.core.background import second_core
-
-    cached = cached_kernel_names()
-    pending = [(k, sig) for k, sig in there if k.py_func.__name__ not in cached]
-    child = 0
-    if pending and second_core():
-        child = os.fork()
-        if child == 0:  # compile into the cache, then leave without the parent's exit hooks
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
-            try:
-                for k, sig in pending:
-                    k.compile(sig)
-            finally:
-                os._exit(0)
+    """Compile kernels for given signatures without running them: those of ``there``
+    beside this process (``CompileBeside``) while it compiles ``here`` (same form); a
+    first run's compile time is then the longer list's, not the sum."""
+    beside = CompileBeside(there)
     try:
         for k, sig in here:
             k.compile(sig)
     except BaseException:  # Ctrl-C or an error: no child left behind
-        if child:
-            os.kill(child, signal.SIGKILL)
-            os.waitpid(child, 0)
+        beside.cancel()
         raise
-    if child:
-        os.waitpid(child, 0)
-    for k, sig in there:  # the child's, from the cache (or compiled here without a child)
-        k.compile(sig)
+    beside.join()
 
 
 def readonly(array: Any) -> np.ndarray:

@@ -956,3 +956,39 @@ def test_two_feet_qp_where_friction_and_the_cop_box_bind(rng):
     objective, solution = slsqp_solve(a, T_f, reg, A_eq, b_eq, C, d, f + rng.normal(size=12))
     assert solution.success
     assert objective(f) <= objective(solution.x) * (1 + 1e-6) + 1e-9
+
+
+@pytest.mark.parametrize("name", ["balancing_one_foot_stable", "balancing_two_feet_stable"])
+def test_floating_state_of_the_welded_robot(name, rng):
+    """The rigid setups' floating state of the welded robot: the compiled chain forward
+    kinematics equals the Drake evaluation (``from_welded``) to 1e-12, and both put the
+    welded sole, on the floating model, where the weld holds it with zero velocity."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from drake_flight.balancing.diagram import build_balancing_diagram
+    from drake_flight.balancing.support import FloatingStateOfWeldedRobot
+    from drake_flight.core.config import load_scenario
+
+    scenario = load_scenario(name)
+    built = build_balancing_diagram(scenario)
+    welded = next(
+        s.welded for s in built.diagram.GetSystems() if isinstance(s, FloatingStateOfWeldedRobot)
+    )
+    assert welded.chain is not None  # iCub's legs: revolute joints and welds only
+    model, n = built.model, len(welded.jq)
+    sole = model.feet[scenario.section.feet[0]]
+    ctx = model.plant.CreateDefaultContext()
+    model.plant.SetPositionsAndVelocities(ctx, welded.from_welded(np.zeros(2 * n)))
+    X_W_sole = sole.CalcPoseInWorld(ctx)
+    for _ in range(10):
+        x_welded = rng.uniform(-0.8, 0.8, 2 * n)
+        x = welded.from_welded(x_welded)
+        assert_allclose(welded.compiled_floating_state(x_welded), x, rtol=0, atol=1e-12)
+        model.plant.SetPositionsAndVelocities(ctx, x)
+        X = sole.CalcPoseInWorld(ctx)
+        assert_allclose(X.GetAsMatrix4(), X_W_sole.GetAsMatrix4(), rtol=0, atol=1e-12)
+        J = model.plant.CalcJacobianSpatialVelocity(
+            ctx, JacobianWrtVariable.kV, sole, np.zeros(3), model.world, model.world
+        )
+        assert_allclose(J @ x[model.nq :], np.zeros(6), rtol=0, atol=1e-12)
+        assert_allclose(x[model.joint_q], x_welded[welded.jq], rtol=0, atol=0)
