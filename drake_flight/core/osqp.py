@@ -1,17 +1,25 @@
 """OSQP through Drake's ``MathematicalProgram``, set up the way the controllers use it,
 the exact short-cut tried before it, and the QP controllers' failure policy.
 
-The short-cut: the KKT solution of the QP with a guessed active set (the previous
-tick's, then none) is its optimum exactly when it is feasible and its multipliers are
->= 0. ``exact_qp_solution`` is the readable numpy form; ``compiled_exact_qp_solution``
-(equalities and inequality rows, the balancer's QP (16)) and ``exact_box_qp_solution``
-(a box alone, the flight QP (23)) are the compiled ones the ticks call."""
+The short-cut: the KKT solution of the QP with a guessed active set is its optimum
+exactly when it is feasible and its multipliers are >= 0. From the previous tick's
+active set (then, if that fails, from none), primal-dual active-set steps refine the
+guess -- the rows the solution violates join it, the rows with a negative multiplier
+leave -- for at most ``ACTIVE_SET_STEPS`` KKT solves; OSQP answers only when they end
+without a verified optimum. ``exact_qp_solution`` is the readable numpy form;
+``compiled_exact_qp_solution`` (equalities and inequality rows, the balancer's QP (16))
+and ``exact_box_qp_solution`` (a box alone, the flight QP (23)) are the compiled ones
+the ticks call; tests hold them to each other."""
 
 import numpy as np
 from pydrake.solvers import OsqpSolver, SolverOptions
 
 from drake_flight.core.errors import QpFailure
 from drake_flight.core.kernels import kernel, lu_solve, solve_spd_by_cholesky
+
+#: KKT solves per guess of the short-cut (a tick's active set changes by a row or two: in
+#: the two-feet balancer's runs every QP OSQP used to answer took at most 3).
+ACTIVE_SET_STEPS = 8
 
 
 def osqp(*, eps, max_iter=20000, **settings):
@@ -66,21 +74,33 @@ def kkt_solution(H, g, A, b, C_w=None, d_w=None):
     return np.linalg.solve(kkt, np.concatenate([-g, b, d_w]))
 
 
-def active_set_minimum(H, g, A, b, C, d, active, tol=1e-9):
-    """argmin 1/2 f^T H f + g^T f s.t. A f = b, C f <= d, if ``active`` (bool per row of
-    C) is its active set, else None: the KKT system with the active rows as equalities,
-    accepted when the solution satisfies every row of C (to ``tol``, relative) and the
-    active rows' multipliers are >= 0 -- then it is the optimum exactly (a convex QP's
-    KKT conditions). An empty ``active`` is the equality-constrained minimiser."""
+def active_set_step(H, g, A, b, C, d, active, tol=1e-9):
+    """One primal-dual active-set step of min 1/2 f^T H f + g^T f s.t. A f = b, C f <= d
+    from ``active`` (bool per row of C): (f, the next active set, optimal) with f the KKT
+    solution with the active rows as equalities, optimal when it satisfies every row (to
+    ``tol``, relative to 1 + max |d|) and the active rows' multipliers are >= 0 -- then f
+    is the optimum exactly (a convex QP's KKT conditions); the next set drops the rows
+    with a negative multiplier and adds the violated ones. None when the KKT system is
+    singular (dependent active rows, or more of them and the equalities than unknowns)."""
+    if len(b) + np.count_nonzero(active) > len(g):
+        return None
     try:
         z = kkt_solution(H, g, A, b, C[active], d[active])
-    except np.linalg.LinAlgError:  # dependent active rows
+    except np.linalg.LinAlgError:
         return None
-    f, multipliers = z[: len(g)], z[len(g) + len(b) :]
-    scale = 1.0 + np.abs(d).max()
-    if np.all(C @ f <= d + tol * scale) and np.all(multipliers >= -tol * scale):
-        return f
-    return None
+    f, multipliers = z[: len(g)], np.zeros(len(d))
+    multipliers[active] = z[len(g) + len(b) :]
+    margin = tol * (1.0 + np.abs(d).max()) if len(d) else tol
+    violated, negative = C @ f > d + margin, active & (multipliers < -margin)
+    return f, (active & ~negative) | violated, not violated.any() and not negative.any()
+
+
+def active_set_minimum(H, g, A, b, C, d, active, tol=1e-9):
+    """argmin 1/2 f^T H f + g^T f s.t. A f = b, C f <= d if ``active`` (bool per row of
+    C) is its active set (``active_set_step`` says optimal), else None. An empty
+    ``active`` is the equality-constrained minimiser."""
+    step = active_set_step(H, g, A, b, C, d, active, tol)
+    return step[0] if step is not None and step[2] else None
 
 
 def equality_constrained_minimum(H, g, A, b):
@@ -90,17 +110,22 @@ def equality_constrained_minimum(H, g, A, b):
 
 
 def exact_qp_solution(H, g, A, b, C, d, hint=None):
-    """(x, active set) of min 1/2 x^T H x + g^T x s.t. A x = b, C x <= d when it follows
-    exactly from a KKT solve with the ``hint`` (a previous tick's active set, bool per
-    row of C) or no inequality active (``active_set_minimum``); None when neither is the
-    optimum (then OSQP's turn)."""
-    guesses = [np.zeros(len(d), bool)]  # the hint first: active sets change slowly
+    """(x, active set) of min 1/2 x^T H x + g^T x s.t. A x = b, C x <= d by at most
+    ``ACTIVE_SET_STEPS`` ``active_set_step``s from the ``hint`` (a previous tick's active set, bool
+    per row of C), then, if those end without the optimum, from no row active; None when
+    neither reaches it (then OSQP's turn)."""
+    starts = [np.zeros(len(d), bool)]  # the hint first: active sets change slowly
     if hint is not None and hint.any():
-        guesses.insert(0, hint)
-    for active in guesses:
-        x = active_set_minimum(H, g, A, b, C, d, active)
-        if x is not None:
-            return x, active
+        starts.insert(0, hint)
+    for active in starts:
+        for _ in range(ACTIVE_SET_STEPS):
+            step = active_set_step(H, g, A, b, C, d, active)
+            if step is None:
+                break
+            x, after, optimal = step
+            if optimal:
+                return x, active
+            active = after
     return None
 
 
@@ -111,14 +136,15 @@ def active_rows(C, d, x, tol=1e-6):
 
 
 @kernel
-def box_qp_minimum(H, g, lo, hi, active, tol=1e-9):
-    """Compiled ``active_set_minimum`` for a box lo <= x <= hi alone (no equalities):
+def box_qp_step(H, g, lo, hi, active, tol=1e-9):
+    """Compiled ``active_set_step`` for a box lo <= x <= hi alone (no equalities):
     ``active`` (int8 per variable: 1 at hi, -1 at lo, 0 free) fixes the active
     variables at their bounds and the free ones solve H_ff x_f = -(g_f + H_fa x_a).
-    Returns (x, accepted): accepted when x is within the box (``tol``, relative to
-    1 + max |bound|, as ``active_set_minimum``) and the multipliers (the gradient
-    H x + g, signed by the bound) are >= 0: then x is the optimum exactly. H must be
-    positive definite."""
+    Returns (x, the next active set, optimal): optimal when x is within the box (``tol``,
+    relative to 1 + max |bound|, as ``active_set_step``) and the multipliers (the
+    gradient H x + g, signed by the bound) are >= 0: then x is the optimum exactly; the
+    next set frees the bounds with a wrong-signed multiplier and fixes the violated
+    ones. H must be positive definite."""
     n = len(g)
     x = np.empty(n)
     free = np.empty(n, np.int64)
@@ -149,26 +175,37 @@ def box_qp_minimum(H, g, lo, hi, active, tol=1e-9):
             x[free[a]] = x_free[a]
     margin = tol * scale
     gradient = H @ x + g
+    after = active.copy()
+    optimal = True
     for i in range(n):
-        if x[i] < lo[i] - margin or x[i] > hi[i] + margin:
-            return x, False
-        if (active[i] == 1 and gradient[i] > margin) or (active[i] == -1 and gradient[i] < -margin):
-            return x, False
-    return x, True
+        if x[i] < lo[i] - margin:
+            after[i], optimal = -1, False
+        elif x[i] > hi[i] + margin:
+            after[i], optimal = 1, False
+        elif (active[i] == 1 and gradient[i] > margin) or (
+            active[i] == -1 and gradient[i] < -margin
+        ):
+            after[i], optimal = 0, False
+    return x, after, optimal
 
 
 @kernel
 def exact_box_qp_solution(H, g, lo, hi, hint):
-    """Compiled ``exact_qp_solution`` for a box alone: (x, active, accepted) from the
-    ``hint`` (int8 per variable, see ``box_qp_minimum``), else with no bound active;
-    accepted False: neither is the optimum (OSQP's turn)."""
-    if np.any(hint != 0):
-        x, accepted = box_qp_minimum(H, g, lo, hi, hint)
-        if accepted:
-            return x, hint.copy(), True
-    none = np.zeros(len(g), np.int8)
-    x, accepted = box_qp_minimum(H, g, lo, hi, none)
-    return x, none, accepted
+    """Compiled ``exact_qp_solution`` for a box alone: (x, active, accepted) by at most
+    ``ACTIVE_SET_STEPS`` ``box_qp_step``s from the ``hint`` (int8 per variable, see
+    ``box_qp_step``), then from no bound active; accepted False: neither reaches the
+    optimum (OSQP's turn)."""
+    x = np.zeros(len(g))
+    for start in range(2):
+        if start == 0 and not np.any(hint != 0):
+            continue
+        active = hint.copy() if start == 0 else np.zeros(len(g), np.int8)
+        for _ in range(ACTIVE_SET_STEPS):
+            x, after, optimal = box_qp_step(H, g, lo, hi, active)
+            if optimal:
+                return x, active, True
+            active = after
+    return x, np.zeros(len(g), np.int8), False
 
 
 def box_active(lo, hi, x, tol=1e-6):
@@ -179,12 +216,15 @@ def box_active(lo, hi, x, tol=1e-6):
 
 
 @kernel
-def kkt_minimum(H, g, A, b, C, d, active, tol=1e-9):
-    """Compiled ``active_set_minimum``: (x, accepted) for ``active`` (bool per row of
-    C); accepted False also when the KKT matrix is singular (dependent active rows).
-    Built and solved in loops (``core.kernels.lu_solve``)."""
+def kkt_step(H, g, A, b, C, d, active, tol=1e-9):
+    """Compiled ``active_set_step``: (x, the next active set, optimal, solved) for
+    ``active`` (bool per row of C); solved False when the KKT matrix is singular
+    (dependent active rows, or more of them and the equalities than unknowns). Built and
+    solved in loops (``core.kernels.lu_solve``)."""
     n, m = len(g), len(b)
     rows = np.nonzero(active)[0]
+    if m + len(rows) > n:
+        return np.zeros(n), active.copy(), False, False
     size = n + m + len(rows)
     kkt, rhs = np.zeros((size, size)), np.empty(size)
     for i in range(n):
@@ -202,24 +242,45 @@ def kkt_minimum(H, g, A, b, C, d, active, tol=1e-9):
             kkt[n + m + a, i] = C[rows[a], i]
         rhs[n + m + a] = d[rows[a]]
     z, solved = lu_solve(kkt, rhs)
-    if not solved:  # singular: dependent active rows
-        return np.zeros(n), False
+    after = active.copy()
+    if not solved:
+        return np.zeros(n), after, False, False
     x = z[:n].copy()
     margin = tol * (1.0 + np.abs(d).max()) if len(d) else tol
-    if np.any(C @ x > d + margin) or np.any(z[n + m :] < -margin):
-        return x, False
-    return x, True
+    optimal = True
+    for a in range(len(rows)):
+        if z[n + m + a] < -margin:
+            after[rows[a]], optimal = False, False
+    Cx = C @ x
+    for r in range(len(d)):
+        if Cx[r] > d[r] + margin:
+            after[r], optimal = True, False
+    return x, after, optimal, True
+
+
+@kernel
+def kkt_minimum(H, g, A, b, C, d, active, tol=1e-9):
+    """Compiled ``active_set_minimum``: (x, accepted) for ``active`` (bool per row of
+    C); accepted False also when the KKT matrix is singular."""
+    x, _, optimal, solved = kkt_step(H, g, A, b, C, d, active, tol)
+    return x, optimal and solved
 
 
 @kernel
 def compiled_exact_qp_solution(H, g, A, b, C, d, hint):
-    """Compiled ``exact_qp_solution``: (x, active, accepted) from the ``hint`` (bool per
-    row of C; all False: none), else with no inequality active; accepted False: neither
-    is the optimum (OSQP's turn)."""
-    if np.any(hint):
-        x, accepted = kkt_minimum(H, g, A, b, C, d, hint)
-        if accepted:
-            return x, hint.copy(), True
-    none = np.zeros(len(d), np.bool_)
-    x, accepted = kkt_minimum(H, g, A, b, C, d, none)
-    return x, none, accepted
+    """Compiled ``exact_qp_solution``: (x, active, accepted) by at most ``ACTIVE_SET_STEPS``
+    ``kkt_step``s from the ``hint`` (bool per row of C; all False: none), then from no
+    row active; accepted False: neither reaches the optimum (OSQP's turn)."""
+    x = np.zeros(len(g))
+    for start in range(2):
+        if start == 0 and not np.any(hint):
+            continue
+        active = hint.copy() if start == 0 else np.zeros(len(d), np.bool_)
+        for _ in range(ACTIVE_SET_STEPS):
+            x, after, optimal, solved = kkt_step(H, g, A, b, C, d, active)
+            if not solved:
+                break
+            if optimal:
+                return x, active, True
+            active = after
+    return x, np.zeros(len(d), np.bool_), False

@@ -103,3 +103,56 @@ def test_the_qp_short_cut_refuses_an_active_set_whose_multiplier_is_negative():
     assert x == pytest.approx([1.0, 1.0]) and not active.any()
     x, active, accepted = compiled_exact_qp_solution(H, g, A, b, C, d, guess)
     assert accepted and x == pytest.approx([1.0, 1.0]) and not active.any()
+
+
+def test_the_qp_short_cut_steps_to_the_optimum_from_a_wrong_guess():
+    """Random strictly convex QPs of (16)'s shape (12 unknowns, 6 equalities, 22 rows)
+    whose optimum has rows active: from no row active (a wrong guess each time), the
+    active-set steps reach the optimum in most draws, and what they accept is scipy's
+    optimum: it meets the KKT conditions (multipliers by least squares) and is scipy's
+    SLSQP optimum (1e-5) at no higher cost; the compiled form answers the same."""
+    from scipy.optimize import minimize
+
+    from drake_flight.core.osqp import compiled_exact_qp_solution, exact_qp_solution
+
+    rng = np.random.default_rng(7)
+    n, m, r, reached, with_rows, solved_by_scipy = 12, 6, 22, 0, 0, 0
+    for _ in range(60):
+        L = rng.normal(size=(n, n))
+        H, g = L @ L.T + 0.1 * np.eye(n), 5 * rng.normal(size=n)
+        A, b = rng.normal(size=(m, n)), rng.normal(size=m)
+        C, d = rng.normal(size=(r, n)), rng.uniform(0.5, 3.0, r)
+        no_row = np.zeros(r, bool)
+        answer = exact_qp_solution(H, g, A, b, C, d, no_row)
+        x_c, active_c, accepted_c = compiled_exact_qp_solution(H, g, A, b, C, d, no_row)
+        assert accepted_c == (answer is not None)
+        if answer is None:
+            continue
+        x, active = answer
+        assert_allclose(x_c, x, rtol=0, atol=1e-10)
+        assert np.array_equal(active_c, active)
+        reached += 1
+        with_rows += bool(active.any())
+        # the KKT conditions, the multipliers by least squares (not the KKT solve)
+        assert_allclose(A @ x, b, rtol=0, atol=1e-9)
+        assert np.all(C @ x <= d + 1e-9) and np.allclose(C[active] @ x, d[active], atol=1e-9)
+        normals = np.vstack([A, C[active]]).T
+        multipliers = np.linalg.lstsq(normals, -(H @ x + g), rcond=None)[0]
+        assert_allclose(normals @ multipliers, -(H @ x + g), rtol=0, atol=1e-8)
+        assert np.all(multipliers[m:] >= -1e-9)
+        solution = minimize(
+            lambda v: 0.5 * v @ H @ v + g @ v,
+            x + 0.1 * rng.normal(size=n),
+            jac=lambda v: H @ v + g,
+            constraints=[
+                {"type": "eq", "fun": lambda v: A @ v - b, "jac": lambda v: A},
+                {"type": "ineq", "fun": lambda v: d - C @ v, "jac": lambda v: -C},
+            ],
+            method="SLSQP",
+            options={"ftol": 1e-12, "maxiter": 500},
+        )
+        if solution.success:
+            solved_by_scipy += 1
+            assert_allclose(x, solution.x, rtol=0, atol=1e-5)
+            assert 0.5 * x @ H @ x + g @ x <= solution.fun + 1e-9 * (1 + abs(solution.fun))
+    assert reached >= 20 and with_rows >= 15 and solved_by_scipy >= 20
