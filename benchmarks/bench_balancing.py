@@ -9,8 +9,12 @@ kernel; the real-time factors of the one-foot rigid and two-feet contact scenari
 on two feet, how many ticks needed OSQP (the others take the exact equality-constrained
 optimum), its iterations and us per solve; the split of each run's wall time into the
 balancer and everything else, read against the floor: the same plants with constant C++
-zero torques (the robot collapses; a rough figure). ``--quick``: a tiny horizon (the
-suite runs it so that it cannot rot). Cost ratios: ``bench_cost_ratios.py``.
+zero torques (the robot collapses; a rough figure); and the bound a Python controller
+of this kind meets on the rigid setups: the floor with, in the controller slot, a block
+that only asks the balancer's model for what a tick needs (``BalancingModel.plant_terms``:
+M, h, the feet's Jacobians, bias accelerations and poses) and puts out zero torques,
+against the floor and the paper's balancer (best of 3, interleaved). ``--quick``: a tiny
+horizon (the suite runs it so that it cannot rot). Cost ratios: ``bench_cost_ratios.py``.
 """
 
 import argparse
@@ -18,10 +22,51 @@ import time
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import LeafSystem
 
 from drake_flight.balancing.diagram import build_balancing_diagram
+from drake_flight.balancing.model import BalancingModel
 from drake_flight.core.config import load_scenario
-from drake_flight.core.simulation import simulate_scenario
+from drake_flight.core.simulation import simulate_built_robot, simulate_scenario
+
+
+class ModelEvaluationsOnly(LeafSystem):
+    """A controller for the balancing slot that evaluates, every ``period_s``, what the
+    balancer's tick asks the model for (``BalancingModel.plant_terms`` at the state input)
+    and puts out zero torques: the Drake work and the Python dispatch of a tick, no law."""
+
+    def __init__(self, setup):
+        super().__init__()
+        robot = setup.resolved.robot
+        self.model = BalancingModel(robot.plant, robot.instance, robot.config)
+        self.feet = list(setup.scenario.section.feet)
+        self.scratch = self.model.new_scratch()
+        self._state = self.DeclareVectorInputPort("state", self.model.nq + self.model.nv)
+        self.DeclareVectorInputPort("com_reference", 9)
+        n = len(robot.config.joint_names())
+        tau = self.DeclareDiscreteState(n)
+        self.DeclarePeriodicDiscreteUpdateEvent(setup.period_s, 0.0, self._update)
+        self.DeclareStateOutputPort("joint_torque", tau)
+
+    def _update(self, context, state):
+        self.model.plant_terms(self._state.Eval(context), self.feet, scratch=self.scratch)
+
+
+def evaluations_bound(name, duration_s, rounds=3):
+    """(floor, floor with ``ModelEvaluationsOnly``, the paper's run) wall seconds, each the
+    best of ``rounds`` interleaved simulations of ``duration_s``."""
+    scenario = load_scenario(name, [f"run.duration_s={duration_s}"])
+    builds = (
+        build_balancing_diagram(scenario, zero_torque=True),
+        build_balancing_diagram(scenario, controller=ModelEvaluationsOnly),
+        build_balancing_diagram(scenario),
+    )
+    best = [np.inf] * 3
+    for _ in range(rounds):
+        for i, built in enumerate(builds):
+            result = simulate_built_robot(built, duration_s=duration_s)
+            best[i] = min(best[i], result.wall_time_s)
+    return best
 
 
 def ticks(built, samples=50, repeats=5, until_s=0.5):
@@ -87,6 +132,13 @@ def main():
         print(
             f"{name} tick: median {np.median(us):.0f} us, p99 {np.percentile(us, 99):.0f} us"
             f" (offline: plant_terms {plant_us:.0f} us + kernel and the rest {rest_us:.0f} us)"
+        )
+    for name in ("balancing_one_foot_stable", "balancing_two_feet_stable"):
+        floor, evaluations, run = evaluations_bound(name, duration, rounds=1 if args.quick else 3)
+        print(
+            f"{name}, {duration:g} s: floor {floor:.3f} s, floor with the model evaluations "
+            f"alone {evaluations:.3f} s ({evaluations / floor:.2f} x), the balancer's run "
+            f"{run:.3f} s ({run / floor:.2f} x)"
         )
     for name in ("balancing_one_foot_stable", "balancing_two_feet_contact_stable"):
         scenario = load_scenario(name, [f"run.duration_s={duration}"])
