@@ -144,6 +144,7 @@ def add_controllers(
             period_s=section.torque_loop.period_s,
             k_i=section.torque_loop.k_i,
             model_error_factor=c.model_error_factor,
+            quantities_period_s=c.period_s,
         ),
     )
     integrator = wiring.add(

@@ -488,7 +488,10 @@ class JointVelocityTorqueLoop(LeafSystem):
     Ports: inputs ``state``, ``thrust`` (k), ``joint_velocity_reference`` (n), optional
     ``quantities`` (``ModelQuantities``' output; unconnected: the loop evaluates its
     model); output ``joint_torque`` (n, N m, held). Defaults K_I^s = 1e3,
-    K_P^s = 2 sqrt(K_I^s).
+    K_P^s = 2 sqrt(K_I^s). ``quantities_period_s`` > 0: read ``quantities`` only on the
+    ticks at whole multiples of it (those where the momentum controller, ticking at that
+    period, has them evaluated anyway) and evaluate M, b, f alone on the others; 0
+    (default): on every tick.
     """
 
     def __init__(
@@ -499,9 +502,11 @@ class JointVelocityTorqueLoop(LeafSystem):
         k_i: float = 1e3,
         k_p: float | None = None,
         model_error_factor: float = 1.0,
+        quantities_period_s: float = 0.0,
     ) -> None:
         super().__init__()
         self.model, self.period_s, self.factor = model, float(period_s), float(model_error_factor)
+        self.quantities_period_s = float(quantities_period_s)
         self.k_i, self.k_p = float(k_i), 2 * np.sqrt(k_i) if k_p is None else float(k_p)
         self.constants = kernels.TORQUE_LOOP.pack(
             {"n": len(model.joint_v)},
@@ -575,9 +580,17 @@ class JointVelocityTorqueLoop(LeafSystem):
             integral,
         )
 
+    def reads_quantities(self, t: float) -> bool:
+        """Whether the tick at time ``t`` (s) reads the ``quantities`` input (when
+        connected): every tick, or those at multiples of ``quantities_period_s``."""
+        period = self.quantities_period_s
+        return period <= 0 or abs(t - round(t / period) * period) <= 1e-9 * max(1.0, t)
+
     def _update(self, context, state, advance=True):
         integral = context.get_discrete_state(self._integral).get_value()
-        shared = self._quantities.Eval(context) if self._quantities.HasValue(context) else None
+        shared = None  # (HasValue evaluates a connected port: asked only when it is read)
+        if self.reads_quantities(context.get_time()) and self._quantities.HasValue(context):
+            shared = self._quantities.Eval(context)
         tau, error = self.torque(
             self._state.Eval(context),
             self._thrust.Eval(context),

@@ -477,6 +477,36 @@ def test_compiled_torque_loop_matches_its_numpy_reference(rng):
         assert_allclose(error, error_ref, rtol=0, atol=1e-12)
 
 
+def test_the_full_model_is_evaluated_only_on_the_momentum_controllers_ticks(monkeypatch):
+    """In the built diagram the torque loop (2 ms) reads the shared ``ModelQuantities``
+    only on the momentum controller's ticks (10 ms) and evaluates M, b, f alone on the
+    other four of five: over 0.1 s, 12 full evaluations (the initialisation's, t = 0
+    after it, 0.01, ..., 0.1 s) and 40 of the loop's own."""
+    from drake_flight.core.config import load_scenario
+    from drake_flight.core.registry import get_paper
+    from drake_flight.flying_humanoid.model import FlyingHumanoidModel
+
+    scenario = load_scenario("flying_humanoid_sim1")
+    assert scenario.section.controller.period_s == 0.01
+    assert scenario.section.torque_loop.period_s == 0.002
+    paper = get_paper(scenario.paper)
+    built = paper.build(scenario)
+    counts = {"compute": 0, "torque_loop_terms": 0}
+    for name in counts:
+        original = getattr(FlyingHumanoidModel, name)
+
+        def counted(self, *args, _original=original, _name=name, **kwargs):
+            counts[_name] += 1
+            return _original(self, *args, **kwargs)
+
+        monkeypatch.setattr(FlyingHumanoidModel, name, counted)
+    from drake_flight.core.simulation import simulate_built_robot
+
+    result = simulate_built_robot(built, duration_s=0.1)
+    assert result.failure is None
+    assert counts == {"compute": 12, "torque_loop_terms": 40}
+
+
 @pytest.mark.parametrize("form", ["18", "20", "21"])
 def test_compiled_flight_tick_matches_terms_and_solve(form, rng):
     """The compiled tick (``flight_tick``: terms, QP (23)'s cost and box, its exact
