@@ -17,7 +17,7 @@ from drake_flight.balancing.config import BalancingSetup
 from drake_flight.balancing.contract import contract, paper_controller
 from drake_flight.balancing.interactive import operator_controls
 from drake_flight.balancing.model import BalancingModel
-from drake_flight.balancing.references import ComSinusoid, SteeredComSinusoid
+from drake_flight.balancing.references import SteeredComSinusoid, com_sinusoid
 from drake_flight.balancing.support import (
     FloatingStateOfWeldedRobot,
     SoleNormalForces,
@@ -121,7 +121,7 @@ def add_reference(
     if operator is None:
         return wiring.add(
             "com_reference",
-            ComSinusoid(
+            com_sinusoid(
                 start=com0,
                 amplitude_m=r.amplitude_m,
                 frequency_hz=r.frequency_hz,

@@ -2,9 +2,11 @@
 the initial CoM, and one steered live (offset, amplitude, frequency from an operator)."""
 
 import math
+from typing import Any
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import AffineSystem, Multiplexer, Sine
 
 
 class ComSinusoid(LeafSystem):
@@ -50,6 +52,53 @@ class ComSinusoid(LeafSystem):
 
     def _calc(self, context, output):
         output.SetFromVector(self.at(context.get_time()))
+
+
+class CppComSinusoid(Diagram):
+    """``ComSinusoid`` without a ramp from Drake's C++ blocks (``Sine``, a
+    ``Multiplexer`` and an ``AffineSystem``): no Python runs when a controller or a logger
+    reads it. Output ``com_reference`` (9: m, m/s, m/s^2)."""
+
+    def __init__(self, *, start, amplitude_m=0.05, frequency_hz=0.3, axis=1):
+        super().__init__()
+        builder = DiagramBuilder()
+        sine = builder.AddNamedSystem(
+            "sine", Sine(float(amplitude_m), 2 * np.pi * frequency_hz, 0.0, 1)
+        )
+        mux = builder.AddNamedSystem("derivatives", Multiplexer([1, 1, 1]))
+        for i in range(3):  # the sinusoid, its first and second derivatives
+            builder.Connect(sine.get_output_port(i), mux.get_input_port(i))
+        D, offset = np.zeros((9, 3)), np.zeros(9)
+        for i in range(3):
+            D[3 * i + axis, i] = 1.0
+        offset[0:3] = start
+        place = builder.AddNamedSystem(
+            "about_the_start",
+            AffineSystem(
+                np.zeros((0, 0)), np.zeros((0, 3)), np.zeros(0), np.zeros((9, 0)), D, offset
+            ),
+        )
+        builder.Connect(mux.get_output_port(), place.get_input_port())
+        builder.ExportOutput(place.get_output_port(), "com_reference")
+        builder.BuildInto(self)
+
+
+def com_sinusoid(
+    *, start: Any, amplitude_m: float, frequency_hz: float, axis: int, ramp_s: float
+) -> Any:
+    """The paper's CoM reference as a system with output ``com_reference``: the C++
+    ``CppComSinusoid`` when there is no ramp, else ``ComSinusoid``."""
+    if ramp_s > 0:
+        return ComSinusoid(
+            start=start,
+            amplitude_m=amplitude_m,
+            frequency_hz=frequency_hz,
+            axis=axis,
+            ramp_s=ramp_s,
+        )
+    return CppComSinusoid(
+        start=start, amplitude_m=amplitude_m, frequency_hz=frequency_hz, axis=axis
+    )
 
 
 class SteeredComSinusoid(LeafSystem):

@@ -156,3 +156,23 @@ def test_the_qp_short_cut_steps_to_the_optimum_from_a_wrong_guess():
             assert_allclose(x, solution.x, rtol=0, atol=1e-5)
             assert 0.5 * x @ H @ x + g @ x <= solution.fun + 1e-9 * (1 + abs(solution.fun))
     assert reached >= 20 and with_rows >= 15 and solved_by_scipy >= 20
+
+
+def test_the_com_sinusoid_in_cpp_blocks_is_the_readable_one():
+    """The CoM reference of Sec. V without a ramp, from Drake's C++ blocks, equals the
+    readable ``ComSinusoid`` (to 1e-15) at times across a period, whose velocity and
+    acceleration are its central differences (1e-6)."""
+    from drake_flight.balancing.references import ComSinusoid, CppComSinusoid
+
+    start = np.array([0.01, -0.02, 0.53])
+    settings = {"start": start, "amplitude_m": 0.05, "frequency_hz": 0.3, "axis": 1}
+    cpp, readable = CppComSinusoid(**settings), ComSinusoid(**settings)
+    context = cpp.CreateDefaultContext()
+    h = 1e-4
+    for t in np.linspace(0.0, 4.0, 17):
+        context.SetTime(t)
+        value = cpp.GetOutputPort("com_reference").Eval(context)
+        assert_allclose(value, readable.at(t), rtol=0, atol=1e-15)
+        before, after = readable.at(t - h), readable.at(t + h)
+        assert_allclose((after[0:6] - before[0:6]) / (2 * h), value[3:9], rtol=0, atol=1e-6)
+    assert_allclose(readable.at(0.0)[0:3], start, rtol=0, atol=0)
