@@ -297,26 +297,22 @@ def momentum_terms(plant, law, ref, integral_omega):
     J_bar_b = J_b.copy()
     put_block(J_bar_b, 0, 3, np.ascontiguousarray(J_b[:, 0:3]) @ S, 1.0)
     J_bar_j = np.ascontiguousarray(J[:, 6:]) - J_b @ A
-    # One solve with M_j serves Lambda and J M^-1 [h, J^T]: M^-1 = T^-1 M_bar^-1 T^-T
-    # (Lemma 1, M_bar = blkdiag(M_bar_b, M_j)), so J M^-1 x = J_bar_b M_bar_b^-1 y_b +
-    # J_bar_j M_j^-1 y_j with y = T^-T x: y_b = X^-T x_b, y_j = x_j - A^T x_b.
+    # One solve with M_j gives Lambda = J_bar_j M_j^-1, which also serves J M^-1 [h, J^T]:
+    # M^-1 = T^-1 M_bar^-1 T^-T (Lemma 1, M_bar = blkdiag(M_bar_b, M_j)), so J M^-1 x =
+    # J_bar_b M_bar_b^-1 y_b + Lambda y_j with y = T^-T x: y_b = X^-T x_b, y_j = x_j -
+    # A^T x_b.
     x_rhs = np.empty((nv, 1 + k))
     for i in range(nv):
         x_rhs[i, 0] = h[i]
     put_block(x_rhs, 0, 1, J.T)
     y_b = x_rhs[0:6].copy()
     put_block(y_b, 3, 0, S.T @ np.ascontiguousarray(x_rhs[0:3]), 1.0)
-    rhs_j = np.empty((n, 1 + 2 * k))
-    put_block(rhs_j, 0, 0, J_bar_j.T)
-    put_block(rhs_j, 0, k, x_rhs[6:] - A.T @ np.ascontiguousarray(x_rhs[0:6]))
-    sol_j = cholesky_solve_many(cholesky(M_j), rhs_j)
-    Lam = np.ascontiguousarray(sol_j[:, 0:k].T)  # J_bar_j M_j^-1
+    y_j = x_rhs[6:] - A.T @ np.ascontiguousarray(x_rhs[0:6])
+    Lam = np.ascontiguousarray(cholesky_solve_many(cholesky(M_j), J_bar_j.T).T)
     X_inv = np.eye(6)
     put_block(X_inv, 0, 3, S)
     M_bar_b = X_inv.T @ M_b @ X_inv
-    J_M_inv = J_bar_b @ cholesky_solve_many(
-        cholesky(M_bar_b), y_b
-    ) + J_bar_j @ np.ascontiguousarray(sol_j[:, k:])
+    J_M_inv = J_bar_b @ cholesky_solve_many(cholesky(M_bar_b), y_b) + Lam @ y_j
     b_eq = H_star.copy()
     b_eq[2] += mass * c.gravity
     return (
