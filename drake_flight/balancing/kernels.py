@@ -254,7 +254,6 @@ def momentum_terms(plant, law, ref, integral_omega):
         q_j[i], q_j_dot[i] = x[joint_q[i]], v[joint_v[i]]
     p_B = x[4:7].copy()
     com = _com(p.M, p_B, mass)
-    n = nv - 6
     M = _in_paper_order(p.M, order)
     nu, h = np.empty(nv), np.empty(nv)
     for i in range(nv):

@@ -102,8 +102,12 @@ class BalancingModel:
         check_com_from_mass_matrix(plant, self.context, model, self.base)
 
     def new_scratch(self) -> PlantScratch:
-        """A ``PlantScratch`` of its own for ``compute``."""
-        return PlantScratch(self.plant.CreateDefaultContext(), MultibodyForces(self.plant))
+        """A ``PlantScratch`` of its own for ``compute`` and ``plant_terms``."""
+        return PlantScratch(
+            self.plant.CreateDefaultContext(),
+            MultibodyForces(self.plant),
+            PLANT_TERMS.zeros(self.plant_terms_dims),
+        )
 
     def positions_ahead(self, x: np.ndarray, eps: float) -> np.ndarray:
         """q + eps q_dot at Drake state ``x`` (q_dot = N(q) v), the base quaternion
@@ -123,12 +127,13 @@ class BalancingModel:
         """The Drake evaluations a tick needs at state ``x``, nothing else, as the
         ``kernels.PLANT_TERMS`` group (Drake's order): the mass matrix, h, and per foot in
         ``feet`` its Jacobian, bias acceleration and sole pose (``scratch``: a
-        ``new_scratch()``; its context is left at ``x``)."""
-        ctx, forces = (
-            (self.context, self.forces) if scratch is None else (scratch.context, scratch.forces)
-        )
+        ``new_scratch()``; its context is left at ``x``, and the group returned is its
+        ``terms`` buffer, overwritten by the next call on it; without one, a new group)."""
+        if scratch is None:
+            ctx, forces, terms = self.context, self.forces, PLANT_TERMS.zeros(self.plant_terms_dims)
+        else:
+            ctx, forces, terms = scratch.context, scratch.forces, scratch.terms
         plant, W, origin = self.plant, self.world, self._origin
-        terms = PLANT_TERMS.zeros(self.plant_terms_dims)
         t = terms[0]
         t["x"], t["n_feet"] = x, len(feet)
         plant.SetPositionsAndVelocities(ctx, x)

@@ -17,10 +17,12 @@ from drake_flight.core.quaternion import frame_with_z_axis
 @dataclass
 class PlantScratch:
     """A plant context and force buffer that a model evaluation overwrites entirely (the
-    humanoid models' ``new_scratch()``; one per Drake context in the controllers)."""
+    humanoid models' ``new_scratch()``; one per Drake context in the controllers), and
+    ``terms``: a buffer the model may fill instead of allocating one per call."""
 
     context: object
     forces: object
+    terms: object = None
 
 
 def add_robot(plant, config, model_path, prefix="robot", drives=True):
