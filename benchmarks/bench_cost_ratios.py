@@ -11,10 +11,14 @@ constant C++ inputs, no controller) with the run's simulation over it. The calib
 is an all-C++ Drake workload (a free body with six Propellers under a constant command,
 discrete plant at 1 kHz, 30 simulated s, best of 3), rebuilt here. Each run is the
 command a user types, ``drake-flight run <scenario> [--duration S] --quiet``, in its own
-process, its times from its ``summary.json``. Each figure is the best of ``--repeats``
-rounds (calibration, run) with the rounds' range. Before the rounds each run is made
-once with an empty kernel cache (a fresh ``NUMBA_CACHE_DIR``: the first run after
-installing), and its wall seconds are printed beside the rounds' best. ``--markdown``
+process, its times from its ``summary.json``; beside it, the **simulation alone**: the
+same run with nothing beside its simulation (``core.run.run(..., background=False)``,
+its analyses and figures after it), over the floor too (on a machine whose second core
+shares the first one's resources, the work beside a simulation slows it). Each figure is
+the best of ``--repeats`` rounds (calibration, run) with the rounds' range. Before the
+rounds each run is made once with an empty kernel cache (a fresh ``NUMBA_CACHE_DIR``:
+the first run after installing), and its wall seconds are printed beside the rounds'
+best. ``--markdown``
 writes both tables for the manual's performance page; ``--all`` then runs the other benchmarks, each
 with the calibration beside it; ``--quick`` is a smoke test (tiny horizons, one round).
 """
@@ -127,6 +131,32 @@ def run_summary(scenario, duration_s, env=None):
         return json.loads((Path(out) / "summary.json").read_text())
 
 
+#: The same run in a child process with nothing beside its simulation
+#: (``core.run.run(..., background=False)``: the analyses and figures after it).
+ALONE = """
+import sys, tempfile
+from pathlib import Path
+from drake_flight.core.config import load_scenario
+from drake_flight.core.run import run
+duration = None if sys.argv[2] == "None" else float(sys.argv[2])
+with tempfile.TemporaryDirectory() as out:
+    run(scenario=load_scenario(sys.argv[1]), out_dir=out, duration_s=duration, progress=False,
+        log=lambda *args, **kwargs: None, background=False)
+    print((Path(out) / "summary.json").read_text())
+"""
+
+
+def alone_summary(scenario, duration_s):
+    """summary.json of the run with nothing beside its simulation (``ALONE``)."""
+    out = subprocess.run(
+        [sys.executable, "-c", ALONE, scenario, str(duration_s)],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    return json.loads(out[out.index("{") :])
+
+
 def cold_run_s(scenario, duration_s):
     """Wall seconds of the run with an empty kernel cache (a fresh ``NUMBA_CACHE_DIR``:
     the first run after installing, when its kernels compile)."""
@@ -174,27 +204,35 @@ def measure(name, duration_s, repeats):
     """The row of one scenario: the first run's wall seconds with an empty kernel cache,
     then best-of-rounds costs and the rounds' ranges (and their warm wall seconds)."""
     cold = cold_run_s(name, duration_s)
-    rounds = []  # (calibration s per 30 s, summary, floor s per s)
+    rounds = []  # (calibration s per 30 s, summary, floor s per s, summary alone)
     for _ in range(repeats):
         calibration = calibration_wall_s()
         rounds.append(
-            (calibration, run_summary(name, duration_s), floor_wall_per_s(name, duration_s))
+            (
+                calibration,
+                run_summary(name, duration_s),
+                floor_wall_per_s(name, duration_s),
+                alone_summary(name, duration_s),
+            )
         )
-    sim = [simulation_s(s) / s["simulated_s"] / (c / 30) for c, s, _ in rounds]
-    whole = [s["wall_time_s"] / s["simulated_s"] / (c / 30) for c, s, _ in rounds]
-    fixed = [(s["wall_time_s"] - simulation_s(s)) / c for c, s, _ in rounds]
-    floor = [f / (c / 30) for c, _, f in rounds]
+    sim = [simulation_s(s) / s["simulated_s"] / (c / 30) for c, s, _, _ in rounds]
+    whole = [s["wall_time_s"] / s["simulated_s"] / (c / 30) for c, s, _, _ in rounds]
+    fixed = [(s["wall_time_s"] - simulation_s(s)) / c for c, s, _, _ in rounds]
+    floor = [f / (c / 30) for c, _, f, _ in rounds]
+    alone = [simulation_s(a) / a["simulated_s"] / (c / 30) for c, _, _, a in rounds]
     return {
-        "status": ",".join(sorted({s["status"] for _, s, _ in rounds})),
+        "status": ",".join(sorted({s["status"] for _, s, _, _ in rounds})),
         "simulated_s": rounds[0][1]["simulated_s"],
-        "calibration_s": min(c for c, _, _ in rounds),
+        "calibration_s": min(c for c, _, _, _ in rounds),
         "simulation": sim,
         "whole": whole,
         "fixed": fixed,
         "floor": floor,
         "over_floor": [a / b for a, b in zip(sim, floor)],
+        "alone": alone,
+        "alone_over_floor": [a / b for a, b in zip(alone, floor)],
         "cold_s": cold,
-        "warm_s": min(s["wall_time_s"] for _, s, _ in rounds),
+        "warm_s": min(s["wall_time_s"] for _, s, _, _ in rounds),
     }
 
 
@@ -218,9 +256,9 @@ def main():
     repeats = 1 if args.quick else args.repeats
     header = (
         "| run | status | simulation cost (target) | whole run | fixed cost (target) "
-        "| plant floor | simulation / floor |"
+        "| plant floor | simulation / floor | simulation alone | alone / floor |"
     )
-    lines = [header, "|---|---|---|---|---|---|---|"]
+    lines = [header, "|---|---|---|---|---|---|---|---|---|"]
     first_runs = [
         "| run | first run, empty kernel cache (s) | warm run (s) | first over warm (s) |",
         "|---|---|---|---|",
@@ -234,7 +272,8 @@ def main():
         line = (
             f"| `{label}` | {row['status']} | {cell(row['simulation'])} (<= {target_sim}) "
             f"| {cell(row['whole'])} | {cell(row['fixed'])} (<= {target_fixed}) "
-            f"| {cell(row['floor'])} | {cell(row['over_floor'])} |"
+            f"| {cell(row['floor'])} | {cell(row['over_floor'])} "
+            f"| {cell(row['alone'])} | {cell(row['alone_over_floor'])} |"
         )
         lines.append(line)
         print(line, flush=True)
@@ -247,7 +286,8 @@ def main():
         f"\nCalibration: {calibration:.3f} s per 30 s on this machine in this run "
         f"(real-time factor {30 / calibration:.0f}); best of {repeats} rounds, the rounds' "
         "range in brackets. The first run (before the rounds) has an empty kernel cache, as the "
-        "first run after installing; warm: the rounds' best whole run."
+        "first run after installing; warm: the rounds' best whole run. Simulation alone: the "
+        "same run with nothing beside its simulation (its analyses and figures after it)."
     )
     print(note)
     print("\n" + "\n".join(first_runs))
