@@ -22,6 +22,8 @@ constraint rows of QP (16b)):
   once per law.
 - ``CONTACT``: the contact QP's constants (the regularisation, the feet's sole-frame
   rows and bounds).
+- ``WELDED_CHAIN``: the joints from the base to a body welded to the world, for
+  ``floating_state_of_welded`` (the rigid setups' floating-base state, ``k`` joints).
 """
 
 import numpy as np
@@ -84,10 +86,10 @@ CONTACT = KernelLayout(
     "BalancerContact", (("regularisation", ()), ("sole_rows", ("c", 6)), ("sole_bounds", ("c",)))
 )
 
-#: The joint chain from the base to a sole welded to the world (``support.WeldedSoleState``):
+#: The joint chain from the base to a body welded to the world (``support.WeldedSoleState``):
 #: per joint (``k`` of them, base first) its position index in the welded plant's state
 #: (-1: a weld), the axis in its parent-side frame F, the poses [R | p] of F in the parent
-#: body and of the child body in the child-side frame M; the sole in its body and in world.
+#: body and of the child body in the child-side frame M; the welded body's pose in world.
 WELDED_CHAIN = KernelLayout(
     "BalancerWeldedChain",
     (
@@ -101,8 +103,7 @@ WELDED_CHAIN = KernelLayout(
         ("axis", ("k", 3)),
         ("X_PF", ("k", 3, 4)),
         ("X_MC", ("k", 3, 4)),
-        ("X_body_sole", (3, 4)),
-        ("X_W_sole", (3, 4)),
+        ("X_W_welded", (3, 4)),
     ),
 )
 
@@ -150,7 +151,7 @@ def floating_state_of_welded(x_welded, chain):
     """The floating model's state (base pose and twist, joints) of a robot whose sole is
     welded to the world, from the welded plant's state ``x_welded`` and the
     ``WELDED_CHAIN`` group: the base pose by the chain's forward kinematics from the
-    base to the sole, the base twist from the sole's zero twist."""
+    base to the welded body S, the base twist from S's zero twist."""
     c = chain[0]
     nw, n, k = len(x_welded) // 2, len(c.welded_q), len(c.joint)
     R, p = np.eye(3), np.zeros(3)  # the current body in the base frame B
@@ -177,31 +178,31 @@ def floating_state_of_welded(x_welded, chain):
             X[2, 1] += sn * a[0]
             R, p = _rigid_step(R, p, X)
         R, p = _rigid_step(R, p, c.X_MC[i])
-    R_BS, p_BS = _rigid_step(R, p, c.X_body_sole)
+    R_BS, p_BS = R, p  # the welded body S in B
     R_WB, p_WB = np.empty((3, 3)), np.empty(3)
     for i in range(3):  # X_WB = X_WS X_BS^-1
         for j in range(3):
             R_WB[i, j] = (
-                c.X_W_sole[i, 0] * R_BS[j, 0]
-                + c.X_W_sole[i, 1] * R_BS[j, 1]
-                + c.X_W_sole[i, 2] * R_BS[j, 2]
+                c.X_W_welded[i, 0] * R_BS[j, 0]
+                + c.X_W_welded[i, 1] * R_BS[j, 1]
+                + c.X_W_welded[i, 2] * R_BS[j, 2]
             )
     for i in range(3):
-        p_WB[i] = c.X_W_sole[i, 3] - (
+        p_WB[i] = c.X_W_welded[i, 3] - (
             R_WB[i, 0] * p_BS[0] + R_WB[i, 1] * p_BS[1] + R_WB[i, 2] * p_BS[2]
         )
-    w_BS, v_BS = np.zeros(3), np.zeros(3)  # the sole's twist in B (at its origin)
+    w_BS, v_BS = np.zeros(3), np.zeros(3)  # S's twist in B (at its origin)
     for i in range(k):
         a, r = axes[i], p_BS - points[i]
         w_BS += rates[i] * a
         v_BS[0] += rates[i] * (a[1] * r[2] - a[2] * r[1])
         v_BS[1] += rates[i] * (a[2] * r[0] - a[0] * r[2])
         v_BS[2] += rates[i] * (a[0] * r[1] - a[1] * r[0])
-    w_WB, v_WB = np.empty(3), np.empty(3)  # the sole still: w_WB + w_BS = 0, v_WS = 0
+    w_WB, v_WB = np.empty(3), np.empty(3)  # S still: w_WB + w_BS = 0, v_WS = 0
     for i in range(3):
         w_WB[i] = -(R_WB[i, 0] * w_BS[0] + R_WB[i, 1] * w_BS[1] + R_WB[i, 2] * w_BS[2])
         v_WB[i] = -(R_WB[i, 0] * v_BS[0] + R_WB[i, 1] * v_BS[1] + R_WB[i, 2] * v_BS[2])
-    d = p_WB - c.X_W_sole[:, 3]  # v_WB -= w_WB x (p_WS - p_WB)
+    d = p_WB - c.X_W_welded[:, 3]  # v_WB -= w_WB x (p_WS - p_WB)
     v_WB[0] += w_WB[1] * d[2] - w_WB[2] * d[1]
     v_WB[1] += w_WB[2] * d[0] - w_WB[0] * d[2]
     v_WB[2] += w_WB[0] * d[1] - w_WB[1] * d[0]

@@ -237,8 +237,7 @@ class WeldedSoleState:
             axis=axes,
             X_PF=X_PF,
             X_MC=X_MC,
-            X_body_sole=np.eye(4)[0:3],
-            X_W_sole=X_W_body.GetAsMatrix34(),
+            X_W_welded=X_W_body.GetAsMatrix34(),
         )
 
     def kernel_signatures(self) -> list:
