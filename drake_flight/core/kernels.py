@@ -342,6 +342,33 @@ def rotation_matrix(q: Quat) -> np.ndarray:
 
 
 @kernel
+def quaternion_of_rotation(R: np.ndarray) -> np.ndarray:
+    """The unit quaternion (w, x, y, z), w >= 0, of a rotation matrix (3 x 3 array; the
+    inverse of ``rotation_matrix``; Shepperd's method: the largest of 1 + trace and
+    1 + 2 R_ii - trace under the root)."""
+    t = R[0, 0] + R[1, 1] + R[2, 2]
+    q = np.empty(4)
+    if t >= R[0, 0] and t >= R[1, 1] and t >= R[2, 2]:
+        r = np.sqrt(1.0 + t)
+        q[0], s = 0.5 * r, 0.5 / r
+        q[1], q[2], q[3] = (R[2, 1] - R[1, 2]) * s, (R[0, 2] - R[2, 0]) * s, (R[1, 0] - R[0, 1]) * s
+    else:
+        i = 0
+        if R[1, 1] > R[i, i]:
+            i = 1
+        if R[2, 2] > R[i, i]:
+            i = 2
+        j, k = (i + 1) % 3, (i + 2) % 3
+        r = np.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
+        s = 0.5 / r
+        q[1 + i], q[0] = 0.5 * r, (R[k, j] - R[j, k]) * s
+        q[1 + j], q[1 + k] = (R[j, i] + R[i, j]) * s, (R[k, i] + R[i, k]) * s
+    if q[0] < 0:
+        q *= -1.0
+    return q
+
+
+@kernel
 def skew(v: Vec3) -> np.ndarray:
     """S(v) (3 x 3 array) with S(v) w = v x w (``core.quaternion.skew``)."""
     S = np.zeros((3, 3))

@@ -74,6 +74,23 @@ def test_compiled_vector_and_quaternion_maths_match_numpy(rng):
         )
 
 
+def test_quaternion_of_rotation_inverts_the_rotation_matrix(rng):
+    """``quaternion_of_rotation`` gives back the quaternion (w >= 0) of
+    ``rotation_matrix`` at random quaternions and near the half turns about each axis,
+    where each branch of Shepperd's method takes over."""
+    from drake_flight.core import kernels
+
+    quaternions = [rng.normal(size=4) for _ in range(20)]
+    for axis in range(3):  # 179 degrees about x, y, z: 1 + 2 R_ii - trace is the largest
+        q = np.zeros(4)
+        q[0], q[1 + axis] = np.cos(np.radians(89.5)), np.sin(np.radians(89.5))
+        quaternions.append(q)
+    for q in quaternions:
+        q = q / np.linalg.norm(q) * (1 if q[0] >= 0 else -1)
+        R = kernels.rotation_matrix(q)
+        assert_allclose(kernels.quaternion_of_rotation(R), q, rtol=0, atol=1e-14)
+
+
 def test_kernel_layouts_pack_by_name_and_check_shapes():
     import numba
 
