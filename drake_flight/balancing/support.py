@@ -5,6 +5,7 @@ friction: the paper's Gazebo setup). The robot's self-collisions are excluded in
 """
 
 import logging
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -185,16 +186,17 @@ class WeldedSoleState:
         self.jv = np.array([j.velocity_start() for j in joints])
         if plant.num_positions() != len(joints) or plant.num_velocities() != len(joints):
             raise ValueError("the welded plant must hold the robot's controlled joints alone")
-        self.base = plant.GetBodyByName(robot.base_link, instance)
-        self.chain = self._chain(instance, joints)
+        self.base, self.instance = plant.GetBodyByName(robot.base_link, instance), instance
 
-    def _chain(self, instance: Any, joints: list) -> np.ndarray | None:
+    @cached_property
+    def chain(self) -> np.ndarray | None:
         """The ``kernels.WELDED_CHAIN`` group of the joints from the base to the body
-        welded to the world (what ``compiled_floating_state`` walks), or None when a joint
-        on the way is neither revolute nor a weld (then only ``from_welded`` serves)."""
+        welded to the world (what ``compiled_floating_state`` walks; built on first use),
+        or None when a joint on the way is neither revolute nor a weld (then only
+        ``from_welded`` serves)."""
         plant, m = self.plant, self.model
         world = plant.world_body().index()
-        in_tree = [plant.get_joint(i) for i in plant.GetJointIndices(instance)]
+        in_tree = [plant.get_joint(i) for i in plant.GetJointIndices(self.instance)]
         welds = [j for j in in_tree if j.parent_body().index() == world]
         if len(welds) != 1:
             return None
@@ -226,7 +228,7 @@ class WeldedSoleState:
             X_MC[i] = joint.frame_on_child().GetFixedPoseInBodyFrame().inverse().GetAsMatrix34()
         X_W_body = plant.EvalBodyPoseInWorld(self.context, welds[0].child_body())
         return WELDED_CHAIN.pack(
-            {"n": len(joints), "k": k},
+            {"n": len(self.jq), "k": k},
             welded_q=self.jq,
             welded_v=self.jv,
             model_q=m.joint_q,
