@@ -326,6 +326,7 @@ def simulate_balancing(
         built,
         scenario,
         lambda logs: balancing_signals(logs, built),
+        monitor_signals=lambda logs: humanoid_signals(logs, built.model)[0],
         duration_s=duration_s,
         progress=progress,
         realtime_rate=realtime_rate,

@@ -356,6 +356,7 @@ def simulate_scenario(
     live_panel: Any = None,
     stop_on_tracking_loss: bool = True,
     on_built: Callable[[Any], None] | None = None,
+    monitor_signals: Callable[[dict], dict] | None = None,
     **options: Any,
 ) -> SimulationResult:
     """``simulate_built_robot`` for a built ``Scenario``: ``scenario.run``'s duration
@@ -364,7 +365,10 @@ def simulate_scenario(
     ``live_panel(logs)``: called with the signals so far about once a second of wall time
     (``core.interactive.LivePanel``). ``stop_on_tracking_loss``: end the run at the first
     violation of ``run.limits`` (``tracking_monitor``; ``result.failure`` says when and
-    why, status ``tracking_lost``). ``on_built(built)``: called before the simulator
+    why, status ``tracking_lost``); ``monitor_signals(logs)``: the signals those checks
+    give the paper's ``tracking`` (default ``signals``; a paper whose ``signals`` compute
+    more than its ``tracking`` reads passes that subset, since the checks run inside the
+    simulation loop). ``on_built(built)``: called before the simulator
     starts (a run forks its figure drawer there). ``options``: those of ``simulate_built_robot``
     (progress, realtime_rate, initial conditions, session buttons, ...)."""
     run = scenario.run
@@ -380,7 +384,7 @@ def simulate_scenario(
 
         tracking = get_paper(scenario.paper).tracking
         if tracking is not None:
-            checks.append(tracking_monitor(built, scenario, signals, tracking))
+            checks.append(tracking_monitor(built, scenario, monitor_signals or signals, tracking))
     if checks:
         options["on_progress"] = lambda context: [check(context) for check in checks]
     duration_s = run.duration_s if duration_s is None else duration_s

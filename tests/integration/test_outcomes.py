@@ -131,6 +131,38 @@ def test_a_joint_held_at_its_limit_loses_tracking_after_the_limit_and_stops(tmp_
     assert s["simulated_s"] <= 1.0 + 1e-9 and s["results"]["joint_limit_samples"] > 50
 
 
+def test_the_balancers_checks_during_a_run_read_the_signals_of_the_finished_run():
+    """The tracking checks made inside the simulation loop get a subset of the balancing
+    signals (``monitor_signals``: no sole motion); the paper's ``tracking`` finds the same
+    CoM error, tilt, saturated and at-limit samples on it as on the finished run's full
+    signals (a run with the right elbow at its limit and torques at their effort limits)."""
+    from types import SimpleNamespace
+
+    from drake_flight.balancing.diagram import balancing_signals, build_balancing_diagram
+    from drake_flight.balancing.report import tracking
+    from drake_flight.core.config import load_scenario
+    from drake_flight.core.simulation import simulate_built_robot
+    from drake_flight.humanoid.signals import humanoid_signals
+
+    scenario = load_scenario(
+        "balancing_one_foot_kick_stable",
+        [
+            "balancing.initial_joint_positions_rad={r_elbow: -0.2625, l_knee: 0.2}",
+            "balancing.joint_torque_limit_N_m=2.0",
+        ],
+    )
+    built = build_balancing_diagram(scenario)
+    raw = simulate_built_robot(built, duration_s=0.3).logs
+    subset = tracking(
+        SimpleNamespace(logs=humanoid_signals(raw, built.model)[0], built=built), scenario
+    )
+    full = tracking(SimpleNamespace(logs=balancing_signals(raw, built), built=built), scenario)
+    assert subset.keys() == full.keys()
+    for name in full:
+        np.testing.assert_array_equal(subset[name], full[name], err_msg=name)
+    assert full["saturated"].any() and full["at_joint_limit"].any()
+
+
 def test_ctrl_c_stops_cleanly_and_keeps_the_partial_run(tmp_path):
     out = tmp_path / "run"
     proc = subprocess.Popen(
