@@ -4,6 +4,7 @@ its figures, drawn by a child forked once the diagram is built that imports matp
 while the simulation runs and then waits for the logs (``InBackgroundLater``)."""
 
 import contextlib
+import gc
 import os
 import pickle
 import signal
@@ -30,7 +31,7 @@ def in_background(fn: Callable[..., Any], *args: Any, early: str | None = None) 
     pid = os.fork()
     if pid == 0:  # the child
         os.close(read)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        _enter_child()
         try:
             _run_and_send(fn, args, write, early)
         finally:
@@ -80,6 +81,16 @@ class InBackground:
                 f"the child {pid} that sent its result early ended abnormally "
                 f"(wait status {status}) before it finished"
             )
+
+
+def _enter_child() -> None:
+    """A forked child's first step: it ignores Ctrl-C (the run in the foreground handles
+    it), and what it inherited is frozen out of its garbage collections (``gc.freeze``):
+    a full collection would otherwise walk the parent's whole heap and copy every page it
+    touches (a two-feet balancer's analyses: 0.17 s of such a collection against 0.04 s,
+    1.85 s against 1.68 s in all)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    gc.freeze()
 
 
 def _call(fn: Callable[..., Any], args: tuple, early: str | None, send: Callable) -> Any:
@@ -134,7 +145,7 @@ class InBackgroundLater:
         if self.pid == 0:  # the child
             os.close(self._args_write)
             os.close(self._result_read)
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            _enter_child()
             try:
                 if warm_up is not None:
                     warm_up()

@@ -21,6 +21,36 @@ def test_the_child_computes_in_another_process():
     assert square == 49 and pid != os.getpid()
 
 
+def frozen_and_collectable():
+    """In a child: how many objects are frozen, and whether a new cycle is still
+    collected."""
+    import gc
+    import weakref
+
+    class Node:
+        pass
+
+    a, b = Node(), Node()
+    a.other, b.other = b, a
+    alive = weakref.ref(a)
+    del a, b
+    gc.collect()
+    return gc.get_freeze_count(), alive() is None
+
+
+def test_the_child_leaves_what_it_inherited_out_of_its_collections():
+    import gc
+
+    inherited = len(gc.get_objects())
+    frozen, collected = in_background(frozen_and_collectable)()
+    assert frozen >= 0.9 * inherited and collected
+    assert gc.get_freeze_count() == 0  # the parent's collections are as they were
+    later = InBackgroundLater(frozen_and_collectable)
+    later.send()
+    frozen, collected = later.wait()
+    assert frozen >= 0.9 * inherited and collected
+
+
 def fails(message):
     raise ValueError(message)
 
