@@ -291,14 +291,21 @@ class WeldedSoleState:
 
 class FloatingStateOfWeldedRobot(LeafSystem):
     """Input ``welded_state`` (the plant state of a ``WeldedSoleState``'s plant); output
-    ``state``: the controller model's floating-base state it implies."""
+    ``state``: the controller model's floating-base state it implies (a function of the
+    input alone: the controller's tick and the state logger at the same instant share one
+    evaluation)."""
 
     def __init__(self, welded: WeldedSoleState) -> None:
         super().__init__()
         self.welded, n = welded, len(welded.jq)
         self.DeclareVectorInputPort("welded_state", 2 * n)
         m = welded.model
-        self.DeclareVectorOutputPort("state", m.nq + m.nv, self._calc)
+        self.DeclareVectorOutputPort(
+            "state",
+            m.nq + m.nv,
+            self._calc,
+            prerequisites_of_calc={self.all_input_ports_ticket()},
+        )
 
     def _calc(self, context, output):
         output.SetFromVector(

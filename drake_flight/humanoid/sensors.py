@@ -52,7 +52,12 @@ class NoisyState(LeafSystem):
         self.nq = size - (len(joint_v) + 6)
         self._state = self.DeclareVectorInputPort("state", size)
         self._w = self.DeclareVectorInputPort("noise", 12 + 2 * len(joint_q))
-        self.DeclareVectorOutputPort("measured_state", size, self._calc)
+        self.DeclareVectorOutputPort(  # a function of the inputs alone (no time)
+            "measured_state",
+            size,
+            self._calc,
+            prerequisites_of_calc={self.all_input_ports_ticket()},
+        )
 
     def _calc(self, context, output):
         x = self._state.Eval(context).copy()

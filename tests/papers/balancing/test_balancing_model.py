@@ -992,3 +992,25 @@ def test_floating_state_of_the_welded_robot(name, rng):
         )
         assert_allclose(J @ x[model.nq :], np.zeros(6), rtol=0, atol=1e-12)
         assert_allclose(x[model.joint_q], x_welded[welded.jq], rtol=0, atol=0)
+
+
+def test_the_welded_robots_floating_state_is_evaluated_once_per_instant():
+    """The rigid setups' floating state depends on the welded plant's state alone: the
+    balancer's tick and the state logger reading it at the same instant (every log sample
+    falls on a tick) share one evaluation, instead of one each (0.1 s, 5 ms ticks, 10 ms
+    log: 21 ticks and 11 samples, 21 evaluations, not 32)."""
+    from drake_flight.balancing.diagram import build_balancing_diagram
+    from drake_flight.balancing.support import FloatingStateOfWeldedRobot
+    from drake_flight.core.config import load_scenario
+    from drake_flight.core.simulation import simulate_built_robot
+
+    built = build_balancing_diagram(load_scenario("balancing_two_feet_stable"))
+    welded = next(
+        s.welded for s in built.diagram.GetSystems() if isinstance(s, FloatingStateOfWeldedRobot)
+    )
+    evaluations = []
+    compiled = welded.compiled_floating_state
+    welded.compiled_floating_state = lambda x: evaluations.append(1) or compiled(x)
+    result = simulate_built_robot(built, duration_s=0.1)
+    assert len(result.logs["time"]) == 11
+    assert 21 <= len(evaluations) <= 22  # the initialization event may evaluate once more
