@@ -201,6 +201,7 @@ class KernelLayout:
         self.name = name
         self.fields = tuple((f[0], tuple(f[1]), f[2] if len(f) > 2 else float) for f in fields)
         self._dtypes: dict = {}
+        self._slices: dict = {}
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -248,12 +249,17 @@ class KernelLayout:
 
     def slices(self, dims: dict | None = None) -> dict[str, slice]:
         """{name: slice} of the fields laid end to end in one flat vector (the layout of
-        a state group holding them)."""
-        out, start = {}, 0
-        for name, shape, _ in self.fields:
-            size = int(np.prod(self._shape(shape, dims or {}), dtype=int))
-            out[name], start = slice(start, start + size), start + size
-        return out
+        a state group holding them; worked out once per set of dimensions, as ``dtype``:
+        a tick may ask for it)."""
+        key = tuple(sorted((dims or {}).items()))
+        cached = self._slices.get(key)
+        if cached is None:
+            cached, start = {}, 0
+            for name, shape, _ in self.fields:
+                size = int(np.prod(self._shape(shape, dims or {}), dtype=int))
+                cached[name], start = slice(start, start + size), start + size
+            self._slices[key] = cached
+        return dict(cached)
 
     def size(self, dims: dict | None = None) -> int:
         """The flat vector's size (``slices``)."""
