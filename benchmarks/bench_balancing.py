@@ -10,10 +10,11 @@ on two feet, how many ticks needed OSQP (the others take the exact equality-cons
 optimum), its iterations and us per solve; the split of each run's wall time into the
 balancer and everything else, read against the floor: the same plants with constant C++
 zero torques (the robot collapses; a rough figure); and the bound a Python controller
-of this kind meets on the rigid setups: the floor with, in the controller slot, a block
-that only asks the balancer's model for what a tick needs (``BalancingModel.plant_terms``:
-M, h, the feet's Jacobians, bias accelerations and poses) and puts out zero torques,
-against the floor and the paper's balancer (best of 3, interleaved). ``--quick``: a tiny
+of this kind meets on the rigid setups: the floor with, in the controller slot, a Python
+block that only reads its state every tick, and one that also asks the balancer's model
+for what a tick needs (``BalancingModel.plant_terms``: M, h, the feet's Jacobians, bias
+accelerations and poses), both putting out zero torques, against the floor and the
+paper's balancer (best of 3, interleaved). ``--quick``: a tiny
 horizon (the suite runs it so that it cannot rot). Cost ratios: ``bench_cost_ratios.py``.
 """
 
@@ -52,16 +53,27 @@ class ModelEvaluationsOnly(LeafSystem):
         self.model.plant_terms(self._state.Eval(context), self.feet, scratch=self.scratch)
 
 
+class StateReadOnly(ModelEvaluationsOnly):
+    """``ModelEvaluationsOnly`` without the model: every ``period_s`` it reads its state
+    input (as any controller must; on the rigid setups the welded robot's floating state
+    is worked out for it) and puts out zero torques: the Python dispatch of a tick."""
+
+    def _update(self, context, state):
+        self._state.Eval(context)
+
+
 def evaluations_bound(name, duration_s, rounds=3):
-    """(floor, floor with ``ModelEvaluationsOnly``, the paper's run) wall seconds, each the
-    best of ``rounds`` interleaved simulations of ``duration_s``."""
+    """(floor, floor with ``StateReadOnly``, with ``ModelEvaluationsOnly``, the paper's
+    run) wall seconds, each the best of ``rounds`` interleaved simulations of
+    ``duration_s``."""
     scenario = load_scenario(name, [f"run.duration_s={duration_s}"])
     builds = (
         build_balancing_diagram(scenario, zero_torque=True),
+        build_balancing_diagram(scenario, controller=StateReadOnly),
         build_balancing_diagram(scenario, controller=ModelEvaluationsOnly),
         build_balancing_diagram(scenario),
     )
-    best = [np.inf] * 3
+    best = [np.inf] * len(builds)
     for _ in range(rounds):
         for i, built in enumerate(builds):
             result = simulate_built_robot(built, duration_s=duration_s)
@@ -134,11 +146,14 @@ def main():
             f" (offline: plant_terms {plant_us:.0f} us + kernel and the rest {rest_us:.0f} us)"
         )
     for name in ("balancing_one_foot_stable", "balancing_two_feet_stable"):
-        floor, evaluations, run = evaluations_bound(name, duration, rounds=1 if args.quick else 3)
+        floor, dispatch, evaluations, run = evaluations_bound(
+            name, duration, rounds=1 if args.quick else 3
+        )
         print(
-            f"{name}, {duration:g} s: floor {floor:.3f} s, floor with the model evaluations "
-            f"alone {evaluations:.3f} s ({evaluations / floor:.2f} x), the balancer's run "
-            f"{run:.3f} s ({run / floor:.2f} x)"
+            f"{name}, {duration:g} s: floor {floor:.3f} s, with a Python tick that reads its "
+            f"state alone {dispatch:.3f} s ({dispatch / floor:.2f} x), with the model "
+            f"evaluations {evaluations:.3f} s ({evaluations / floor:.2f} x), the balancer's "
+            f"run {run:.3f} s ({run / floor:.2f} x)"
         )
     for name in ("balancing_one_foot_stable", "balancing_two_feet_contact_stable"):
         scenario = load_scenario(name, [f"run.duration_s={duration}"])
