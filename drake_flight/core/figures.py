@@ -8,16 +8,6 @@ papers' figures have known labels, so ``save_figure`` lays them out with fixed m
 """
 
 
-def warm_up_figures() -> None:
-    """Import pyplot and build matplotlib's mathtext grammar (0.2-0.3 s, once per
-    process: the first label with $...$ pays it), so that a process drawing figures later
-    (a run's figure drawer, while the simulation runs) does not pay them then."""
-    import matplotlib.pyplot  # noqa: F401
-    from matplotlib.mathtext import MathTextParser
-
-    MathTextParser("agg").parse("$x_1$", dpi=100)
-
-
 def save_figure(
     fig,
     path,

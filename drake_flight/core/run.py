@@ -19,7 +19,6 @@ from typing import Any
 from drake_flight.core.background import InBackgroundLater, in_background, second_core
 from drake_flight.core.config import scenario_tree
 from drake_flight.core.errors import ConfigError, OutputError, SimulationFailure, interruption
-from drake_flight.core.figures import warm_up_figures
 from drake_flight.core.folders import OwnedFolder, listed_names, write_file
 from drake_flight.core.interactive import (
     LivePanel,
@@ -158,7 +157,7 @@ def write_single_run(
                         figures=True,
                         **extra,
                     ),
-                    warm_up=warm_up_figures,
+                    warm_up=lambda: __import__("matplotlib.pyplot"),
                 )
             )
 

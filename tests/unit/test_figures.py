@@ -26,21 +26,3 @@ def test_rounding_noise_is_not_autoscaled_into_a_signal():
     assert "zero to rounding" in noise.texts[0].get_text()
     assert signal.get_ylim()[1] > 0.09 and not signal.texts
     plt.close(fig)
-
-
-def test_the_figure_warm_up_builds_the_mathtext_parser_a_drawer_needs():
-    """A run's figure drawer warms up while the simulation runs: pyplot imported and the
-    mathtext grammar built (every paper's labels use $...$; its first parse costs
-    0.2-0.3 s), in a fresh process where neither was there before."""
-    import subprocess
-    import sys
-
-    code = (
-        "import sys\n"
-        "from matplotlib.mathtext import MathTextParser\n"
-        "from drake_flight.core.figures import warm_up_figures\n"
-        "assert MathTextParser._parser is None and 'matplotlib.pyplot' not in sys.modules\n"
-        "warm_up_figures()\n"
-        "assert MathTextParser._parser is not None and 'matplotlib.pyplot' in sys.modules\n"
-    )
-    subprocess.run([sys.executable, "-c", code], check=True)
