@@ -10,11 +10,13 @@ paper's replay at its start, middle and end with the scene's surroundings hidden
 measures the robot's extent.
 """
 
+import contextlib
 import os
 import re
 import shutil
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -197,6 +199,39 @@ def test_sweep_index_sorts_and_opens_a_replay(tmp_path):
     assert_hexarotor_rendered(shot)
 
 
+@contextlib.contextmanager
+def delayed_image_server():
+    """A server on 127.0.0.1 whose ``<url>?<s>`` answers a 1x1 GIF after s seconds
+    (a page holding such an image fires its load event no sooner); yields the URL."""
+    import http.server
+    import threading
+
+    gif = bytes.fromhex(
+        "47494638396101000100800000000000ffffff21f90401000000002c00000000010001000002024401003b"
+    )
+
+    class Slow(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):
+            time.sleep(float(self.path.partition("?")[2] or 0))
+            self.send_response(200)
+            self.send_header("Content-Type", "image/gif")
+            self.send_header("Content-Length", str(len(gif)))
+            self.end_headers()
+            self.wfile.write(gif)
+
+        def log_message(self, *args):
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Slow)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{server.server_address[1]}/wait"
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
 def test_live_page_shows_the_sliders(tmp_path):
     """The Meshcat page of an interactive hexarotor run: the 3-D view and its controls
     panel (sliders with units, rotor buttons). Set DRAKE_FLIGHT_UPDATE_SCREENSHOT=1 to
@@ -234,25 +269,36 @@ def test_live_page_shows_the_sliders(tmp_path):
     shutil.copy(page / "meshcat.js", tmp_path)
     html = (page / "meshcat.html").read_text()
     assert "url = location.toString();" in html and "make_connection(url, reconnect_ms);" in html
-    (tmp_path / "live.html").write_text(
-        html.replace("url = location.toString();", f'url = "{meshcat.ws_url()}";').replace(
-            "make_connection(url, reconnect_ms);",
-            "make_connection(url, reconnect_ms); viewer.gui.open();",
-        )
+    live = html.replace("url = location.toString();", f'url = "{meshcat.ws_url()}";').replace(
+        "make_connection(url, reconnect_ms);",
+        "make_connection(url, reconnect_ms); viewer.gui.open();",
     )
     shot = tmp_path / "live.png"
-    for _ in range(4):  # the scene and controls arrive over the websocket after the load
-        shot.unlink(missing_ok=True)
-        rgb = screenshot((tmp_path / "live.html").as_uri(), shot, timeout_ms=10000, size="1200,750")
-        r, g, b = (rgb[..., k] for k in range(3))
-        view = np.s_[:, :900]  # the 3-D view; the controls panel is on the right
-        discs = np.sum(((b > 150) & (r < 90) & (g < 120))[view]) + np.sum(
-            ((r > 150) & (g < 90) & (b < 90))[view]
-        )
-        slider_blue = (np.abs(r - 47) < 25) & (np.abs(g - 161) < 25) & (np.abs(b - 214) < 25)
-        sliders = np.sum(slider_blue[:, 900:])
-        if discs > 200 and sliders > 2000:
-            break
+    # the scene and controls arrive over the websocket after the page's load, when a
+    # headless screenshot is taken: an image that a local server sends only after
+    # ``delay`` seconds holds the load back that long (longer on each try: a loaded CI
+    # machine, the suite's other workers beside, may need several seconds)
+    with delayed_image_server() as image_url:
+        for delay in (1, 3, 6, 12):
+            (tmp_path / "live.html").write_text(
+                live.replace("</body>", f'<img src="{image_url}?{delay}" hidden></body>')
+            )
+            shot.unlink(missing_ok=True)
+            rgb = screenshot(
+                (tmp_path / "live.html").as_uri(),
+                shot,
+                timeout_ms=(delay + 10) * 1000,
+                size="1200,750",
+            )
+            r, g, b = (rgb[..., k] for k in range(3))
+            view = np.s_[:, :900]  # the 3-D view; the controls panel is on the right
+            discs = np.sum(((b > 150) & (r < 90) & (g < 120))[view]) + np.sum(
+                ((r > 150) & (g < 90) & (b < 90))[view]
+            )
+            slider_blue = (np.abs(r - 47) < 25) & (np.abs(g - 161) < 25) & (np.abs(b - 214) < 25)
+            sliders = np.sum(slider_blue[:, 900:])
+            if discs > 200 and sliders > 2000:
+                break
     assert discs > 200, discs  # the hexarotor's rotor discs in the 3-D view
     assert sliders > 2000, sliders  # the open controls panel shows the slider bars
     if os.environ.get("DRAKE_FLIGHT_UPDATE_SCREENSHOT") == "1":
