@@ -273,13 +273,15 @@ def test_an_export_into_a_read_only_folder_is_one_line(tmp_path, lean_run):
 
 
 def _sweep_argv(out, *extra):
+    """Two hexarotor points of 180 s each (4-7 s of wall time apiece: the Ctrl-C tests
+    interrupt the first 2 s after it starts; at 60 s, a fast machine had finished it)."""
     return [
         "sweep",
         "hexarotor_three_phase",
         "--grid",
         "multirotor.controller.gains.k_delta=1.0,1.3",
         "--duration",
-        "60",
+        "180",
         "--workers",
         "1",
         "--outputs",
