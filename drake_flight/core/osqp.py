@@ -259,14 +259,6 @@ def kkt_step(H, g, A, b, C, d, active, tol=1e-9):
 
 
 @kernel
-def kkt_minimum(H, g, A, b, C, d, active, tol=1e-9):
-    """Compiled ``active_set_minimum``: (x, accepted) for ``active`` (bool per row of
-    C); accepted False also when the KKT matrix is singular."""
-    x, _, optimal, solved = kkt_step(H, g, A, b, C, d, active, tol)
-    return x, optimal and solved
-
-
-@kernel
 def compiled_exact_qp_solution(H, g, A, b, C, d, hint):
     """Compiled ``exact_qp_solution``: (x, active, accepted) by at most ``ACTIVE_SET_STEPS``
     ``kkt_step``s from the ``hint`` (bool per row of C; all False: none), then from no

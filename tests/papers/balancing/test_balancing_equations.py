@@ -87,7 +87,7 @@ def test_the_qp_short_cut_refuses_an_active_set_whose_multiplier_is_negative():
         active_set_minimum,
         compiled_exact_qp_solution,
         exact_qp_solution,
-        kkt_minimum,
+        kkt_step,
     )
 
     H, g = np.eye(2), np.array([-1.0, -1.0])
@@ -97,8 +97,9 @@ def test_the_qp_short_cut_refuses_an_active_set_whose_multiplier_is_negative():
     # primal feasible with the row active: the KKT solve's x, written here
     assert np.all(C @ np.array([2.0, 1.0]) <= d)
     assert active_set_minimum(H, g, A, b, C, d, guess) is None
-    x, accepted = kkt_minimum(H, g, A, b, C, d, guess)
-    assert not accepted and x == pytest.approx([2.0, 1.0])
+    x, after, optimal, solved = kkt_step(H, g, A, b, C, d, guess)
+    assert solved and not optimal and x == pytest.approx([2.0, 1.0])
+    assert not after.any()  # the step drops the row with the negative multiplier
     x, active = exact_qp_solution(H, g, A, b, C, d, hint=guess)
     assert x == pytest.approx([1.0, 1.0]) and not active.any()
     x, active, accepted = compiled_exact_qp_solution(H, g, A, b, C, d, guess)
