@@ -135,7 +135,7 @@ class CompileBeside:
         from drake_flight.core.background import second_core
 
         self.there, self.child = there, 0
-        cached = cached_kernel_names()
+        cached = cached_kernel_names() if there else set()  # (a walk of the cache folder)
         pending = [(k, sig) for k, sig in there if k.py_func.__name__ not in cached]
         if pending and second_core():
             self.child = os.fork()
