@@ -83,13 +83,24 @@ class InBackground:
             )
 
 
+#: How much nicer than the run a child is (``os.nice``): the most, so that the
+#: simulation keeps a core of its own while two children share the other.
+CHILD_NICENESS = 19
+
+
 def _enter_child() -> None:
     """A forked child's first step: it ignores Ctrl-C (the run in the foreground handles
-    it), and what it inherited is frozen out of its garbage collections (``gc.freeze``):
-    a full collection would otherwise walk the parent's whole heap and copy every page it
-    touches (a two-feet balancer's analyses: 0.17 s of such a collection against 0.04 s,
-    1.85 s against 1.68 s in all)."""
+    it); it yields the processor to the run (``CHILD_NICENESS``: a run's analyses and
+    figure drawer are two children beside the simulation, three busy processes on two
+    cores, and at equal priority the simulation lost 0.2-0.4 s of 1.2-1.6 s to them on a
+    10 s two-feet run; niced, none: it runs as fast as alone, and the children take both
+    cores once it ends); and what it inherited is frozen out of its garbage collections
+    (``gc.freeze``): a full collection would otherwise walk the parent's whole heap and
+    copy every page it touches (a two-feet balancer's analyses: 0.17 s of such a
+    collection against 0.04 s, 1.85 s against 1.68 s in all)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with contextlib.suppress(OSError):
+        os.nice(CHILD_NICENESS)
     gc.freeze()
 
 

@@ -7,7 +7,12 @@ import os
 
 import pytest
 
-from drake_flight.core.background import InBackgroundLater, in_background, second_core
+from drake_flight.core.background import (
+    CHILD_NICENESS,
+    InBackgroundLater,
+    in_background,
+    second_core,
+)
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork"), reason="fork is POSIX-only")
 
@@ -49,6 +54,23 @@ def test_the_child_leaves_what_it_inherited_out_of_its_collections():
     later.send()
     frozen, collected = later.wait()
     assert frozen >= 0.9 * inherited and collected
+
+
+def niceness():
+    return os.nice(0)
+
+
+def test_the_child_yields_the_processor_to_the_run():
+    # a run's children (its analyses, its figure drawer) beside the simulation: three busy
+    # processes on two cores, and the simulation must not be the one preempted
+    here = os.nice(0)
+    if here >= 19:
+        pytest.skip("this process already runs at the lowest priority")
+    assert in_background(niceness)() == min(here + CHILD_NICENESS, 19) > here
+    later = InBackgroundLater(niceness)
+    later.send()
+    assert later.wait() > here
+    assert os.nice(0) == here  # the parent's priority is as it was
 
 
 def fails(message):
