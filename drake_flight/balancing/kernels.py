@@ -34,6 +34,8 @@ from drake_flight.core.kernels import (
     cholesky,
     cholesky_solve_many,
     kernel,
+    matmul,
+    matvec,
     put,
     put_block,
     quaternion_of_rotation,
@@ -247,13 +249,13 @@ def momentum_terms(plant, law, ref, integral_omega):
     M_b = np.ascontiguousarray(M[0:6, 0:6])
     L_b = cholesky(M_b)
     A = cholesky_solve_many(L_b, np.ascontiguousarray(M[0:6, 6:]))
-    M_j = M[6:, 6:] - np.ascontiguousarray(M[6:, 0:6]) @ A
+    M_j = M[6:, 6:] - matmul(M[6:, 0:6], A)
     M_j = 0.5 * (M_j + M_j.T)
     # h_bar's joint rows: T^-T h's. (h_bar = T^-T h - M_bar T_dot nu, and M_bar is
     # block diagonal while T_dot nu has no joint rows: T_dot nu leaves them alone.)
-    h_bar_j = h[6:] - A.T @ h[0:6]
-    H = M[0:6] @ nu  # spatial momentum about the base origin, shifted to the CoM
-    put(H, 3, S @ H[0:3], -1.0)
+    h_bar_j = h[6:] - matvec(A.T, h[0:6])
+    H = matvec(M[0:6], nu)  # spatial momentum about the base origin, shifted to the CoM
+    put(H, 3, matvec(S, H[0:3]), -1.0)
     # (11a)
     H_tilde = H.copy()
     put(H_tilde, 0, mass * ref[3:6], -1.0)
@@ -261,7 +263,7 @@ def momentum_terms(plant, law, ref, integral_omega):
     I = np.zeros(6)
     put(I, 0, mass * (com - ref[0:3]))
     if c.law == 1:
-        put(I, 3, c.J_G_omega_d @ e_q)
+        put(I, 3, matvec(c.J_G_omega_d, e_q))
     else:
         put(I, 3, integral_omega)
     H_star = -c.k_p * H_tilde - c.k_i * I  # k_i: the law's, (12) for the classical one
@@ -270,8 +272,8 @@ def momentum_terms(plant, law, ref, integral_omega):
     # applied as v - Lam^+ (Lam v), never formed
     J_b = np.ascontiguousarray(J[:, 0:6])
     J_bar_b = J_b.copy()
-    put_block(J_bar_b, 0, 3, np.ascontiguousarray(J_b[:, 0:3]) @ S, 1.0)
-    J_bar_j = np.ascontiguousarray(J[:, 6:]) - J_b @ A
+    put_block(J_bar_b, 0, 3, matmul(J_b[:, 0:3], S), 1.0)
+    J_bar_j = J[:, 6:] - matmul(J_b, A)
     # One solve with M_j gives Lambda = J_bar_j M_j^-1, which also serves J M^-1 [h, J^T]:
     # M^-1 = T^-1 M_bar^-1 T^-T (Lemma 1, M_bar = blkdiag(M_bar_b, M_j)), so J M^-1 x =
     # J_bar_b M_bar_b^-1 y_b + Lambda y_j with y = T^-T x: y_b = X^-T x_b, y_j = x_j -
@@ -281,13 +283,13 @@ def momentum_terms(plant, law, ref, integral_omega):
         x_rhs[i, 0] = h[i]
     put_block(x_rhs, 0, 1, J.T)
     y_b = x_rhs[0:6].copy()
-    put_block(y_b, 3, 0, S.T @ np.ascontiguousarray(x_rhs[0:3]), 1.0)
-    y_j = x_rhs[6:] - A.T @ np.ascontiguousarray(x_rhs[0:6])
+    put_block(y_b, 3, 0, matmul(S.T, x_rhs[0:3]), 1.0)
+    y_j = x_rhs[6:] - matmul(A.T, x_rhs[0:6])
     Lam = np.ascontiguousarray(cholesky_solve_many(cholesky(M_j), J_bar_j.T).T)
     X_inv = np.eye(6)
     put_block(X_inv, 0, 3, S)
-    M_bar_b = X_inv.T @ M_b @ X_inv
-    J_M_inv = J_bar_b @ cholesky_solve_many(cholesky(M_bar_b), y_b) + Lam @ y_j
+    M_bar_b = matmul(matmul(X_inv.T, M_b), X_inv)
+    J_M_inv = matmul(J_bar_b, cholesky_solve_many(cholesky(M_bar_b), y_b)) + matmul(Lam, y_j)
     b_eq = H_star.copy()
     b_eq[2] += mass * c.gravity
     return (
@@ -314,41 +316,39 @@ def torque_map(law, Lam, M_j, J_M_inv, J_bar_j, h_bar_j, e_q, q_j_dot, J_dot_nu)
     c = law[0]
     k = Lam.shape[0]
     if c.inverse == 0:  # Moore-Penrose, damped
-        L = cholesky(Lam @ Lam.T + c.damping * np.eye(k))
+        L = cholesky(matmul(Lam, Lam.T) + c.damping * np.eye(k))
         Lam_pinv = cholesky_solve_many(L, Lam).T.copy()
     else:
-        W_Lam_t = M_j @ Lam.T
+        W_Lam_t = matmul(M_j, Lam.T)
         if c.inverse == 2:
-            W_Lam_t = M_j @ W_Lam_t
-        L = cholesky(Lam @ W_Lam_t)  # (Lam W Lam^T symmetric positive definite)
+            W_Lam_t = matmul(M_j, W_Lam_t)
+        L = cholesky(matmul(Lam, W_Lam_t))  # (Lam W Lam^T symmetric positive definite)
         Lam_pinv = cholesky_solve_many(L, np.ascontiguousarray(W_Lam_t.T)).T.copy()
     # postural torque (15c) / (23)
     if c.law == 1 and c.stable_posture == 0:  # (23)
-        u_p = M_j @ e_q
-        u_d = M_j @ q_j_dot
-        postural = c.posture_kp * (u_p - Lam_pinv @ (Lam @ u_p)) + c.posture_kd * (
-            u_d - Lam_pinv @ (Lam @ u_d)
+        u_p = matvec(M_j, e_q)
+        u_d = matvec(M_j, q_j_dot)
+        postural = c.posture_kp * (u_p - matvec(Lam_pinv, matvec(Lam, u_p))) + c.posture_kd * (
+            u_d - matvec(Lam_pinv, matvec(Lam, u_d))
         )
     elif c.law == 1:  # the authors': (diag(k) pinv(N M_j) + reg) N M_j, pinv's row space
-        NM = M_j - Lam_pinv @ (Lam @ M_j)
+        NM = M_j - matmul(Lam_pinv, matmul(Lam, M_j))
         _, sigma, Vt = np.linalg.svd(NM)
         V_r = np.ascontiguousarray(Vt[sigma > AUTHORS_PINV_TOLERANCE].T)
         postural = (
-            c.posture_kp * (V_r @ (V_r.T @ e_q))
-            + AUTHORS_IMPEDANCE_REGULARISATION * (NM @ e_q)
-            + c.posture_kd * (V_r @ (V_r.T @ q_j_dot))
+            c.posture_kp * matvec(V_r, matvec(V_r.T, e_q))
+            + AUTHORS_IMPEDANCE_REGULARISATION * matvec(NM, e_q)
+            + c.posture_kd * matvec(V_r, matvec(V_r.T, q_j_dot))
         )
     elif c.posture == 1:
-        postural = c.posture_kp * (c.M_j_d @ e_q) + c.posture_kd * (c.M_j_d @ q_j_dot)
+        postural = c.posture_kp * matvec(c.M_j_d, e_q) + c.posture_kd * matvec(c.M_j_d, q_j_dot)
     else:
         postural = c.posture_kp * e_q + c.posture_kd * q_j_dot
     # tau*(f) = a + T_f f
     y = h_bar_j - postural
-    a = Lam_pinv @ (J_M_inv[:, 0] - J_dot_nu) + y - Lam_pinv @ (Lam @ y)
+    a = matvec(Lam_pinv, J_M_inv[:, 0] - J_dot_nu) + y - matvec(Lam_pinv, matvec(Lam, y))
     J_bar_j_t = np.ascontiguousarray(J_bar_j.T)
-    T_f = -Lam_pinv @ np.ascontiguousarray(J_M_inv[:, 1:]) - (
-        J_bar_j_t - Lam_pinv @ (Lam @ J_bar_j_t)
-    )
+    T_f = -matmul(Lam_pinv, J_M_inv[:, 1:]) - (J_bar_j_t - matmul(Lam_pinv, matmul(Lam, J_bar_j_t)))
     return a, T_f
 
 
@@ -371,14 +371,14 @@ def contact_qp(plant, contact, a, T_f):
     sole-frame rows rotated by ``PLANT_TERMS``' sole poses; d is their bounds)."""
     sole_rows, sole_poses = contact[0].sole_rows, plant[0].sole_poses
     k = T_f.shape[1]
-    Hqp = 2.0 * (T_f.T @ T_f + contact[0].regularisation * np.eye(k))
-    gqp = 2.0 * (T_f.T @ a)
+    Hqp = 2.0 * (matmul(T_f.T, T_f) + contact[0].regularisation * np.eye(k))
+    gqp = 2.0 * matvec(T_f.T, a)
     n_feet = k // 6
     per_foot = sole_rows.shape[0] // n_feet
     C = np.zeros((sole_rows.shape[0], k))
     for foot in range(n_feet):  # each foot's sole-frame rows, force and torque rotated
         R_t = np.ascontiguousarray(sole_poses[foot, :, 0:3].T)
         rows = np.ascontiguousarray(sole_rows[foot * per_foot : (foot + 1) * per_foot])
-        put_block(C, foot * per_foot, 6 * foot, np.ascontiguousarray(rows[:, 0:3]) @ R_t)
-        put_block(C, foot * per_foot, 6 * foot + 3, np.ascontiguousarray(rows[:, 3:6]) @ R_t)
+        put_block(C, foot * per_foot, 6 * foot, matmul(rows[:, 0:3], R_t))
+        put_block(C, foot * per_foot, 6 * foot + 3, matmul(rows[:, 3:6], R_t))
     return Hqp, gqp, C

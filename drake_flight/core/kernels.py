@@ -407,6 +407,40 @@ def put_block(dst: np.ndarray, row: int, col: int, src: np.ndarray, sign: float 
                 dst[row + i, col + j] += sign * src[i, j]
 
 
+# -- products, in loops -------------------------------------------------------------------
+# (numba's ``@`` calls BLAS through wrappers it compiles anew for each layout of its
+# operands, about 0.5 s apiece in a first run; for a tick's small matrices these loops are
+# as fast)
+@kernel
+def matmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A @ B for 2-D A and B, a new C-ordered array (ValueError when the shapes do not
+    match)."""
+    n, inner, m = A.shape[0], A.shape[1], B.shape[1]
+    if B.shape[0] != inner:
+        raise ValueError("matmul: the inner dimensions differ")
+    C = np.zeros((n, m))
+    for i in range(n):
+        for k in range(inner):
+            a = A[i, k]
+            for j in range(m):
+                C[i, j] += a * B[k, j]
+    return C
+
+
+@kernel
+def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """A @ x for a 2-D A and a vector x (ValueError when the shapes do not match)."""
+    if x.shape[0] != A.shape[1]:
+        raise ValueError("matvec: the inner dimensions differ")
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        s = 0.0
+        for k in range(A.shape[1]):
+            s += A[i, k] * x[k]
+        out[i] = s
+    return out
+
+
 # -- general square systems --------------------------------------------------------------
 @kernel
 def lu_solve(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, bool]:

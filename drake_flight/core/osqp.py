@@ -15,7 +15,7 @@ import numpy as np
 from pydrake.solvers import OsqpSolver, SolverOptions
 
 from drake_flight.core.errors import QpFailure
-from drake_flight.core.kernels import kernel, lu_solve, solve_spd_by_cholesky
+from drake_flight.core.kernels import kernel, lu_solve, matvec, solve_spd_by_cholesky
 
 #: KKT solves per guess of the short-cut (a tick's active set changes by a row or two: in
 #: the two-feet balancer's runs every QP OSQP used to answer took at most 3).
@@ -174,7 +174,7 @@ def box_qp_step(H, g, lo, hi, active, tol=1e-9):
         for a in range(n_free):
             x[free[a]] = x_free[a]
     margin = tol * scale
-    gradient = H @ x + g
+    gradient = matvec(H, x) + g
     after = active.copy()
     optimal = True
     for i in range(n):
@@ -251,7 +251,7 @@ def kkt_step(H, g, A, b, C, d, active, tol=1e-9):
     for a in range(len(rows)):
         if z[n + m + a] < -margin:
             after[rows[a]], optimal = False, False
-    Cx = C @ x
+    Cx = matvec(C, x)
     for r in range(len(d)):
         if Cx[r] > d[r] + margin:
             after[r], optimal = True, False

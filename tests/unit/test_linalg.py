@@ -50,6 +50,23 @@ def test_compiled_cholesky_solves_against_numpy(rng):
         cholesky(np.array([[1.0, 2.0], [2.0, 1.0]]))
 
 
+def test_compiled_products_match_numpy_for_every_layout(rng):
+    """core.kernels' loop products (the ticks' ``@``) against numpy's on C-ordered,
+    transposed and sliced operands, to 1e-12; operands whose shapes do not match are
+    refused, not read out of bounds."""
+    from drake_flight.core.kernels import matmul, matvec
+
+    A, B, x = rng.normal(size=(7, 12)), rng.normal(size=(12, 5)), rng.normal(size=12)
+    for a, b in ((A, B), (A.T.copy().T, B), (A[:, 2:9], B[2:9]), (B.T, A.T)):
+        assert_allclose(matmul(a, b), a @ b, rtol=1e-12, atol=1e-12)
+    for a, v in ((A, x), (B.T, x), (A[:, 3:], x[3:]), (A.T, rng.normal(size=7))):
+        assert_allclose(matvec(a, v), a @ v, rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError, match="inner dimensions"):
+        matmul(A, A)
+    with pytest.raises(ValueError, match="inner dimensions"):
+        matvec(A, x[:5])
+
+
 def test_compiled_vector_and_quaternion_maths_match_numpy(rng):
     """core.kernels' 3-vector and quaternion helpers (the ticks' small maths) against
     their numpy forms in core.quaternion and numpy itself."""
