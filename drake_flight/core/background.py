@@ -31,7 +31,7 @@ def in_background(fn: Callable[..., Any], *args: Any, early: str | None = None) 
     pid = os.fork()
     if pid == 0:  # the child
         os.close(read)
-        _enter_child()
+        _enter_child(0)
         try:
             _run_and_send(fn, args, write, early)
         finally:
@@ -83,24 +83,26 @@ class InBackground:
             )
 
 
-#: How much nicer than the run a child is (``os.nice``): the most, so that the
-#: simulation keeps a core of its own while two children share the other.
-CHILD_NICENESS = 19
+#: The lowest priority (``os.nice``), for a child whose work may wait: a run's figure
+#: drawer, whose warm-up (importing matplotlib) would otherwise be a third busy process
+#: beside the simulation and the analyses on two cores.
+IDLE_NICENESS = 19
 
 
-def _enter_child() -> None:
+def _enter_child(niceness: int) -> None:
     """A forked child's first step: it ignores Ctrl-C (the run in the foreground handles
-    it); it yields the processor to the run (``CHILD_NICENESS``: a run's analyses and
-    figure drawer are two children beside the simulation, three busy processes on two
-    cores, and at equal priority the simulation lost 0.2-0.4 s of 1.2-1.6 s to them on a
-    10 s two-feet run; niced, none: it runs as fast as alone, and the children take both
-    cores once it ends); and what it inherited is frozen out of its garbage collections
-    (``gc.freeze``): a full collection would otherwise walk the parent's whole heap and
-    copy every page it touches (a two-feet balancer's analyses: 0.17 s of such a
-    collection against 0.04 s, 1.85 s against 1.68 s in all)."""
+    it); it runs ``niceness`` nicer than the run (``IDLE_NICENESS`` for the figure drawer:
+    with it at the run's priority, the simulation lost 0.2-0.3 s of a 10 s two-feet run
+    to the three busy processes, and the run as a whole gained nothing; the analyses stay
+    at the run's priority, since the figures wait for their result); and what it
+    inherited is frozen out of its garbage collections (``gc.freeze``): a full collection
+    would otherwise walk the parent's whole heap and copy every page it touches (a
+    two-feet balancer's analyses: 0.17 s of such a collection against 0.04 s, 1.85 s
+    against 1.68 s in all)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    with contextlib.suppress(OSError):
-        os.nice(CHILD_NICENESS)
+    if niceness:
+        with contextlib.suppress(OSError):
+            os.nice(niceness)
     gc.freeze()
 
 
@@ -145,18 +147,24 @@ class InBackgroundLater:
     ``warm_up()`` at once (e.g. imports), then waits for ``send(*args)``; ``wait()``
     returns its result (or raises what it raised). Where the child cannot report (it
     died, or its result or error does not pickle) ``wait`` runs ``fn`` here; ``cancel()``
-    ends a child that will get no arguments. The child ignores Ctrl-C and leaves without
+    ends a child that will get no arguments. The child ignores Ctrl-C, runs ``niceness``
+    nicer than this process (``os.nice``; e.g. ``IDLE_NICENESS``) and leaves without
     running the parent's exit handlers."""
 
-    def __init__(self, fn: Callable[..., Any], warm_up: Callable[[], Any] | None = None) -> None:
-        self.fn, self.args = fn, None
+    def __init__(
+        self,
+        fn: Callable[..., Any],
+        warm_up: Callable[[], Any] | None = None,
+        niceness: int = 0,
+    ) -> None:
+        self.fn, self.args, self.niceness = fn, None, niceness
         args_read, self._args_write = os.pipe()
         self._result_read, result_write = os.pipe()
         self.pid = os.fork()
         if self.pid == 0:  # the child
             os.close(self._args_write)
             os.close(self._result_read)
-            _enter_child()
+            _enter_child(self.niceness)
             try:
                 if warm_up is not None:
                     warm_up()

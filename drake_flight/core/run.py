@@ -16,7 +16,12 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
-from drake_flight.core.background import InBackgroundLater, in_background, second_core
+from drake_flight.core.background import (
+    IDLE_NICENESS,
+    InBackgroundLater,
+    in_background,
+    second_core,
+)
 from drake_flight.core.config import scenario_tree
 from drake_flight.core.errors import ConfigError, OutputError, SimulationFailure, interruption
 from drake_flight.core.folders import OwnedFolder, listed_names, write_file
@@ -158,6 +163,7 @@ def write_single_run(
                         **extra,
                     ),
                     warm_up=lambda: __import__("matplotlib.pyplot"),
+                    niceness=IDLE_NICENESS,  # the simulation and the analyses first
                 )
             )
 

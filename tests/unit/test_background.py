@@ -8,7 +8,7 @@ import os
 import pytest
 
 from drake_flight.core.background import (
-    CHILD_NICENESS,
+    IDLE_NICENESS,
     InBackgroundLater,
     in_background,
     second_core,
@@ -60,17 +60,39 @@ def niceness():
     return os.nice(0)
 
 
-def test_the_child_yields_the_processor_to_the_run():
-    # a run's children (its analyses, its figure drawer) beside the simulation: three busy
-    # processes on two cores, and the simulation must not be the one preempted
+def test_a_later_child_runs_as_nice_as_asked_and_the_parent_is_unchanged():
+    # a run's figure drawer warms up beside the simulation and the analyses: three busy
+    # processes on two cores, and the drawer's is the work that may wait
     here = os.nice(0)
     if here >= 19:
         pytest.skip("this process already runs at the lowest priority")
-    assert in_background(niceness)() == min(here + CHILD_NICENESS, 19) > here
-    later = InBackgroundLater(niceness)
+    assert in_background(niceness)() == here  # the analyses: the run's priority
+    later = InBackgroundLater(niceness, niceness=IDLE_NICENESS)
     later.send()
-    assert later.wait() > here
-    assert os.nice(0) == here  # the parent's priority is as it was
+    assert later.wait() == min(here + IDLE_NICENESS, 19)
+    assert os.nice(0) == here
+
+
+def test_a_run_draws_its_figures_in_a_child_at_the_lowest_priority(tmp_path, monkeypatch):
+    from drake_flight.core import run as run_module
+    from drake_flight.core.config import load_scenario
+
+    asked = []
+
+    class Recorded(InBackgroundLater):
+        def __init__(self, *args, **kwargs):
+            asked.append(kwargs.get("niceness", 0))
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(run_module, "InBackgroundLater", Recorded)
+    run_module.run(
+        scenario=load_scenario("hexarotor_three_phase", ["run.duration_s=0.2"]),
+        out_dir=tmp_path / "run",
+        progress=False,
+        log=lambda *args, **kwargs: None,
+        outputs=("figures",),
+    )
+    assert asked == [IDLE_NICENESS]
 
 
 def fails(message):
