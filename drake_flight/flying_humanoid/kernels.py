@@ -25,6 +25,8 @@ from drake_flight.core.kernels import (
     cholesky_solve_many,
     cross,
     kernel,
+    matmul,
+    matvec,
     put,
     put_block,
     rotation_matrix,
@@ -176,8 +178,8 @@ def model_terms(quantities, x, jacobians, poses, jets, T):
     S_r = skew(p_B - com)
     J_h = q.J_h
     put_block(J_h, 0, 0, M[3:6])
-    put_block(J_h, 3, 0, M[0:3] + S_r @ np.ascontiguousarray(M[3:6]))
-    locked = np.ascontiguousarray(J_h[3:6, 0:3]) - np.ascontiguousarray(J_h[3:6, 3:6]) @ S_r
+    put_block(J_h, 3, 0, M[0:3] + matmul(S_r, M[3:6]))
+    locked = J_h[3:6, 0:3] - matmul(J_h[3:6, 3:6], S_r)
     put_block(q.locked_inertia, 0, 0, 0.5 * (locked + locked.T))
     k = len(T)
     rotations, points = np.empty((k, 3, 3)), np.empty((k, 3))
@@ -222,7 +224,7 @@ def flight_tick(flight, quantities, x, T, T_hi, ref, q_Rd, integral, workspace):
         s[j] = x[c.joint_q[j]]
     m = c.factor * q.mass
     J = c.factor * q.J_h
-    h = J @ v
+    h = matvec(J, v)
     h_d, h_d_dot, h_d_ddot = np.zeros(6), np.zeros(6), np.zeros(6)
     put(h_d, 0, m * ref[3:6])
     put(h_d_dot, 0, m * ref[6:9])
@@ -232,23 +234,23 @@ def flight_tick(flight, quantities, x, T, T_hi, ref, q_Rd, integral, workspace):
     if c.form != 1:  # (18), (21)
         put(I, 0, m * (q.com - ref[0:3]))
     if c.form != 0:  # (20), (21): (skew(R_d^T R_B))^vee
-        E = rotation_matrix(q_Rd).T @ q.R_B
+        E = matmul(rotation_matrix(q_Rd).T, q.R_B)
         vee = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]]) * 0.5
-        put(I, 3, c.factor * (q.locked_inertia @ vee))
-    AT = q.A @ T
+        put(I, 3, c.factor * matvec(q.locked_inertia, vee))
+    AT = matvec(q.A, T)
     weight = np.zeros(6)
     weight[2] = m * c.gravity
     h_tilde_dot = AT - weight - h_d_dot  # (7a)
-    K_P_I = c.K_P @ I
-    xi = AT - weight - h_d_dot + c.K_D @ h_tilde + K_P_I  # (10)
+    K_P_I = matvec(c.K_P, I)
+    xi = AT - weight - h_d_dot + matvec(c.K_D, h_tilde) + K_P_I  # (10)
     J_b = np.ascontiguousarray(J[:, 0:6])
     delta = (
-        (np.ascontiguousarray(q.Lambda[:, 0:6]) + c.K_tilde @ J_b) @ v[0:6]
+        matvec(q.Lambda[:, 0:6] + matmul(c.K_tilde, J_b), v[0:6])
         + h_tilde_dot
-        + c.K_D @ h_tilde_dot
+        + matvec(c.K_D, h_tilde_dot)
         + K_P_I
         - h_d_ddot
-        - c.K_tilde @ h_d
+        - matvec(c.K_tilde, h_d)
     )  # (14a)
     G = np.empty((6, k + n))  # [A, B], B of (14b)
     put_block(G, 0, 0, q.A)
@@ -256,14 +258,14 @@ def flight_tick(flight, quantities, x, T, T_hi, ref, q_Rd, integral, workspace):
     for col in range(n):
         for r in range(6):
             J_s[r, col] = J[r, c.joint_v[col]]
-    B = c.K_tilde @ J_s
+    B = matmul(c.K_tilde, J_s)
     for col in range(n):
         for r in range(6):
             G[r, k + col] = q.Lambda[r, c.joint_v[col]] + B[r, col]
     p = -c.posture_gains * (s - c.s_r)  # (22)
     # QP (23): min lambda_m |G u + delta|^2 + u^T Q u - 2 lambda_p p^T u2 over the box
-    put_block(ws.H, 0, 0, 2.0 * (c.lambda_m * (G.T @ G) + c.Q))
-    put(ws.c, 0, 2.0 * c.lambda_m * (G.T @ delta))
+    put_block(ws.H, 0, 0, 2.0 * (c.lambda_m * matmul(G.T, G) + c.Q))
+    put(ws.c, 0, 2.0 * c.lambda_m * matvec(G.T, delta))
     for j in range(n):
         ws.c[k + j] -= 2.0 * c.lambda_p * p[j]
     for i in range(k):
@@ -298,10 +300,10 @@ def torque_loop_kernel(loop, M, b, f, v, u2, integral):
             H_ss[r, col] = factor * M[jv[r], jv[col]]
     # the base's (locked) spatial inertia is positive definite: F^T I^-1 by Cholesky
     F_I = cholesky_solve_many(cholesky(I_bb), F_bs).T.copy()
-    M_bar = H_ss - F_I @ F_bs  # (24b)
+    M_bar = H_ss - matmul(F_I, F_bs)  # (24b)
     b_j, f_j, v_j = np.empty(n), np.empty(n), np.empty(n)
     for i in range(n):
         b_j[i], f_j[i], v_j[i] = factor * b[jv[i]], f[jv[i]], v[jv[i]]
-    b_bar = b_j - f_j + F_I @ (f[0:6] - factor * b[0:6])
+    b_bar = b_j - f_j + matvec(F_I, f[0:6] - factor * b[0:6])
     error = u2 - v_j
-    return b_bar + M_bar @ (c.k_p * error + c.k_i * integral), error
+    return b_bar + matvec(M_bar, c.k_p * error + c.k_i * integral), error
