@@ -234,9 +234,14 @@ def analyses(scenario, out_dir, figures=True, on_result=None):
     the simulation): the eigenvalues of both laws and the predicted forced response of
     the joints to the CoM sinusoid, and (``figures``) ``stability.png`` and
     ``forced_response.png``. ``on_result``: called with the result before the figures
-    are drawn."""
-    stability = stability_report(scenario)
-    stability["forced_response"] = forced_response_report(scenario)
+    are drawn. Computed on one BLAS thread (``threadpoolctl``), as in the child a run
+    forks for them (``core.background``): the same digits beside the simulation, in line
+    and on any number of cores."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        stability = stability_report(scenario)
+        stability["forced_response"] = forced_response_report(scenario)
     if on_result is not None:
         on_result(stability)
     if figures:

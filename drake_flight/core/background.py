@@ -91,15 +91,21 @@ IDLE_NICENESS = 19
 
 def _enter_child(niceness: int) -> None:
     """A forked child's first step: it ignores Ctrl-C (the run in the foreground handles
-    it); it runs ``niceness`` nicer than the run (``IDLE_NICENESS`` for the figure drawer:
-    with it at the run's priority, the simulation lost 0.2-0.3 s of a 10 s two-feet run
-    to the three busy processes, and the run as a whole gained nothing; the analyses stay
-    at the run's priority, since the figures wait for their result); and what it
-    inherited is frozen out of its garbage collections (``gc.freeze``): a full collection
-    would otherwise walk the parent's whole heap and copy every page it touches (a
-    two-feet balancer's analyses: 0.17 s of such a collection against 0.04 s, 1.85 s
-    against 1.68 s in all)."""
+    it); its numeric libraries use one thread each (``threadpoolctl``: numpy's and
+    scipy's OpenBLAS start a thread per core, and the analyses' solves then took the
+    simulation's core as well as their own: 0.13-0.27 s of a two-feet simulation's
+    1.3-1.6 s, none with one thread); it runs ``niceness`` nicer than the run
+    (``IDLE_NICENESS`` for the figure drawer: with it at the run's priority, the
+    simulation lost 0.2-0.3 s of a 10 s two-feet run to the three busy processes, and the
+    run as a whole gained nothing; the analyses stay at the run's priority, since the
+    figures wait for their result); and what it inherited is frozen out of its garbage
+    collections (``gc.freeze``): a full collection would otherwise walk the parent's
+    whole heap and copy every page it touches (a two-feet balancer's analyses: 0.17 s of
+    such a collection against 0.04 s, 1.85 s against 1.68 s in all)."""
+    from threadpoolctl import threadpool_limits
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threadpool_limits(limits=1)
     if niceness:
         with contextlib.suppress(OSError):
             os.nice(niceness)

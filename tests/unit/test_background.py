@@ -95,6 +95,24 @@ def test_a_run_draws_its_figures_in_a_child_at_the_lowest_priority(tmp_path, mon
     assert asked == [IDLE_NICENESS]
 
 
+def thread_pools():
+    from threadpoolctl import threadpool_info
+
+    return [(pool["internal_api"], pool["num_threads"]) for pool in threadpool_info()]
+
+
+def test_the_child_computes_on_one_thread_per_library():
+    # numpy's and scipy's OpenBLAS start a thread per core: beside a simulation on two
+    # cores, a child's solves would otherwise take the simulation's core too
+    import scipy.linalg  # noqa: F401  (its own OpenBLAS, loaded here and in the child)
+
+    here = thread_pools()
+    there = in_background(thread_pools)()
+    assert there and {api for api, _ in there} == {api for api, _ in here}
+    assert all(threads == 1 for _, threads in there)
+    assert thread_pools() == here  # the parent's pools are as they were
+
+
 def fails(message):
     raise ValueError(message)
 
