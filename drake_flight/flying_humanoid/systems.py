@@ -606,9 +606,10 @@ class JointVelocityTorqueLoop(LeafSystem):
 
 def compile_flight_kernels(model: FlyingHumanoidModel) -> None:
     """Compile (or load) the flyer's kernels for a simulation's argument types before
-    their first use: the model's ``model_terms`` here, the momentum controller's
-    ``flight_tick`` and the torque loop's kernel (on its own terms and on the shared
-    quantities) side by side (``core.kernels.compile_side_by_side``)."""
+    their first use: the model's ``model_terms`` and the torque loop's kernel (on its own
+    terms and on the shared quantities) here, the momentum controller's ``flight_tick``
+    and its box QP side by side (``core.kernels.compile_side_by_side``; about 9 s of
+    compiling each on this project's 2-core machine)."""
     k, n, nv, plant = len(model.jets), len(model.joint_v), model.nv, model.plant
     x = plant.GetPositionsAndVelocities(model.context)
     T, dims = np.zeros(k), {"k": k, "n": n, "u": k + n}
@@ -638,14 +639,14 @@ def compile_flight_kernels(model: FlyingHumanoidModel) -> None:
     )
     workspace = kernels.FLIGHT_WORKSPACE.zeros(dims)
     box = [workspace[name][0] for name in ("H", "c", "lo", "hi", "hint")]
-    here += [(exact_box_qp_solution, argument_types(*box))] + [
+    here += [
         (
             kernels.torque_loop_kernel,
             argument_types(loop, M, b, f, x[model.nq :], np.zeros(n), integral),
         )
         for M, b, f in (own, (shared.M, shared.b, shared.f))
     ]
-    there = [(kernels.flight_tick, tick)]
+    there = [(kernels.flight_tick, tick), (exact_box_qp_solution, argument_types(*box))]
     compile_side_by_side(here, there)
 
 
