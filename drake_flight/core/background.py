@@ -94,7 +94,7 @@ def _enter_child(niceness: int) -> None:
     it); its numeric libraries use one thread each (``threadpoolctl``: numpy's and
     scipy's OpenBLAS start a thread per core, and the analyses' solves then took the
     simulation's core as well as their own: 0.13-0.27 s of a two-feet simulation's
-    1.3-1.6 s, none with one thread); it runs ``niceness`` nicer than the run
+    1.3-1.6 s, 0.06-0.10 s with one thread); it runs ``niceness`` nicer than the run
     (``IDLE_NICENESS`` for the figure drawer: with it at the run's priority, the
     simulation lost 0.2-0.3 s of a 10 s two-feet run to the three busy processes, and the
     run as a whole gained nothing; the analyses stay at the run's priority, since the
