@@ -163,14 +163,14 @@ class InBackgroundLater:
         warm_up: Callable[[], Any] | None = None,
         niceness: int = 0,
     ) -> None:
-        self.fn, self.args, self.niceness = fn, None, niceness
+        self.fn, self.args = fn, None
         args_read, self._args_write = os.pipe()
         self._result_read, result_write = os.pipe()
         self.pid = os.fork()
         if self.pid == 0:  # the child
             os.close(self._args_write)
             os.close(self._result_read)
-            _enter_child(self.niceness)
+            _enter_child(niceness)
             try:
                 if warm_up is not None:
                     warm_up()
